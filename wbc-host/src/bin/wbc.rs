@@ -1,0 +1,2 @@
+//! The `wbc` command-line tool.
+fn main() {}

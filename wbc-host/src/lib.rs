@@ -1,0 +1,6 @@
+//! # wbc-host
+//!
+//! The std side of the wbc toolkit: the dense QP exchange format, the Clarabel cross-check
+//! backend, and (in later modules) HQP-original, GHC, RHP and the closed-loop simulations.
+
+pub mod dense;

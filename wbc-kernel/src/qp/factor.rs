@@ -1,0 +1,1 @@
+//! Dense factorisation kernels: Cholesky, triangular inverse, Givens rotations.

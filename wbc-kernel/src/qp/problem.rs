@@ -1,0 +1,284 @@
+//! The fixed-capacity problem container.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::status::{InputError, InputErrorKind};
+use super::Settings;
+use crate::Real;
+
+/// A dense convex QP with compile-time capacity `N` variables and `M` general rows and runtime
+/// sizes `n <= N`, `m <= M`:
+///
+/// ```text
+/// minimise    1/2 x'Hx + f'x
+/// subject to  lb <= x <= ub,   bl <= A x <= bu
+/// ```
+///
+/// A row with `bl == bu` is an equality. An unbounded side is `-inf` / `+inf` (the only
+/// non-finite values accepted). Only the leading `n x n`, `n` and `m` entries are read; the
+/// rest of the storage is ignored. `A` is stored transposed (`N x M`, one column per row of
+/// `A`) so that each constraint normal is contiguous.
+#[derive(Clone, Debug)]
+pub struct QpProblem<T: Real, const N: usize, const M: usize> {
+    n: usize,
+    m: usize,
+    pub(crate) h: SMatrix<T, N, N>,
+    pub(crate) f: SVector<T, N>,
+    pub(crate) at: SMatrix<T, N, M>,
+    pub(crate) bl: SVector<T, M>,
+    pub(crate) bu: SVector<T, M>,
+    pub(crate) lb: SVector<T, N>,
+    pub(crate) ub: SVector<T, N>,
+}
+
+impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
+    /// An empty problem of size `n x m`: `H = 0`, `f = 0`, `A = 0`, every bound unbounded.
+    /// Fails with [`InputErrorKind::Capacity`] when `n > N` or `m > M`, and
+    /// [`InputErrorKind::Length`] when `n == 0`.
+    pub fn new(n: usize, m: usize) -> Result<Self, InputError> {
+        let mut p = Self {
+            n: 0,
+            m: 0,
+            h: SMatrix::zeros(),
+            f: SVector::zeros(),
+            at: SMatrix::zeros(),
+            bl: SVector::repeat(-T::INFINITY),
+            bu: SVector::repeat(T::INFINITY),
+            lb: SVector::repeat(-T::INFINITY),
+            ub: SVector::repeat(T::INFINITY),
+        };
+        p.reset(n, m)?;
+        Ok(p)
+    }
+
+    /// Sets the sizes to `n x m` and clears the used part to the state of [`QpProblem::new`].
+    /// On error the problem is left unchanged.
+    pub fn reset(&mut self, n: usize, m: usize) -> Result<(), InputError> {
+        if n == 0 {
+            return Err(InputError::new("n", 0, InputErrorKind::Length));
+        }
+        if n > N {
+            return Err(InputError::new("n", n, InputErrorKind::Capacity));
+        }
+        if m > M {
+            return Err(InputError::new("m", m, InputErrorKind::Capacity));
+        }
+        self.n = n;
+        self.m = m;
+        self.h.fill(T::zero());
+        self.f.fill(T::zero());
+        self.at.fill(T::zero());
+        self.bl.fill(-T::INFINITY);
+        self.bu.fill(T::INFINITY);
+        self.lb.fill(-T::INFINITY);
+        self.ub.fill(T::INFINITY);
+        Ok(())
+    }
+
+    /// Number of variables.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of general constraint rows.
+    pub fn m(&self) -> usize {
+        self.m
+    }
+
+    /// The Hessian storage (`N x N`; the leading `n x n` block is used).
+    pub fn hessian(&self) -> &SMatrix<T, N, N> {
+        &self.h
+    }
+
+    /// Mutable Hessian storage. The solver reads the lower triangle after checking symmetry.
+    pub fn hessian_mut(&mut self) -> &mut SMatrix<T, N, N> {
+        &mut self.h
+    }
+
+    /// Sets `H[i][j]` and `H[j][i]` to `v`. Out-of-range indices are an error.
+    pub fn set_hessian_sym(&mut self, i: usize, j: usize, v: T) -> Result<(), InputError> {
+        if i >= self.n || j >= self.n {
+            return Err(InputError::new("H", i * self.n + j, InputErrorKind::Length));
+        }
+        self.h[(i, j)] = v;
+        self.h[(j, i)] = v;
+        Ok(())
+    }
+
+    /// The linear term (length `N`; the leading `n` entries are used).
+    pub fn linear(&self) -> &SVector<T, N> {
+        &self.f
+    }
+
+    /// Mutable linear term.
+    pub fn linear_mut(&mut self) -> &mut SVector<T, N> {
+        &mut self.f
+    }
+
+    /// Sets row `i` of `A` (`a.len() == n`) and its bounds `bl[i] = lo`, `bu[i] = hi`.
+    pub fn set_row(&mut self, i: usize, a: &[T], lo: T, hi: T) -> Result<(), InputError> {
+        if i >= self.m || a.len() != self.n {
+            return Err(InputError::new("A", i, InputErrorKind::Length));
+        }
+        for (j, &v) in a.iter().enumerate() {
+            self.at[(j, i)] = v;
+        }
+        self.bl[i] = lo;
+        self.bu[i] = hi;
+        Ok(())
+    }
+
+    /// Sets entry `A[i][j]`.
+    pub fn set_a(&mut self, i: usize, j: usize, v: T) -> Result<(), InputError> {
+        if i >= self.m || j >= self.n {
+            return Err(InputError::new("A", i * self.n + j, InputErrorKind::Length));
+        }
+        self.at[(j, i)] = v;
+        Ok(())
+    }
+
+    /// Entry `A[i][j]` (zero outside the used block).
+    pub fn a(&self, i: usize, j: usize) -> T {
+        if i < self.m && j < self.n {
+            self.at[(j, i)]
+        } else {
+            T::zero()
+        }
+    }
+
+    /// Row `i` of `A` as a slice of length `n` (empty when `i >= m`).
+    pub fn row(&self, i: usize) -> &[T] {
+        if i >= self.m {
+            return &[];
+        }
+        let s = self.at.as_slice();
+        &s[i * N..i * N + self.n]
+    }
+
+    /// Sets the bounds of row `i`: `lo <= A_i x <= hi`.
+    pub fn set_row_bounds(&mut self, i: usize, lo: T, hi: T) -> Result<(), InputError> {
+        if i >= self.m {
+            return Err(InputError::new("bl", i, InputErrorKind::Length));
+        }
+        self.bl[i] = lo;
+        self.bu[i] = hi;
+        Ok(())
+    }
+
+    /// Sets the simple bounds of variable `j`: `lo <= x_j <= hi`.
+    pub fn set_var_bounds(&mut self, j: usize, lo: T, hi: T) -> Result<(), InputError> {
+        if j >= self.n {
+            return Err(InputError::new("lb", j, InputErrorKind::Length));
+        }
+        self.lb[j] = lo;
+        self.ub[j] = hi;
+        Ok(())
+    }
+
+    /// Row bounds `(bl[i], bu[i])`.
+    pub fn row_bounds(&self, i: usize) -> (T, T) {
+        (self.bl[i.min(M.saturating_sub(1))], self.bu[i.min(M.saturating_sub(1))])
+    }
+
+    /// Variable bounds `(lb[j], ub[j])`.
+    pub fn var_bounds(&self, j: usize) -> (T, T) {
+        (self.lb[j.min(N - 1)], self.ub[j.min(N - 1)])
+    }
+
+    /// `1/2 x'Hx + f'x` over the leading `n` entries of `x` (missing entries count as zero).
+    pub fn objective(&self, x: &[T]) -> T {
+        let n = self.n.min(x.len());
+        let mut v = T::zero();
+        for i in 0..n {
+            let mut hx = T::zero();
+            for j in 0..n {
+                hx += self.h[(i, j)] * x[j];
+            }
+            v += x[i] * (T::c(0.5) * hx + self.f[i]);
+        }
+        v
+    }
+
+    /// Largest violation of any bound or row at `x` (0 when feasible), in the units of the
+    /// constraint.
+    pub fn max_violation(&self, x: &[T]) -> T {
+        let n = self.n.min(x.len());
+        let mut worst = T::zero();
+        for j in 0..n {
+            worst = worst.max(self.lb[j] - x[j]).max(x[j] - self.ub[j]);
+        }
+        for i in 0..self.m {
+            let mut ax = T::zero();
+            for j in 0..n {
+                ax += self.at[(j, i)] * x[j];
+            }
+            worst = worst.max(self.bl[i] - ax).max(ax - self.bu[i]);
+        }
+        worst
+    }
+
+    /// Checks the used part: finite `H`, `f`, `A`, no NaN bound, `H` symmetric within
+    /// `settings.symmetry_tol`, `lb <= ub`, `bl <= bu`, magnitudes below
+    /// `settings.max_abs_input`. Convexity is checked by the solver's factorisation.
+    pub fn validate(&self, settings: &Settings<T>) -> Result<(), InputError> {
+        let (n, m) = (self.n, self.m);
+        let big = settings.max_abs_input;
+        let check = |field: &'static str, idx: usize, v: T| -> Result<(), InputError> {
+            if !v.finite() {
+                Err(InputError::new(field, idx, InputErrorKind::NonFinite))
+            } else if v.abs() > big {
+                Err(InputError::new(field, idx, InputErrorKind::OutOfRange))
+            } else {
+                Ok(())
+            }
+        };
+        let mut hmax = T::zero();
+        for i in 0..n {
+            for j in 0..n {
+                let v = self.h[(i, j)];
+                check("H", i * n + j, v)?;
+                hmax = hmax.max(v.abs());
+            }
+        }
+        let stol = settings.symmetry_tol * (T::one() + hmax);
+        for i in 0..n {
+            for j in 0..i {
+                if (self.h[(i, j)] - self.h[(j, i)]).abs() > stol {
+                    return Err(InputError::new("H", i * n + j, InputErrorKind::NotSymmetric));
+                }
+            }
+        }
+        for j in 0..n {
+            check("f", j, self.f[j])?;
+        }
+        for i in 0..m {
+            for j in 0..n {
+                check("A", i * n + j, self.at[(j, i)])?;
+            }
+        }
+        let bound = |field: &'static str, idx: usize, v: T| -> Result<(), InputError> {
+            if v.nan() {
+                Err(InputError::new(field, idx, InputErrorKind::NonFinite))
+            } else if v.finite() && v.abs() > big {
+                Err(InputError::new(field, idx, InputErrorKind::OutOfRange))
+            } else {
+                Ok(())
+            }
+        };
+        for j in 0..n {
+            bound("lb", j, self.lb[j])?;
+            bound("ub", j, self.ub[j])?;
+            if self.lb[j] > self.ub[j] || self.lb[j] == T::INFINITY || self.ub[j] == -T::INFINITY {
+                return Err(InputError::new("lb", j, InputErrorKind::EmptyInterval));
+            }
+        }
+        for i in 0..m {
+            bound("bl", i, self.bl[i])?;
+            bound("bu", i, self.bu[i])?;
+            if self.bl[i] > self.bu[i] || self.bl[i] == T::INFINITY || self.bu[i] == -T::INFINITY {
+                return Err(InputError::new("bl", i, InputErrorKind::EmptyInterval));
+            }
+        }
+        Ok(())
+    }
+}

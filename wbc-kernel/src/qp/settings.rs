@@ -1,0 +1,67 @@
+//! Every tolerance and limit of the QP solver, in one place.
+
+use crate::Real;
+
+/// Settings of [`QpSolver`](super::QpSolver). `Settings::default()` gives the documented
+/// defaults for the scalar type (`f64` and `f32` columns below).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Settings<T> {
+    /// Cap on working-set changes (adds and drops, over all proximal rounds).
+    /// Default 1000 (both types). The solve never runs longer than this.
+    pub max_iterations: u32,
+    /// A constraint counts as violated when its normalised violation
+    /// `(b - n'x) / ||a||` exceeds `primal_tol * (1 + |b| / ||a||)`.
+    /// Default `1e-9` (f64), `1e-5` (f32).
+    pub primal_tol: T,
+    /// A new constraint normal is linearly dependent on the working set when the part of
+    /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
+    /// Default `1e-20` (f64), `1e-10` (f32): squared, so about `1e-10` / `1e-5` in norm.
+    pub dependency_tol: T,
+    /// `|H[i][j] - H[j][i]| <= symmetry_tol * (1 + max|H|)` is accepted as symmetric
+    /// (the solver uses the lower triangle). Default `1e-9` (f64), `1e-5` (f32).
+    pub symmetry_tol: T,
+    /// A Cholesky pivot `<= singular_tol * max(1, max H_ii)` marks H as singular (then the
+    /// proximal iterations below are used); a pivot `< -sqrt(singular_tol) * max(1, max H_ii)`
+    /// marks it indefinite and the input is refused. Default `1e-12` (f64), `1e-6` (f32).
+    pub singular_tol: T,
+    /// Proximal weight `rho` for a semidefinite H: each round solves
+    /// `min 1/2 x'(H + rho I)x + (f - rho x_k)'x` (proximal-point iteration), whose fixed point
+    /// is a solution of the original QP. Relative to `max(1, max H_ii)`.
+    /// Default `1e-6` (f64), `1e-3` (f32).
+    pub prox_rho: T,
+    /// Proximal rounds stop when `||x_{k+1} - x_k||_inf <= prox_tol * (1 + ||x||_inf)`.
+    /// Default `1e-11` (f64), `1e-6` (f32).
+    pub prox_tol: T,
+    /// Proximal rounds at most (each also spends `max_iterations`). Default 200.
+    pub max_prox_rounds: u32,
+    /// In proximal mode, `||x||_inf` above this means the objective is unbounded below.
+    /// Default `1e12` (both).
+    pub divergence_limit: T,
+    /// Consecutive zero-length steps after which the solver switches to Bland's rule
+    /// (lowest index first) to break cycling on degenerate problems. Default 16.
+    pub cycling_guard: u32,
+    /// Input magnitudes above this are refused as out of range (their squares would overflow).
+    /// Default `1e100` (f64), `1e15` (f32).
+    pub max_abs_input: T,
+}
+
+impl<T: Real> Default for Settings<T> {
+    fn default() -> Self {
+        let single = T::EPSILON > T::c(1e-10);
+        let pick = |d: f64, s: f64| T::c(if single { s } else { d });
+        Self {
+            max_iterations: 1000,
+            primal_tol: pick(1e-9, 1e-5),
+            dependency_tol: pick(1e-20, 1e-10),
+            symmetry_tol: pick(1e-9, 1e-5),
+            singular_tol: pick(1e-12, 1e-6),
+            prox_rho: pick(1e-6, 1e-3),
+            prox_tol: pick(1e-11, 1e-6),
+            max_prox_rounds: 200,
+            divergence_limit: T::c(1e12),
+            cycling_guard: 16,
+            max_abs_input: pick(1e100, 1e15),
+        }
+    }
+}

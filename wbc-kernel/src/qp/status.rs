@@ -1,0 +1,148 @@
+//! Outcomes of a solve and the input errors that refuse one.
+
+use core::fmt;
+
+/// What was wrong with an input. Each variant is a distinct, documented reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum InputErrorKind {
+    /// A value is NaN, or infinite where only finite values are allowed (H, f, A).
+    NonFinite,
+    /// `H[i][j]` and `H[j][i]` differ by more than the symmetry tolerance.
+    NotSymmetric,
+    /// `H` is not positive semidefinite (a pivot of its factorisation is clearly negative).
+    NotConvex,
+    /// A lower bound exceeds its upper bound (`lb > ub` or `bl > bu`).
+    EmptyInterval,
+    /// A size is larger than the compile-time capacity of the container.
+    Capacity,
+    /// A slice passed in has the wrong length, or an index is out of range.
+    Length,
+    /// A value is finite but so large that squaring it would overflow the scalar type.
+    OutOfRange,
+}
+
+/// An input refused before any computation: names the field and the index of the entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct InputError {
+    /// The offending field, in the exchange format's names: `"H"`, `"f"`, `"A"`, `"bl"`,
+    /// `"bu"`, `"lb"`, `"ub"`, `"n"`, `"m"`, or a formulation's field name.
+    pub field: &'static str,
+    /// Flat index of the offending entry (row-major for matrices), or the offending size.
+    pub index: usize,
+    /// What is wrong with it.
+    pub kind: InputErrorKind,
+}
+
+impl InputError {
+    /// Builds an error for `field[index]`.
+    pub const fn new(field: &'static str, index: usize, kind: InputErrorKind) -> Self {
+        Self { field, index, kind }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let what = match self.kind {
+            InputErrorKind::NonFinite => "is not a finite number",
+            InputErrorKind::NotSymmetric => "breaks the symmetry of H",
+            InputErrorKind::NotConvex => "makes H indefinite (not positive semidefinite)",
+            InputErrorKind::EmptyInterval => "has its lower bound above its upper bound",
+            InputErrorKind::Capacity => "exceeds the compile-time capacity",
+            InputErrorKind::Length => "has the wrong length or index",
+            InputErrorKind::OutOfRange => "is too large in magnitude for the scalar type",
+        };
+        write!(f, "{}[{}] {}", self.field, self.index, what)
+    }
+}
+
+impl core::error::Error for InputError {}
+
+/// The outcome of [`QpSolver::solve`](super::QpSolver::solve).
+///
+/// What the returned `x` guarantees in each case:
+///
+/// | status | `x` |
+/// |---|---|
+/// | `Optimal` | a KKT point: every constraint holds within `primal_tol`, multipliers are non-negative |
+/// | `IterationLimit` | the minimiser over the current working set (dual feasible); it satisfies the working set exactly but may violate other constraints, by at most [`SolveInfo::max_violation`](super::SolveInfo) |
+/// | `Infeasible` | the last dual iterate, finite, with no feasibility guarantee |
+/// | `Unbounded` | the last iterate, finite, with no guarantee |
+/// | `InvalidInput`, `CapacityExceeded`, `NumericalFailure` | all zeros |
+///
+/// In no case does `x` contain NaN or infinity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Status {
+    /// No solve has run yet.
+    #[default]
+    Unsolved,
+    /// An optimal solution was found.
+    Optimal,
+    /// `max_iterations` working-set changes were made without reaching optimality.
+    IterationLimit,
+    /// The constraints have no common point (primal infeasible).
+    Infeasible,
+    /// The objective is unbounded below on the feasible set (only possible for semidefinite H):
+    /// the iterates left `Settings::divergence_limit`.
+    Unbounded,
+    /// The input was refused before solving; the error names the field.
+    InvalidInput(InputError),
+    /// The problem does not fit the compile-time capacities.
+    CapacityExceeded,
+    /// Finite input produced a non-finite intermediate (extreme scaling); `x` is zeroed.
+    NumericalFailure,
+}
+
+impl Status {
+    /// `true` for [`Status::Optimal`].
+    pub fn is_optimal(&self) -> bool {
+        matches!(self, Status::Optimal)
+    }
+    /// `true` for [`Status::Infeasible`].
+    pub fn is_infeasible(&self) -> bool {
+        matches!(self, Status::Infeasible)
+    }
+    /// `true` for [`Status::IterationLimit`].
+    pub fn is_iteration_limit(&self) -> bool {
+        matches!(self, Status::IterationLimit)
+    }
+    /// `true` when the input was refused ([`Status::InvalidInput`] or [`Status::CapacityExceeded`]).
+    pub fn is_refused(&self) -> bool {
+        matches!(self, Status::InvalidInput(_) | Status::CapacityExceeded)
+    }
+    /// A short lowercase name, the one the exchange format prints (`unbounded`,
+    /// `capacity_exceeded` and `numerical_failure` are the kernel's own refinements).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Unsolved => "unsolved",
+            Status::Optimal => "optimal",
+            Status::IterationLimit => "iteration_limit",
+            Status::Infeasible => "infeasible",
+            Status::Unbounded => "unbounded",
+            Status::InvalidInput(_) => "invalid_input",
+            Status::CapacityExceeded => "capacity_exceeded",
+            Status::NumericalFailure => "numerical_failure",
+        }
+    }
+}
+
+impl From<InputError> for Status {
+    fn from(e: InputError) -> Self {
+        if e.kind == InputErrorKind::Capacity {
+            Status::CapacityExceeded
+        } else {
+            Status::InvalidInput(e)
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::InvalidInput(e) => write!(f, "invalid input: {e}"),
+            s => f.write_str(s.name()),
+        }
+    }
+}
