@@ -4,3 +4,4 @@
 //! backend, and (in later modules) HQP-original, GHC, RHP and the closed-loop simulations.
 
 pub mod dense;
+pub mod gen;
