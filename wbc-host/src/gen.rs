@@ -113,7 +113,9 @@ fn spd_with_cond(rng: &mut SmallRng, n: usize, cond: f64) -> Vec<f64> {
 }
 
 fn mat_vec(a: &[f64], rows: usize, cols: usize, x: &[f64]) -> Vec<f64> {
-    (0..rows).map(|i| dot(&a[i * cols..(i + 1) * cols], x)).collect()
+    (0..rows)
+        .map(|i| dot(&a[i * cols..(i + 1) * cols], x))
+        .collect()
 }
 
 /// `1/2 x'Hx + f'x`.
@@ -197,7 +199,11 @@ impl KnownSpec {
     /// Number of general rows the generated problem will have (`redundant` counted only when
     /// some independent active constraint exists).
     pub fn rows(&self) -> usize {
-        let red = if self.independent_active() > 0 { self.redundant } else { 0 };
+        let red = if self.independent_active() > 0 {
+            self.redundant
+        } else {
+            0
+        };
         self.equalities
             + self.lower_rows
             + self.upper_rows
@@ -431,8 +437,14 @@ pub fn known_solution(seed: u64, n: usize, spec: &KnownSpec) -> (DenseQp, KnownS
             let v = dot(&a, &x);
             let (bl, bu) = match rng.random_range(0..3) {
                 0 => (v, v),
-                1 => (v, slack(&mut rng, 0.5).map_or(f64::INFINITY, |s| v + s * na)),
-                _ => (slack(&mut rng, 0.5).map_or(f64::NEG_INFINITY, |s| v - s * na), v),
+                1 => (
+                    v,
+                    slack(&mut rng, 0.5).map_or(f64::INFINITY, |s| v + s * na),
+                ),
+                _ => (
+                    slack(&mut rng, 0.5).map_or(f64::NEG_INFINITY, |s| v - s * na),
+                    v,
+                ),
             };
             rows.push((a, bl, bu, 0.0));
             redundant += 1;
@@ -714,9 +726,7 @@ pub fn infeasible_qp_kind(seed: u64, n: usize, kind: InfeasibleKind) -> DenseQp 
                 }
             }
             let a: Vec<f64> = (0..n).map(|_| normal(&mut rng)).collect();
-            let max: f64 = (0..n)
-                .map(|c| (a[c] * qp.lb[c]).max(a[c] * qp.ub[c]))
-                .sum();
+            let max: f64 = (0..n).map(|c| (a[c] * qp.lb[c]).max(a[c] * qp.ub[c])).sum();
             let b = max + 0.5 + 0.1 * max.abs();
             extra.push((a, b, b));
         }
@@ -856,14 +866,23 @@ mod tests {
             for j in 0..n {
                 let aty: f64 = (0..qp.m).map(|i| qp.a[i * n + j] * sol.y_rows[i]).sum();
                 let r = hx[j] + qp.f[j] + aty + sol.y_bounds[j];
-                assert!(r.abs() < 1e-9 * (1.0 + max_abs(&qp.f)), "seed {seed}: r = {r}");
+                assert!(
+                    r.abs() < 1e-9 * (1.0 + max_abs(&qp.f)),
+                    "seed {seed}: r = {r}"
+                );
             }
             // Feasibility, sign and complementarity.
             let ax = mat_vec(&qp.a, qp.m, n, &sol.x);
             let tol = 1e-12;
             for i in 0..qp.m {
-                assert!(ax[i] >= qp.bl[i] - tol * (1.0 + ax[i].abs()), "seed {seed} row {i}");
-                assert!(ax[i] <= qp.bu[i] + tol * (1.0 + ax[i].abs()), "seed {seed} row {i}");
+                assert!(
+                    ax[i] >= qp.bl[i] - tol * (1.0 + ax[i].abs()),
+                    "seed {seed} row {i}"
+                );
+                assert!(
+                    ax[i] <= qp.bu[i] + tol * (1.0 + ax[i].abs()),
+                    "seed {seed} row {i}"
+                );
                 let y = sol.y_rows[i];
                 if y > 0.0 {
                     assert!((ax[i] - qp.bu[i]).abs() < 1e-12 * (1.0 + ax[i].abs()));
