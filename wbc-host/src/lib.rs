@@ -3,5 +3,7 @@
 //! The std side of the wbc toolkit: the dense QP exchange format, the Clarabel cross-check
 //! backend, and (in later modules) HQP-original, GHC, RHP and the closed-loop simulations.
 
+#[cfg(feature = "clarabel")]
+pub mod clarabel_qp;
 pub mod dense;
 pub mod gen;

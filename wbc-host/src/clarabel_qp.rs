@@ -1,0 +1,426 @@
+//! The Clarabel interior-point backend, the independent cross-check of the kernel's QP solver.
+//!
+//! [`solve`] converts a [`DenseQp`] to Clarabel's conic form
+//!
+//! ```text
+//! minimise 1/2 x'Px + q'x   subject to   G x + s = b,   s in K
+//! ```
+//!
+//! with `P` the upper triangle of `H` (symmetrised as `(H[i][j] + H[j][i]) / 2`), `q = f`, and
+//! the constraints stacked as:
+//!
+//! * **zero cone** (`G x = b`): every row with `bl[i] == bu[i]` and every variable with
+//!   `lb[j] == ub[j]` (a fixed variable is an equality too: two opposite inequalities would
+//!   leave the interior-point method no interior);
+//! * **non-negative cone** (`G x <= b`): `a_i x <= bu[i]` and `-a_i x <= -bl[i]` for each finite
+//!   side of every other row, and `x_j <= ub[j]`, `-x_j <= -lb[j]` for each finite side of every
+//!   other variable. Infinite sides are skipped.
+//!
+//! Tolerances are tight (`tol_gap_abs`, `tol_gap_rel`, `tol_feas` = `1e-10`, `max_iter` 500)
+//! because the tests compare `x` with the kernel's to `1e-6` relative.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
+    ZeroConeT,
+};
+
+use crate::dense::DenseQp;
+
+/// Outcome of one Clarabel solve, in the exchange format's terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClarabelResult {
+    /// Exchange-format status: `"optimal"`, `"infeasible"`, `"iteration_limit"`,
+    /// `"unsupported"`, or `"invalid_input"` when the [`DenseQp`] itself is malformed (vector
+    /// lengths inconsistent with `n`/`m`, `n == 0`, a NaN anywhere, an infinite entry of `H`,
+    /// `f` or `A`, or a lower bound above its upper bound).
+    ///
+    /// Mapping from Clarabel: `Solved` and `AlmostSolved` (reduced accuracy, see the message)
+    /// → `"optimal"`; `PrimalInfeasible`, `DualInfeasible` and their `Almost` forms →
+    /// `"infeasible"` (the message says which: dual infeasible means unbounded below);
+    /// `MaxIterations`, `MaxTime` → `"iteration_limit"`; anything else (numerical error,
+    /// insufficient progress, a setup error, a panic inside Clarabel) → `"unsupported"`.
+    pub status: &'static str,
+    /// Clarabel's primal iterate, for `"optimal"` and `"iteration_limit"` only (for an
+    /// infeasible problem Clarabel's `x` is a certificate, not a point, so it is `None`).
+    pub x: Option<Vec<f64>>,
+    /// `1/2 x'Hx + f'x` at [`ClarabelResult::x`], computed from the original data.
+    pub objective: Option<f64>,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Wall time of Clarabel's setup (`DefaultSolver::new`) plus `solve`, in microseconds;
+    /// the conversion to conic form is excluded.
+    pub solve_time_us: f64,
+    /// Human-readable detail: Clarabel's status name, and why for anything not plainly optimal.
+    pub message: String,
+}
+
+impl ClarabelResult {
+    fn refused(status: &'static str, message: String) -> Self {
+        Self {
+            status,
+            x: None,
+            objective: None,
+            iterations: 0,
+            solve_time_us: 0.0,
+            message,
+        }
+    }
+}
+
+/// Checks what Clarabel needs and the exchange format promises: consistent lengths, `n >= 1`,
+/// finite `H`, `f`, `A`, no NaN bound, no empty interval.
+fn check(qp: &DenseQp) -> Result<(), String> {
+    if qp.n == 0 {
+        return Err("n: must be at least 1".into());
+    }
+    qp.check_lengths().map_err(|e| e.to_string())?;
+    let finite = |name: &str, v: &[f64]| -> Result<(), String> {
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(k) => Err(format!("{name}[{k}]: not a finite number")),
+            None => Ok(()),
+        }
+    };
+    finite("H", &qp.h)?;
+    finite("f", &qp.f)?;
+    finite("A", &qp.a)?;
+    let interval = |lo: &str, hi: &str, l: &[f64], u: &[f64]| -> Result<(), String> {
+        for (k, (&a, &b)) in l.iter().zip(u).enumerate() {
+            if a.is_nan() || b.is_nan() {
+                return Err(format!("{lo}[{k}] or {hi}[{k}]: NaN"));
+            }
+            if a > b || a == f64::INFINITY || b == f64::NEG_INFINITY {
+                return Err(format!("{lo}[{k}] > {hi}[{k}]"));
+            }
+        }
+        Ok(())
+    };
+    interval("bl", "bu", &qp.bl, &qp.bu)?;
+    interval("lb", "ub", &qp.lb, &qp.ub)?;
+    Ok(())
+}
+
+/// Clarabel's conic data for a checked [`DenseQp`].
+struct Conic {
+    p: CscMatrix<f64>,
+    g: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+/// Builds a CSC matrix from dense rows (`rows.len() x n`, each row of length `n`).
+fn csc_from_rows(rows: &[(Vec<(usize, f64)>, f64)], n: usize) -> CscMatrix<f64> {
+    // Count entries per column, then place them: rows are visited in order, so row indices
+    // within each column come out sorted, as CSC requires.
+    let mut colptr = vec![0usize; n + 1];
+    for (row, _) in rows {
+        for &(j, _) in row {
+            colptr[j + 1] += 1;
+        }
+    }
+    for j in 0..n {
+        colptr[j + 1] += colptr[j];
+    }
+    let nnz = colptr[n];
+    let mut next = colptr.clone();
+    let mut rowval = vec![0usize; nnz];
+    let mut nzval = vec![0.0; nnz];
+    for (i, (row, _)) in rows.iter().enumerate() {
+        for &(j, v) in row {
+            rowval[next[j]] = i;
+            nzval[next[j]] = v;
+            next[j] += 1;
+        }
+    }
+    CscMatrix::new(rows.len(), n, colptr, rowval, nzval)
+}
+
+fn to_conic(qp: &DenseQp) -> Conic {
+    let n = qp.n;
+    // P: upper triangle of the symmetrised H, column by column.
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (qp.h[i * n + j] + qp.h[j * n + i]);
+            if v != 0.0 {
+                rowval.push(i);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
+
+    // Each constraint row as (sparse entries, rhs): equalities first, then inequalities.
+    let mut eq: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    let mut ineq: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    for i in 0..qp.m {
+        let row: Vec<(usize, f64)> = qp.a[i * n..(i + 1) * n]
+            .iter()
+            .enumerate()
+            .filter(|(_, &v)| v != 0.0)
+            .map(|(j, &v)| (j, v))
+            .collect();
+        let (lo, hi) = (qp.bl[i], qp.bu[i]);
+        if lo == hi {
+            eq.push((row, hi));
+            continue;
+        }
+        if hi.is_finite() {
+            ineq.push((row.clone(), hi));
+        }
+        if lo.is_finite() {
+            ineq.push((row.iter().map(|&(j, v)| (j, -v)).collect(), -lo));
+        }
+    }
+    for j in 0..n {
+        let (lo, hi) = (qp.lb[j], qp.ub[j]);
+        if lo == hi {
+            eq.push((vec![(j, 1.0)], hi));
+            continue;
+        }
+        if hi.is_finite() {
+            ineq.push((vec![(j, 1.0)], hi));
+        }
+        if lo.is_finite() {
+            ineq.push((vec![(j, -1.0)], -lo));
+        }
+    }
+    let mut cones = Vec::new();
+    if !eq.is_empty() {
+        cones.push(ZeroConeT(eq.len()));
+    }
+    if !ineq.is_empty() {
+        cones.push(NonnegativeConeT(ineq.len()));
+    }
+    let mut rows = eq;
+    rows.extend(ineq);
+    let b = rows.iter().map(|(_, rhs)| *rhs).collect();
+    let g = csc_from_rows(&rows, n);
+    Conic { p, g, b, cones }
+}
+
+/// The settings [`solve`] uses: Clarabel's defaults with tight tolerances (`1e-10` on the
+/// absolute and relative gap and on feasibility), reduced-accuracy tolerances of `1e-7`
+/// (reached only when the tight ones stall, and then reported as `"optimal"` with a note),
+/// `max_iter` 500, silent.
+pub fn settings() -> DefaultSettings<f64> {
+    DefaultSettings {
+        tol_gap_abs: 1e-10,
+        tol_gap_rel: 1e-10,
+        tol_feas: 1e-10,
+        tol_ktratio: 1e-8,
+        reduced_tol_gap_abs: 1e-7,
+        reduced_tol_gap_rel: 1e-7,
+        reduced_tol_feas: 1e-7,
+        max_iter: 500,
+        verbose: false,
+        ..DefaultSettings::default()
+    }
+}
+
+/// Solves `qp` with Clarabel (settings from [`settings`]). Never panics: malformed input gives
+/// `"invalid_input"`, and a panic inside Clarabel is caught and reported as `"unsupported"`.
+pub fn solve(qp: &DenseQp) -> ClarabelResult {
+    solve_with(qp, settings())
+}
+
+/// [`solve`] with explicit Clarabel settings (e.g. a smaller `max_iter`).
+pub fn solve_with(qp: &DenseQp, settings: DefaultSettings<f64>) -> ClarabelResult {
+    if let Err(msg) = check(qp) {
+        return ClarabelResult::refused("invalid_input", msg);
+    }
+    let conic = to_conic(qp);
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        let start = Instant::now();
+        let mut solver =
+            match DefaultSolver::new(&conic.p, &qp.f, &conic.g, &conic.b, &conic.cones, settings) {
+                Ok(s) => s,
+                Err(e) => return Err(format!("clarabel setup failed: {e}")),
+            };
+        solver.solve();
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        let sol = &solver.solution;
+        Ok((sol.status, sol.x.clone(), sol.iterations, us))
+    }));
+    let (status, x, iterations, us) = match run {
+        Ok(Ok(r)) => r,
+        Ok(Err(msg)) => return ClarabelResult::refused("unsupported", msg),
+        Err(_) => return ClarabelResult::refused("unsupported", "clarabel panicked".into()),
+    };
+    let (name, keep_x, message) = match status {
+        SolverStatus::Solved => ("optimal", true, "Solved".to_string()),
+        SolverStatus::AlmostSolved => (
+            "optimal",
+            true,
+            "AlmostSolved: reduced accuracy (gap/feasibility within 1e-7, not 1e-10)".to_string(),
+        ),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            ("infeasible", false, format!("{status:?}"))
+        }
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => (
+            "infeasible",
+            false,
+            format!("{status:?}: unbounded (dual infeasible)"),
+        ),
+        SolverStatus::MaxIterations | SolverStatus::MaxTime => {
+            ("iteration_limit", true, format!("{status:?}"))
+        }
+        other => ("unsupported", false, format!("{other:?}")),
+    };
+    let x = if keep_x && x.len() == qp.n && x.iter().all(|v| v.is_finite()) {
+        Some(x)
+    } else {
+        None
+    };
+    let objective = x.as_deref().map(|x| qp.objective(x));
+    ClarabelResult {
+        status: name,
+        x,
+        objective,
+        iterations,
+        solve_time_us: us,
+        message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const INF: f64 = f64::INFINITY;
+
+    /// min 1/2 (x0^2 + x1^2) - x0 - x1  s.t.  x0 + x1 <= 1, 0 <= x <= 10  →  x = (0.5, 0.5).
+    fn small() -> DenseQp {
+        DenseQp {
+            name: Some("small".into()),
+            n: 2,
+            h: vec![1.0, 0.0, 0.0, 1.0],
+            f: vec![-1.0, -1.0],
+            m: 1,
+            a: vec![1.0, 1.0],
+            bl: vec![-INF],
+            bu: vec![1.0],
+            lb: vec![0.0, 0.0],
+            ub: vec![10.0, 10.0],
+        }
+    }
+
+    #[test]
+    fn solves_small_qp() {
+        let r = solve(&small());
+        assert_eq!(r.status, "optimal", "{}", r.message);
+        let x = r.x.expect("x");
+        assert!(
+            (x[0] - 0.5).abs() < 1e-8 && (x[1] - 0.5).abs() < 1e-8,
+            "{x:?}"
+        );
+        assert!((r.objective.expect("objective") + 0.75).abs() < 1e-8);
+        assert!(r.iterations > 0);
+        assert!(r.solve_time_us > 0.0);
+    }
+
+    #[test]
+    fn equality_row_and_fixed_variable() {
+        // min 1/2 |x|^2 s.t. x0 + x1 + x2 = 3, x2 = 2 (fixed)  →  x = (0.5, 0.5, 2).
+        let qp = DenseQp {
+            name: None,
+            n: 3,
+            h: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            f: vec![0.0; 3],
+            m: 1,
+            a: vec![1.0, 1.0, 1.0],
+            bl: vec![3.0],
+            bu: vec![3.0],
+            lb: vec![-INF, -INF, 2.0],
+            ub: vec![INF, INF, 2.0],
+        };
+        let r = solve(&qp);
+        assert_eq!(r.status, "optimal", "{}", r.message);
+        let x = r.x.expect("x");
+        for (got, want) in x.iter().zip([0.5, 0.5, 2.0]) {
+            assert!((got - want).abs() < 1e-8, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn unconstrained() {
+        let qp = DenseQp {
+            name: None,
+            n: 1,
+            h: vec![2.0],
+            f: vec![-4.0],
+            m: 0,
+            a: vec![],
+            bl: vec![],
+            bu: vec![],
+            lb: vec![-INF],
+            ub: vec![INF],
+        };
+        let r = solve(&qp);
+        assert_eq!(r.status, "optimal", "{}", r.message);
+        assert!((r.x.expect("x")[0] - 2.0).abs() < 1e-8);
+    }
+
+    #[test]
+    fn infeasible_rows() {
+        let mut qp = small();
+        qp.bl = vec![-INF];
+        qp.bu = vec![-1.0]; // x0 + x1 <= -1 with x >= 0
+        let r = solve(&qp);
+        assert_eq!(r.status, "infeasible", "{}", r.message);
+        assert!(r.x.is_none() && r.objective.is_none());
+    }
+
+    #[test]
+    fn unbounded_is_infeasible_with_message() {
+        // min -x with x >= 0 and H = 0: unbounded below.
+        let qp = DenseQp {
+            name: None,
+            n: 1,
+            h: vec![0.0],
+            f: vec![-1.0],
+            m: 0,
+            a: vec![],
+            bl: vec![],
+            bu: vec![],
+            lb: vec![0.0],
+            ub: vec![INF],
+        };
+        let r = solve(&qp);
+        assert_eq!(r.status, "infeasible", "{}", r.message);
+        assert!(r.message.contains("unbounded"), "{}", r.message);
+    }
+
+    #[test]
+    fn iteration_limit() {
+        let mut s = settings();
+        s.max_iter = 1;
+        let r = solve_with(&small(), s);
+        assert_eq!(r.status, "iteration_limit", "{}", r.message);
+    }
+
+    #[test]
+    fn malformed_input_is_refused() {
+        let mut qp = small();
+        qp.f.pop();
+        assert_eq!(solve(&qp).status, "invalid_input");
+        let mut qp = small();
+        qp.h[1] = f64::NAN;
+        let r = solve(&qp);
+        assert_eq!(r.status, "invalid_input");
+        assert!(r.message.starts_with("H[1]"), "{}", r.message);
+        let mut qp = small();
+        qp.lb[1] = 11.0;
+        let r = solve(&qp);
+        assert_eq!(r.status, "invalid_input");
+        assert_eq!(r.message, "lb[1] > ub[1]");
+        assert_eq!(solve(&DenseQp::default()).status, "invalid_input");
+    }
+}
