@@ -1,7 +1,27 @@
 //! The dual active-set (Goldfarb-Idnani) iteration.
+//!
+//! # Method
+//!
+//! With `H = L L'` and `J = L^{-T} Q`, the working set's normals `N` (each constraint written
+//! as `n'x >= b`) satisfy `J'N = [R; 0]` with `R` upper triangular. The iterate `x` always
+//! minimises the objective subject to the working set held as equalities, with non-negative
+//! multipliers `u` for its inequalities (dual feasibility). Each iteration picks the most
+//! violated constraint `p` and moves along the primal direction `z = J_2 J_2' n_p` and the
+//! dual direction `r = R^{-1} J_1' n_p`; a *full* step adds `p`, a *partial* step drops the
+//! constraint whose multiplier reaches zero first. Both are `O(n^2)` updates of `J` and `R` by
+//! Givens rotations. The dual objective never decreases, so the method terminates in exact
+//! arithmetic; in floating point a cap on working-set changes and Bland's rule after a run
+//! of zero-length steps bound it.
+//!
+//! A positive *semidefinite* `H` is handled by proximal-point rounds: each round solves the
+//! strictly convex QP with `H + rho I` and linear term `f - rho x_k`, warm-started from the
+//! previous round's working set (the factorisation is reused, only `x` and `u` are
+//! recomputed); the fixed point solves the original problem.
 
 use nalgebra::{SMatrix, SVector};
 
+use super::factor::{cholesky_inverse, givens, rotate_columns, Factor};
+use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
 use crate::Real;
 
@@ -22,6 +42,7 @@ pub struct SolveInfo<T> {
     /// The outcome; see [`Status`] for what `x` guarantees in each case.
     pub status: Status,
     /// Working-set changes (constraint adds and drops) made, over all proximal rounds.
+    /// Installing a warm-start working set is not counted; dropping its members is.
     pub iterations: u32,
     /// Proximal rounds used (0 when H is positive definite).
     pub prox_rounds: u32,
@@ -33,20 +54,48 @@ pub struct SolveInfo<T> {
     pub active: u32,
 }
 
+/// Outcome of the inner loop.
+enum Inner {
+    Optimal,
+    IterationLimit,
+    Infeasible,
+}
+
 /// Dual active-set QP solver with capacity `N` variables and `M` general rows.
 ///
 /// Holds only workspace and the last working set (for warm starts); the problem is passed to
-/// each solve. Nothing is allocated.
+/// each solve. Nothing is allocated, every loop is bounded by `n`, `m`,
+/// `Settings::max_iterations` or `Settings::max_prox_rounds`.
 #[derive(Clone, Debug)]
 pub struct QpSolver<T: Real, const N: usize, const M: usize> {
-    pub(crate) n: usize,
-    pub(crate) m: usize,
-    pub(crate) x: SVector<T, N>,
-    pub(crate) y_bounds: SVector<T, N>,
-    pub(crate) y_rows: SVector<T, M>,
-    pub(crate) j: SMatrix<T, N, N>,
-    pub(crate) r: SMatrix<T, N, N>,
-    pub(crate) info: SolveInfo<T>,
+    n: usize,
+    m: usize,
+    /// Current iterate.
+    x: SVector<T, N>,
+    /// Unconstrained minimiser of the current (proximal) objective.
+    x0: SVector<T, N>,
+    /// Effective linear term (`f - rho x_k` in proximal mode).
+    feff: SVector<T, N>,
+    y_bounds: SVector<T, N>,
+    y_rows: SVector<T, M>,
+    /// `J = L^{-T} Q`.
+    j: SMatrix<T, N, N>,
+    /// Upper-triangular `R` of the working set (leading `q x q`); also scratch for `L`.
+    r: SMatrix<T, N, N>,
+    /// Multipliers of the working set, in working-set order.
+    u: SVector<T, N>,
+    d: SVector<T, N>,
+    z: SVector<T, N>,
+    rv: SVector<T, N>,
+    row_norm: SVector<T, M>,
+    act: [ActiveConstraint; N],
+    act_eq: [bool; N],
+    q: usize,
+    in_ws_bound: [bool; N],
+    in_ws_row: [bool; M],
+    /// Rows with a zero normal, which never enter the working set.
+    skip_row: [bool; M],
+    info: SolveInfo<T>,
 }
 
 impl<T: Real, const N: usize, const M: usize> Default for QpSolver<T, N, M> {
@@ -62,35 +111,49 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             n: 0,
             m: 0,
             x: SVector::zeros(),
+            x0: SVector::zeros(),
+            feff: SVector::zeros(),
             y_bounds: SVector::zeros(),
             y_rows: SVector::zeros(),
             j: SMatrix::zeros(),
             r: SMatrix::zeros(),
+            u: SVector::zeros(),
+            d: SVector::zeros(),
+            z: SVector::zeros(),
+            rv: SVector::zeros(),
+            row_norm: SVector::zeros(),
+            act: [ActiveConstraint::default(); N],
+            act_eq: [false; N],
+            q: 0,
+            in_ws_bound: [false; N],
+            in_ws_row: [false; M],
+            skip_row: [false; M],
             info: SolveInfo::default(),
         }
     }
 
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        let _ = (p, s);
-        todo!()
+        self.q = 0;
+        self.run(p, s)
     }
 
-    /// Warm solve: starts from the working set the previous solve ended with (entries that do
-    /// not fit the new problem are skipped).
+    /// Warm solve: starts from the working set the previous solve ended with. Entries that do
+    /// not fit the new problem (index out of range, side now unbounded, normal dependent on
+    /// the entries before it) are skipped; members whose multiplier comes out negative are
+    /// dropped (counted as iterations). With an empty stored set this is [`QpSolver::solve`].
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        let _ = (p, s);
-        todo!()
+        self.run(p, s)
     }
 
-    /// The solution of the last solve (length `n`).
+    /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
     pub fn solution(&self) -> &[T] {
         &self.x.as_slice()[..self.n]
     }
 
-    /// Multipliers of the simple bounds (length `n`): with `y_b` these and `y_r` those of
-    /// [`QpSolver::row_multipliers`], `H x + f + A' y_r + y_b = 0`; positive at an active
-    /// upper side, negative at an active lower side, zero when inactive.
+    /// Multipliers of the simple bounds (length `n`): with these `y_b` and the `y_r` of
+    /// [`QpSolver::row_multipliers`], `H x + f + A' y_r + y_b = 0` at an optimum; positive at
+    /// an active upper side, negative at an active lower side, zero when inactive.
     pub fn bound_multipliers(&self) -> &[T] {
         &self.y_bounds.as_slice()[..self.n]
     }
@@ -105,11 +168,687 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    /// The working set the last solve ended with.
+    /// The working set the last solve ended with (the warm start of the next `solve_warm`).
     pub fn working_set(&self) -> &[ActiveConstraint] {
-        &[]
+        &self.act[..self.q]
     }
 
     /// Empties the stored working set, so the next `solve_warm` is a cold solve.
-    pub fn clear_working_set(&mut self) {}
+    pub fn clear_working_set(&mut self) {
+        self.q = 0;
+    }
+
+    // ----------------------------------------------------------------------------------------
+
+    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
+        let (status, iterations, rounds) = self.run_inner(p, s);
+        self.finish(p, status, iterations, rounds)
+    }
+
+    /// Zeroes the output on refusal, checks finiteness, fills multipliers and the summary.
+    fn finish(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        mut status: Status,
+        iterations: u32,
+        prox_rounds: u32,
+    ) -> SolveInfo<T> {
+        let n = self.n;
+        let finite = (0..n).all(|i| self.x[i].finite()) && (0..self.q).all(|k| self.u[k].finite());
+        if !finite && !matches!(status, Status::InvalidInput(_) | Status::CapacityExceeded) {
+            status = Status::NumericalFailure;
+        }
+        self.y_bounds.fill(T::zero());
+        self.y_rows.fill(T::zero());
+        let zeroed = matches!(
+            status,
+            Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
+        );
+        if zeroed {
+            self.x.fill(T::zero());
+            self.q = 0;
+        } else {
+            for k in 0..self.q {
+                let a = self.act[k];
+                let y = if a.upper { self.u[k] } else { -self.u[k] };
+                let id = a.id as usize;
+                if id < n {
+                    self.y_bounds[id] = y;
+                } else {
+                    self.y_rows[id - n] = y;
+                }
+            }
+        }
+        let (objective, max_violation) = if zeroed {
+            (T::zero(), T::zero())
+        } else {
+            let xs = &self.x.as_slice()[..n];
+            (p.objective(xs), p.max_violation(xs))
+        };
+        // Huge but finite inputs can still overflow the summary: report, never propagate.
+        let (objective, max_violation, status) = if objective.finite() && max_violation.finite() {
+            (objective, max_violation, status)
+        } else {
+            self.x.fill(T::zero());
+            self.q = 0;
+            (T::zero(), T::zero(), Status::NumericalFailure)
+        };
+        self.info = SolveInfo {
+            status,
+            iterations,
+            prox_rounds,
+            objective,
+            max_violation,
+            active: self.q as u32,
+        };
+        self.info
+    }
+
+    fn run_inner(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> (Status, u32, u32) {
+        let (n, m) = (p.n(), p.m());
+        // Keep the previous working set for a warm start only if it was for the same sizes.
+        if n != self.n || m != self.m {
+            self.q = 0;
+        }
+        let warm_len = self.q;
+        let prev_x = self.x;
+        self.n = n;
+        self.m = m;
+        if let Err(e) = p.validate(s) {
+            self.q = 0;
+            return (e.into(), 0, 0);
+        }
+
+        // Row norms; a zero row is either always satisfied or makes the problem infeasible.
+        for i in 0..m {
+            let a = &p.at.as_slice()[i * N..i * N + n];
+            let nrm = a.iter().fold(T::zero(), |acc, &v| acc + v * v).sqrt();
+            self.row_norm[i] = nrm;
+            self.skip_row[i] = nrm == T::zero();
+            if self.skip_row[i] && (p.bl[i] > s.primal_tol || p.bu[i] < -s.primal_tol) {
+                self.q = 0;
+                self.x.fill(T::zero());
+                return (Status::Infeasible, 0, 0);
+            }
+        }
+
+        // Factorise H; a singular H switches to proximal rounds with H + rho I.
+        let mut hdiag = T::one();
+        for i in 0..n {
+            hdiag = hdiag.max(p.h[(i, i)].abs());
+        }
+        let tiny = s.singular_tol * hdiag;
+        let neg = s.singular_tol.sqrt() * hdiag;
+        let mut rho = T::zero();
+        match cholesky_inverse(&p.h, rho, n, tiny, neg, &mut self.r, &mut self.j) {
+            Factor::Ok => {}
+            Factor::Indefinite => {
+                self.q = 0;
+                return (not_convex(), 0, 0);
+            }
+            Factor::Singular => {
+                rho = s.prox_rho * hdiag;
+                match cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j) {
+                    Factor::Ok => {}
+                    _ => {
+                        self.q = 0;
+                        return (not_convex(), 0, 0);
+                    }
+                }
+            }
+        }
+
+        // Install the warm-start working set (no iterations counted), then make it dual
+        // feasible.
+        let mut warm = [ActiveConstraint::default(); N];
+        warm[..warm_len].copy_from_slice(&self.act[..warm_len]);
+        self.q = 0;
+        self.in_ws_bound[..n].fill(false);
+        self.in_ws_row[..m].fill(false);
+        for c in warm.iter().take(warm_len) {
+            self.try_install(p, s, *c);
+        }
+
+        let mut iterations = 0u32;
+        if rho == T::zero() {
+            self.feff.copy_from(&p.f);
+            let st = self.solve_strict(p, s, &mut iterations);
+            return (st, iterations, 0);
+        }
+
+        // Proximal-point rounds.
+        let mut xk: SVector<T, N> = if warm_len > 0 {
+            prev_x
+        } else {
+            SVector::zeros()
+        };
+        let mut prev_step: SVector<T, N> = SVector::zeros();
+        let mut rounds = 0u32;
+        loop {
+            rounds += 1;
+            for i in 0..n {
+                self.feff[i] = p.f[i] - rho * xk[i];
+            }
+            let st = self.solve_strict(p, s, &mut iterations);
+            if st != Status::Optimal {
+                return (st, iterations, rounds);
+            }
+            let mut step: SVector<T, N> = SVector::zeros();
+            let (mut dmax, mut xmax) = (T::zero(), T::zero());
+            for i in 0..n {
+                step[i] = self.x[i] - xk[i];
+                dmax = dmax.max(step[i].abs());
+                xmax = xmax.max(self.x[i].abs());
+            }
+            if dmax <= s.prox_tol * (T::one() + xmax) {
+                return (Status::Optimal, iterations, rounds);
+            }
+            if xmax > s.divergence_limit {
+                return (Status::Unbounded, iterations, rounds);
+            }
+            if rounds >= s.max_prox_rounds {
+                return (Status::IterationLimit, iterations, rounds);
+            }
+            // A repeated step is a ray of the proximal map: follow it to the first constraint
+            // it meets, or certify unboundedness when nothing blocks it.
+            let mut same = true;
+            for i in 0..n {
+                if (step[i] - prev_step[i]).abs() > T::c(1e-6) * dmax {
+                    same = false;
+                }
+            }
+            xk.copy_from(&self.x);
+            if same {
+                match self.ray_length(p, s, &step) {
+                    None => return (Status::Unbounded, iterations, rounds),
+                    Some(t) if t > T::one() => {
+                        for i in 0..n {
+                            xk[i] += (t - T::one()) * step[i];
+                        }
+                    }
+                    Some(_) => {}
+                }
+            }
+            prev_step = step;
+        }
+    }
+
+    /// How far `x + t d` can go before an inactive constraint is violated; `None` when no
+    /// constraint blocks the ray, the objective decreases along it and `H d = 0`, i.e. the
+    /// problem is unbounded below.
+    fn ray_length(&self, p: &QpProblem<T, N, M>, s: &Settings<T>, d: &SVector<T, N>) -> Option<T> {
+        let n = self.n;
+        let mut dn = T::zero();
+        for i in 0..n {
+            dn = dn.max(d[i].abs());
+        }
+        if dn == T::zero() {
+            return Some(T::zero());
+        }
+        let mut t = T::INFINITY;
+        let mut consider = |val: T, slope: T, lo: T, hi: T| {
+            if slope > T::zero() && hi.finite() {
+                t = t.min(((hi - val) / slope).max(T::zero()));
+            } else if slope < T::zero() && lo.finite() {
+                t = t.min(((lo - val) / slope).max(T::zero()));
+            }
+        };
+        for jx in 0..n {
+            if !self.in_ws_bound[jx] && d[jx].abs() > T::c(1e-9) * dn {
+                consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
+            }
+        }
+        for i in 0..self.m {
+            if self.in_ws_row[i] || self.skip_row[i] {
+                continue;
+            }
+            let a = &p.at.as_slice()[i * N..i * N + n];
+            let (mut ad, mut ax) = (T::zero(), T::zero());
+            for k in 0..n {
+                ad += a[k] * d[k];
+                ax += a[k] * self.x[k];
+            }
+            if ad.abs() > T::c(1e-9) * dn * self.row_norm[i] {
+                consider(ax, ad, p.bl[i], p.bu[i]);
+            }
+        }
+        if t.finite() {
+            return Some(t);
+        }
+        // Unblocked ray: unbounded when it is a direction of zero curvature and descent.
+        let mut hd = T::zero();
+        let mut fd = T::zero();
+        for i in 0..n {
+            let mut v = T::zero();
+            for k in 0..n {
+                v += p.h[(i, k)] * d[k];
+            }
+            hd = hd.max(v.abs());
+            fd += p.f[i] * d[i];
+        }
+        let hscale = s.singular_tol.sqrt()
+            * dn
+            * (T::one() + p.h.iter().fold(T::zero(), |a, v| a.max(v.abs())));
+        if hd <= hscale && fd < T::zero() {
+            None
+        } else {
+            Some(T::c(1e6))
+        }
+    }
+
+    /// Runs the dual active-set loop for the strictly convex QP with the current factor and
+    /// `feff`, from the installed working set.
+    fn solve_strict(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> Status {
+        self.unconstrained_min();
+        self.equality_point(p);
+        // Drop working-set members with negative multipliers until dual feasible.
+        loop {
+            let mut worst = T::zero();
+            let mut l = usize::MAX;
+            for k in 0..self.q {
+                if !self.act_eq[k] && self.u[k] < worst {
+                    worst = self.u[k];
+                    l = k;
+                }
+            }
+            if l == usize::MAX {
+                break;
+            }
+            if *it >= s.max_iterations {
+                return Status::IterationLimit;
+            }
+            self.drop_constraint(l);
+            *it += 1;
+            self.equality_point(p);
+        }
+        match self.dual_loop(p, s, it) {
+            Inner::Optimal => Status::Optimal,
+            Inner::IterationLimit => Status::IterationLimit,
+            Inner::Infeasible => Status::Infeasible,
+        }
+    }
+
+    /// `x0 = -J J' feff`.
+    fn unconstrained_min(&mut self) {
+        let n = self.n;
+        for k in 0..n {
+            let mut t = T::zero();
+            for i in 0..n {
+                t += self.j[(i, k)] * self.feff[i];
+            }
+            self.d[k] = t;
+        }
+        for i in 0..n {
+            let mut v = T::zero();
+            for k in 0..n {
+                v += self.j[(i, k)] * self.d[k];
+            }
+            self.x0[i] = -v;
+        }
+    }
+
+    /// From `x0` and the working set: `x = x0 + J_1 w`, `u = R^{-1} w` with
+    /// `R' w = b_A - N_A' x0` (the minimiser with the working set held as equalities).
+    fn equality_point(&mut self, p: &QpProblem<T, N, M>) {
+        let (n, q) = (self.n, self.q);
+        for k in 0..q {
+            let c = self.act[k];
+            let (_, b) = side(p, n, c);
+            let e = b - ndot(p, n, c, &self.x0);
+            let mut v = e;
+            for i in 0..k {
+                v -= self.r[(i, k)] * self.z[i];
+            }
+            self.z[k] = v / self.r[(k, k)];
+        }
+        for i in 0..n {
+            let mut v = self.x0[i];
+            for k in 0..q {
+                v += self.j[(i, k)] * self.z[k];
+            }
+            self.x[i] = v;
+        }
+        for k in (0..q).rev() {
+            let mut v = self.z[k];
+            for i in k + 1..q {
+                v -= self.r[(k, i)] * self.u[i];
+            }
+            self.u[k] = v / self.r[(k, k)];
+        }
+    }
+
+    /// `d = J' n_c`.
+    fn compute_d(&mut self, p: &QpProblem<T, N, M>, c: ActiveConstraint) {
+        let n = self.n;
+        let id = c.id as usize;
+        let sg = if c.upper { -T::one() } else { T::one() };
+        if id < n {
+            for k in 0..n {
+                self.d[k] = sg * self.j[(id, k)];
+            }
+        } else {
+            let a = &p.at.as_slice()[(id - n) * N..(id - n) * N + n];
+            for k in 0..n {
+                let col = &self.j.as_slice()[k * N..k * N + n];
+                let mut t = T::zero();
+                for i in 0..n {
+                    t += col[i] * a[i];
+                }
+                self.d[k] = sg * t;
+            }
+        }
+    }
+
+    /// Squared norms of `d` outside and over the working set part: `(||d_2||^2, ||d||^2)`.
+    fn d_norms(&self) -> (T, T) {
+        let mut d1 = T::zero();
+        let mut d2 = T::zero();
+        for k in 0..self.n {
+            let v = self.d[k] * self.d[k];
+            if k < self.q {
+                d1 += v;
+            } else {
+                d2 += v;
+            }
+        }
+        (d2, d1 + d2)
+    }
+
+    /// Appends constraint `c` (with `d = J'n_c` computed) to the working set: rotates
+    /// `d_2` onto its first entry and makes `R`'s new column `d_1..d_q`.
+    fn add_constraint(&mut self, c: ActiveConstraint, eq: bool, mult: T) {
+        let (n, q) = (self.n, self.q);
+        for i in (q + 1..n).rev() {
+            let b = self.d[i];
+            if b == T::zero() {
+                continue;
+            }
+            let (cs, sn, h) = givens(self.d[i - 1], b);
+            self.d[i - 1] = h;
+            self.d[i] = T::zero();
+            rotate_columns(&mut self.j, i - 1, n, cs, sn);
+        }
+        for k in 0..=q {
+            self.r[(k, q)] = self.d[k];
+        }
+        self.u[q] = mult;
+        self.act[q] = c;
+        self.act_eq[q] = eq;
+        self.set_member(c, true);
+        self.q = q + 1;
+    }
+
+    /// Removes working-set entry `l` and restores the triangle of `R` by Givens rotations.
+    fn drop_constraint(&mut self, l: usize) {
+        let (n, q) = (self.n, self.q);
+        let c = self.act[l];
+        self.set_member(c, false);
+        for k in l..q - 1 {
+            self.act[k] = self.act[k + 1];
+            self.act_eq[k] = self.act_eq[k + 1];
+            self.u[k] = self.u[k + 1];
+            for i in 0..=k + 1 {
+                self.r[(i, k)] = self.r[(i, k + 1)];
+            }
+        }
+        for k in l..q - 1 {
+            let (cs, sn, h) = givens(self.r[(k, k)], self.r[(k + 1, k)]);
+            self.r[(k, k)] = h;
+            self.r[(k + 1, k)] = T::zero();
+            for col in k + 1..q - 1 {
+                let a = self.r[(k, col)];
+                let b = self.r[(k + 1, col)];
+                self.r[(k, col)] = cs * a + sn * b;
+                self.r[(k + 1, col)] = cs * b - sn * a;
+            }
+            rotate_columns(&mut self.j, k, n, cs, sn);
+        }
+        self.q = q - 1;
+    }
+
+    fn set_member(&mut self, c: ActiveConstraint, v: bool) {
+        let id = c.id as usize;
+        if id < self.n {
+            self.in_ws_bound[id] = v;
+        } else {
+            self.in_ws_row[id - self.n] = v;
+        }
+    }
+
+    fn is_member(&self, c: ActiveConstraint) -> bool {
+        let id = c.id as usize;
+        if id < self.n {
+            self.in_ws_bound[id]
+        } else {
+            self.in_ws_row[id - self.n]
+        }
+    }
+
+    /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
+    fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
+        let (n, m) = (self.n, self.m);
+        let id = c.id as usize;
+        if id >= n + m || self.q >= n || self.is_member(c) || (id >= n && self.skip_row[id - n]) {
+            return;
+        }
+        let (_, b) = side(p, n, c);
+        if !b.finite() {
+            return;
+        }
+        self.compute_d(p, c);
+        let (d2, dd) = self.d_norms();
+        if d2 <= s.dependency_tol * dd || d2 == T::zero() {
+            return;
+        }
+        self.add_constraint(c, is_equality(p, n, c), T::zero());
+    }
+
+    /// The most violated constraint outside the working set, by violation normalised with the
+    /// row norm; in Bland mode the lowest-index violated one. `None` when all hold.
+    fn most_violated(
+        &self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        bland: bool,
+    ) -> Option<(ActiveConstraint, T)> {
+        let (n, m) = (self.n, self.m);
+        let mut best: Option<(ActiveConstraint, T)> = None;
+        let mut best_v = T::zero();
+        let mut take = |c: ActiveConstraint, viol: T, scale: T, b: T| -> bool {
+            // viol > 0 is the amount by which n'x >= b fails.
+            if viol > s.primal_tol * (scale + b.abs()) {
+                let nv = viol / scale;
+                if best.is_none() || nv > best_v {
+                    best_v = nv;
+                    best = Some((c, -viol));
+                }
+                bland
+            } else {
+                false
+            }
+        };
+        for jx in 0..n {
+            if self.in_ws_bound[jx] {
+                continue;
+            }
+            let v = self.x[jx];
+            let (lo, hi) = (p.lb[jx], p.ub[jx]);
+            let id = jx as u32;
+            if take(ActiveConstraint { id, upper: false }, lo - v, T::one(), lo) {
+                return best;
+            }
+            if take(ActiveConstraint { id, upper: true }, v - hi, T::one(), hi) {
+                return best;
+            }
+        }
+        for i in 0..m {
+            if self.in_ws_row[i] || self.skip_row[i] {
+                continue;
+            }
+            let a = &p.at.as_slice()[i * N..i * N + n];
+            let mut ax = T::zero();
+            for k in 0..n {
+                ax += a[k] * self.x[k];
+            }
+            let (lo, hi) = (p.bl[i], p.bu[i]);
+            let id = (n + i) as u32;
+            let sc = self.row_norm[i];
+            if take(ActiveConstraint { id, upper: false }, lo - ax, sc, lo) {
+                return best;
+            }
+            if take(ActiveConstraint { id, upper: true }, ax - hi, sc, hi) {
+                return best;
+            }
+        }
+        best
+    }
+
+    /// The Goldfarb-Idnani iteration from a dual-feasible start.
+    fn dual_loop(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> Inner {
+        let n = self.n;
+        let mut zero_steps = 0u32;
+        let mut bland = false;
+        loop {
+            let Some((c, mut slack)) = self.most_violated(p, s, bland) else {
+                return Inner::Optimal;
+            };
+            let eq = is_equality(p, n, c);
+            let mut up = T::zero();
+            // Step loop: partial steps drop constraints until `c` can be added.
+            loop {
+                if *it >= s.max_iterations {
+                    return Inner::IterationLimit;
+                }
+                self.compute_d(p, c);
+                let q = self.q;
+                let (d2, dd) = self.d_norms();
+                // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
+                let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
+                    for i in 0..n {
+                        let mut v = T::zero();
+                        for k in q..n {
+                            v += self.j[(i, k)] * self.d[k];
+                        }
+                        self.z[i] = v;
+                    }
+                    -slack / d2
+                } else {
+                    T::INFINITY
+                };
+                // Dual direction r = R^{-1} d_1.
+                for k in (0..q).rev() {
+                    let mut v = self.d[k];
+                    for i in k + 1..q {
+                        v -= self.r[(k, i)] * self.rv[i];
+                    }
+                    self.rv[k] = v / self.r[(k, k)];
+                }
+                let mut partial = T::INFINITY;
+                let mut l = usize::MAX;
+                for k in 0..q {
+                    if !self.act_eq[k] && self.rv[k] > T::zero() {
+                        let t = self.u[k] / self.rv[k];
+                        if t < partial
+                            || (bland
+                                && l != usize::MAX
+                                && t == partial
+                                && self.act[k].id < self.act[l].id)
+                        {
+                            partial = t;
+                            l = k;
+                        }
+                    }
+                }
+                if !full.finite() && !partial.finite() {
+                    return Inner::Infeasible;
+                }
+                let t = if full <= partial { full } else { partial };
+                if t <= T::zero() {
+                    zero_steps += 1;
+                    if zero_steps > s.cycling_guard {
+                        bland = true;
+                    }
+                } else {
+                    zero_steps = 0;
+                }
+                if full.finite() {
+                    for i in 0..n {
+                        self.x[i] += t * self.z[i];
+                    }
+                    slack += t * d2;
+                }
+                for k in 0..q {
+                    self.u[k] -= t * self.rv[k];
+                }
+                up += t;
+                *it += 1;
+                if full <= partial {
+                    // `d` still holds J'n_c for the current J.
+                    self.add_constraint(c, eq, up);
+                    break;
+                }
+                self.u[l] = T::zero();
+                self.drop_constraint(l);
+            }
+        }
+    }
+}
+
+/// Sign and right side of constraint `c` written as `n'x >= b`.
+#[inline]
+fn side<T: Real, const N: usize, const M: usize>(
+    p: &QpProblem<T, N, M>,
+    n: usize,
+    c: ActiveConstraint,
+) -> (T, T) {
+    let id = c.id as usize;
+    let (lo, hi) = if id < n {
+        (p.lb[id], p.ub[id])
+    } else {
+        (p.bl[id - n], p.bu[id - n])
+    };
+    if c.upper {
+        (-T::one(), -hi)
+    } else {
+        (T::one(), lo)
+    }
+}
+
+/// `n_c' v`.
+#[inline]
+fn ndot<T: Real, const N: usize, const M: usize>(
+    p: &QpProblem<T, N, M>,
+    n: usize,
+    c: ActiveConstraint,
+    v: &SVector<T, N>,
+) -> T {
+    let id = c.id as usize;
+    let sg = if c.upper { -T::one() } else { T::one() };
+    if id < n {
+        sg * v[id]
+    } else {
+        let a = &p.at.as_slice()[(id - n) * N..(id - n) * N + n];
+        let mut t = T::zero();
+        for k in 0..n {
+            t += a[k] * v[k];
+        }
+        sg * t
+    }
+}
+
+fn is_equality<T: Real, const N: usize, const M: usize>(
+    p: &QpProblem<T, N, M>,
+    n: usize,
+    c: ActiveConstraint,
+) -> bool {
+    let id = c.id as usize;
+    if id < n {
+        p.lb[id] == p.ub[id]
+    } else {
+        p.bl[id - n] == p.bu[id - n]
+    }
+}
+
+fn not_convex() -> Status {
+    Status::InvalidInput(InputError::new("H", 0, InputErrorKind::NotConvex))
 }
