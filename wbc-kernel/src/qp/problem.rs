@@ -177,7 +177,10 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
 
     /// Row bounds `(bl[i], bu[i])`.
     pub fn row_bounds(&self, i: usize) -> (T, T) {
-        (self.bl[i.min(M.saturating_sub(1))], self.bu[i.min(M.saturating_sub(1))])
+        (
+            self.bl[i.min(M.saturating_sub(1))],
+            self.bu[i.min(M.saturating_sub(1))],
+        )
     }
 
     /// Variable bounds `(lb[j], ub[j])`.
@@ -244,7 +247,11 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         for i in 0..n {
             for j in 0..i {
                 if (self.h[(i, j)] - self.h[(j, i)]).abs() > stol {
-                    return Err(InputError::new("H", i * n + j, InputErrorKind::NotSymmetric));
+                    return Err(InputError::new(
+                        "H",
+                        i * n + j,
+                        InputErrorKind::NotSymmetric,
+                    ));
                 }
             }
         }
