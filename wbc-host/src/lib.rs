@@ -7,3 +7,4 @@
 pub mod clarabel_qp;
 pub mod dense;
 pub mod gen;
+pub mod qpjson;

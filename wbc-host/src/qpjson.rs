@@ -1,0 +1,816 @@
+//! Reader and writer of the QP exchange format (`/work/shared/spec/qp-json.md`).
+//!
+//! One dense convex QP per `.json` file, or one per line of a `.jsonl` file:
+//!
+//! ```text
+//! {"name": "demo", "n": 2, "H": [[1, 0], [0, 1]], "f": [-1, -1],
+//!  "A": [[1, 1]], "bl": [null], "bu": [1], "lb": [0, 0], "ub": [10, null]}
+//! ```
+//!
+//! # What the reader accepts
+//!
+//! The reader is strict: every deviation from the spec is a [`QpFormatError`] whose
+//! [`path`](QpFormatError::path) names the field (`H[2][1]`, `f`, `bl[3]`, ...). In detail:
+//!
+//! * The document must be one JSON object; anything after it (other than whitespace) is an
+//!   error. Nesting deeper than 128 levels is refused (serde_json's recursion limit).
+//! * **Keys**: `name`, `n`, `H`, `f`, `A`, `bl`, `bu`, `lb`, `ub`, case-sensitive. An
+//!   **unknown key** is an error (a misspelt `"Ub"` would otherwise silently drop constraints),
+//!   and so is a **duplicate key** (JSON leaves its meaning open).
+//! * `name` (optional): a string.
+//! * `n` (required): an integer `>= 1` written without fraction or exponent (`3`, not `3.0`).
+//! * `H` (required): `n` arrays of `n` finite numbers, symmetric within
+//!   [`SYMMETRY_TOL`]` * (1 + max|H|)` (the kernel's default tolerance) and positive
+//!   semidefinite: the Cholesky factorisation of `H + `[`PSD_SHIFT`]` * max(1, max H_ii) * I`
+//!   must succeed, so an `H` with an eigenvalue clearly below zero is refused here, before any
+//!   solver sees it.
+//! * `f` (required): `n` finite numbers.
+//! * `A` (optional, default no rows): `m >= 0` arrays of `n` finite numbers.
+//! * `bl`, `bu`: required when `A` has rows (each of length `m`), optional (and then empty)
+//!   when `A` is absent or `[]`; each entry a finite number or `null` (unbounded). `bl[i] >
+//!   bu[i]` is an error; `bl[i] == bu[i]` is an equality.
+//! * `lb`, `ub` (optional, default unbounded): `n` entries, each a finite number or `null`;
+//!   `lb[j] > ub[j]` is an error.
+//! * **Numbers** must be finite JSON numbers. A number too large for `f64` (`1e999`) is an
+//!   error naming its position; so are strings (`"NaN"`, `"Infinity"`, `"1.5"`), booleans,
+//!   objects, and `null` where a bound is not allowed.
+//!
+//! Sizes are not checked against any solver's capacity; that is the caller's business.
+//!
+//! # Robustness
+//!
+//! No input makes the reader panic: any bytes give `Ok` or a [`QpFormatError`]
+//! (see `tests/qpjson_proptest.rs`). Memory use is proportional to the input's length.
+
+use std::cell::RefCell;
+use std::fmt;
+use std::path::Path;
+
+use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
+use serde::Serialize;
+
+use crate::dense::DenseQp;
+
+/// Symmetry tolerance of the reader: `|H[i][j] - H[j][i]| <= SYMMETRY_TOL * (1 + max|H|)`.
+/// Equal to the kernel's default `Settings::<f64>::symmetry_tol`.
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// Relative diagonal shift of the reader's semidefiniteness test: `H` is accepted when
+/// `H + PSD_SHIFT * max(1, max H_ii) * I` has a Cholesky factorisation.
+pub const PSD_SHIFT: f64 = 1e-6;
+
+/// Why a text is not a valid exchange-format problem.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct QpFormatError {
+    /// 1-based line of the input where the problem is: the line of a `.jsonl` file, or the
+    /// line of a JSON syntax error in a `.json` document. `None` when not known.
+    pub line: Option<usize>,
+    /// 1-based column of a JSON syntax error within its line, when known.
+    pub column: Option<usize>,
+    /// The offending field with indices, e.g. `H[2][1]`, `bl[3]`, `n`; empty when the error
+    /// concerns the document as a whole (e.g. it is not an object).
+    pub path: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl QpFormatError {
+    fn at(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            line: None,
+            column: None,
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The same error, attributed to line `line` of a file (keeps a column if one is known).
+    pub fn on_line(mut self, line: usize) -> Self {
+        self.line = Some(line);
+        self
+    }
+}
+
+impl fmt::Display for QpFormatError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.line, self.column) {
+            (Some(l), Some(c)) => write!(f, "line {l}, column {c}: ")?,
+            (Some(l), None) => write!(f, "line {l}: ")?,
+            (None, Some(c)) => write!(f, "column {c}: ")?,
+            (None, None) => {}
+        }
+        if self.path.is_empty() {
+            f.write_str(&self.message)
+        } else {
+            write!(f, "{}: {}", self.path, self.message)
+        }
+    }
+}
+
+impl std::error::Error for QpFormatError {}
+
+// ---------------------------------------------------------------------------------------------
+// A JSON tree that keeps duplicate keys, and records where the parser was when it failed.
+
+#[derive(Debug)]
+enum Node {
+    Null,
+    Bool(bool),
+    U64(u64),
+    I64(i64),
+    F64(f64),
+    Str(String),
+    Arr(Vec<Node>),
+    Obj(Vec<(String, Node)>),
+}
+
+#[derive(Debug, Clone)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+fn path_string(segs: &[Seg]) -> String {
+    let mut s = String::new();
+    for seg in segs {
+        match seg {
+            Seg::Key(k) if s.is_empty() => s.push_str(k),
+            Seg::Key(k) => {
+                s.push('.');
+                s.push_str(k);
+            }
+            Seg::Index(i) => {
+                s.push('[');
+                s.push_str(&i.to_string());
+                s.push(']');
+            }
+        }
+    }
+    s
+}
+
+/// Deserializes one [`Node`], pushing path segments while descending; on success every
+/// segment is popped again, so after an error the stack names the place of the failure.
+struct NodeSeed<'a> {
+    path: &'a RefCell<Vec<Seg>>,
+}
+
+impl<'de> DeserializeSeed<'de> for NodeSeed<'_> {
+    type Value = Node;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Node, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for NodeSeed<'_> {
+    type Value = Node;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_unit<E>(self) -> Result<Node, E> {
+        Ok(Node::Null)
+    }
+    fn visit_none<E>(self) -> Result<Node, E> {
+        Ok(Node::Null)
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Node, E> {
+        Ok(Node::Bool(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Node, E> {
+        Ok(Node::U64(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Node, E> {
+        Ok(Node::I64(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Node, E> {
+        Ok(Node::F64(v))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Node, E> {
+        Ok(Node::Str(v.to_owned()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Node, E> {
+        Ok(Node::Str(v))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Node, A::Error> {
+        let mut out = Vec::new();
+        loop {
+            self.path.borrow_mut().push(Seg::Index(out.len()));
+            let next = seq.next_element_seed(NodeSeed { path: self.path })?;
+            self.path.borrow_mut().pop();
+            match next {
+                Some(v) => out.push(v),
+                None => return Ok(Node::Arr(out)),
+            }
+        }
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Node, A::Error> {
+        let mut out = Vec::new();
+        while let Some(k) = map.next_key::<String>()? {
+            self.path.borrow_mut().push(Seg::Key(k.clone()));
+            let v = map.next_value_seed(NodeSeed { path: self.path })?;
+            self.path.borrow_mut().pop();
+            out.push((k, v));
+        }
+        Ok(Node::Obj(out))
+    }
+}
+
+/// Parses `text` as exactly one JSON value.
+fn parse_node(text: &str) -> Result<Node, QpFormatError> {
+    let path = RefCell::new(Vec::new());
+    let mut de = serde_json::Deserializer::from_str(text);
+    let res = NodeSeed { path: &path }
+        .deserialize(&mut de)
+        .and_then(|node| de.end().map(|()| node));
+    res.map_err(|e| {
+        let full = e.to_string();
+        let suffix = format!(" at line {} column {}", e.line(), e.column());
+        let msg = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+        let msg = if msg == "trailing characters" {
+            "trailing characters after the JSON object".to_string()
+        } else {
+            msg
+        };
+        QpFormatError {
+            line: (e.line() > 0).then_some(e.line()),
+            column: (e.line() > 0).then_some(e.column()),
+            path: path_string(&path.borrow()),
+            message: msg,
+        }
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Node -> DenseQp with field-naming validation.
+
+fn describe(node: &Node) -> String {
+    match node {
+        Node::Null => "null".into(),
+        Node::Bool(b) => format!("the boolean {b}"),
+        Node::U64(_) | Node::I64(_) | Node::F64(_) => "a number".into(),
+        Node::Str(s) => {
+            let short: String = s.chars().take(24).collect();
+            let more = if s.chars().count() > 24 { "..." } else { "" };
+            format!("a string ({:?}{more})", short)
+        }
+        Node::Arr(a) => format!("an array of {} elements", a.len()),
+        Node::Obj(_) => "an object".into(),
+    }
+}
+
+/// A finite number, or (when `null_as` is given) `null` meaning that value.
+fn number(node: &Node, path: &str, null_as: Option<f64>) -> Result<f64, QpFormatError> {
+    let v = match node {
+        Node::U64(u) => *u as f64,
+        Node::I64(i) => *i as f64,
+        Node::F64(f) => *f,
+        Node::Null => {
+            return null_as.ok_or_else(|| {
+                QpFormatError::at(
+                    path,
+                    "expected a finite number, got null (only bounds may be null)",
+                )
+            })
+        }
+        Node::Str(_) => {
+            return Err(QpFormatError::at(
+                path,
+                format!(
+                    "expected a finite number, got {} (JSON has no NaN or Inf; write numbers \
+                     unquoted, and unbounded bounds as null)",
+                    describe(node)
+                ),
+            ))
+        }
+        other => {
+            return Err(QpFormatError::at(
+                path,
+                format!("expected a finite number, got {}", describe(other)),
+            ))
+        }
+    };
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(QpFormatError::at(path, "number out of range of f64"))
+    }
+}
+
+/// An array of exactly `len` numbers (bounds: `null_as` for `null`).
+fn vector(
+    node: &Node,
+    path: &str,
+    len: usize,
+    null_as: Option<f64>,
+) -> Result<Vec<f64>, QpFormatError> {
+    let what = if null_as.is_some() {
+        "numbers or nulls"
+    } else {
+        "numbers"
+    };
+    let Node::Arr(items) = node else {
+        return Err(QpFormatError::at(
+            path,
+            format!("expected an array of {len} {what}, got {}", describe(node)),
+        ));
+    };
+    if items.len() != len {
+        return Err(QpFormatError::at(
+            path,
+            format!("expected {len} {what}, got {}", items.len()),
+        ));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, it)| number(it, &format!("{path}[{i}]"), null_as))
+        .collect()
+}
+
+/// An array of `rows` (or any number when `None`) arrays of `cols` numbers, flattened
+/// row-major. Returns the number of rows and the data.
+fn matrix(
+    node: &Node,
+    path: &str,
+    rows: Option<usize>,
+    cols: usize,
+) -> Result<(usize, Vec<f64>), QpFormatError> {
+    let Node::Arr(items) = node else {
+        return Err(QpFormatError::at(
+            path,
+            format!("expected an array of arrays, got {}", describe(node)),
+        ));
+    };
+    if let Some(r) = rows {
+        if items.len() != r {
+            return Err(QpFormatError::at(
+                path,
+                format!("expected {r} rows, got {}", items.len()),
+            ));
+        }
+    }
+    let mut out = Vec::with_capacity(items.len().saturating_mul(cols).min(1 << 20));
+    for (i, row) in items.iter().enumerate() {
+        out.extend(vector(row, &format!("{path}[{i}]"), cols, None)?);
+    }
+    Ok((items.len(), out))
+}
+
+/// `Ok` when `H + shift * I` (`shift = PSD_SHIFT * max(1, max H_ii)`) has a Cholesky
+/// factorisation; otherwise the index of the failing pivot.
+fn psd_check(h: &[f64], n: usize) -> Result<(), usize> {
+    let scale = (0..n).map(|i| h[i * n + i]).fold(1.0_f64, f64::max);
+    let shift = PSD_SHIFT * scale;
+    // Lower-triangular factor, symmetrised input.
+    let mut l = vec![0.0_f64; n * n];
+    for j in 0..n {
+        let mut d = h[j * n + j] + shift;
+        for k in 0..j {
+            d -= l[j * n + k] * l[j * n + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return Err(j);
+        }
+        let djj = d.sqrt();
+        l[j * n + j] = djj;
+        for i in (j + 1)..n {
+            let mut s = 0.5 * (h[i * n + j] + h[j * n + i]);
+            for k in 0..j {
+                s -= l[i * n + k] * l[j * n + k];
+            }
+            l[i * n + j] = s / djj;
+        }
+    }
+    Ok(())
+}
+
+const KEYS: [&str; 9] = ["name", "n", "H", "f", "A", "bl", "bu", "lb", "ub"];
+
+fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
+    let Node::Obj(entries) = node else {
+        return Err(QpFormatError::at(
+            "",
+            format!("expected a JSON object, got {}", describe(node)),
+        ));
+    };
+    let mut fields: [Option<&Node>; 9] = [None; 9];
+    for (k, v) in entries {
+        let Some(slot) = KEYS.iter().position(|key| key == k) else {
+            let short: String = k.chars().take(40).collect();
+            return Err(QpFormatError::at(
+                "",
+                format!("unknown key {short:?} (allowed: name, n, H, f, A, bl, bu, lb, ub)"),
+            ));
+        };
+        if fields[slot].is_some() {
+            return Err(QpFormatError::at(k.as_str(), "duplicate key"));
+        }
+        fields[slot] = Some(v);
+    }
+    let [name, n, h, f, a, bl, bu, lb, ub] = fields;
+
+    let name = match name {
+        None => None,
+        Some(Node::Str(s)) => Some(s.clone()),
+        Some(other) => {
+            return Err(QpFormatError::at(
+                "name",
+                format!("expected a string, got {}", describe(other)),
+            ))
+        }
+    };
+    let n = match n {
+        None => return Err(QpFormatError::at("n", "missing (required)")),
+        Some(Node::U64(0)) => return Err(QpFormatError::at("n", "must be at least 1, got 0")),
+        Some(Node::U64(v)) => {
+            usize::try_from(*v).map_err(|_| QpFormatError::at("n", format!("{v} is too large")))?
+        }
+        Some(Node::I64(v)) => {
+            return Err(QpFormatError::at(
+                "n",
+                format!("must be at least 1, got {v}"),
+            ))
+        }
+        Some(other) => {
+            return Err(QpFormatError::at(
+                "n",
+                format!(
+                    "expected an integer >= 1 (no fraction or exponent), got {}",
+                    describe(other)
+                ),
+            ))
+        }
+    };
+    let h = match h {
+        None => return Err(QpFormatError::at("H", "missing (required)")),
+        Some(node) => matrix(node, "H", Some(n), n)?.1,
+    };
+    let f = match f {
+        None => return Err(QpFormatError::at("f", "missing (required)")),
+        Some(node) => vector(node, "f", n, None)?,
+    };
+    let (m, a) = match a {
+        None => (0, Vec::new()),
+        Some(node) => matrix(node, "A", None, n)?,
+    };
+    let row_bound = |node: Option<&Node>, key: &str, inf: f64| -> Result<Vec<f64>, QpFormatError> {
+        match node {
+            Some(node) => vector(node, key, m, Some(inf)),
+            None if m == 0 => Ok(Vec::new()),
+            None => Err(QpFormatError::at(
+                key,
+                format!("missing: required with A ({m} rows; use null for an unbounded side)"),
+            )),
+        }
+    };
+    let bl = row_bound(bl, "bl", f64::NEG_INFINITY)?;
+    let bu = row_bound(bu, "bu", f64::INFINITY)?;
+    let var_bound = |node: Option<&Node>, key: &str, inf: f64| -> Result<Vec<f64>, QpFormatError> {
+        match node {
+            Some(node) => vector(node, key, n, Some(inf)),
+            None => Ok(vec![inf; n]),
+        }
+    };
+    let lb = var_bound(lb, "lb", f64::NEG_INFINITY)?;
+    let ub = var_bound(ub, "ub", f64::INFINITY)?;
+
+    let hmax = h.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+    let stol = SYMMETRY_TOL * (1.0 + hmax);
+    for i in 0..n {
+        for j in 0..i {
+            let (hij, hji) = (h[i * n + j], h[j * n + i]);
+            if (hij - hji).abs() > stol {
+                return Err(QpFormatError::at(
+                    format!("H[{i}][{j}]"),
+                    format!("H is not symmetric: H[{i}][{j}] = {hij} but H[{j}][{i}] = {hji}"),
+                ));
+            }
+        }
+    }
+    if let Err(k) = psd_check(&h, n) {
+        return Err(QpFormatError::at(
+            "H",
+            format!(
+                "not positive semidefinite (Cholesky of H + {PSD_SHIFT:e}*max(1, max H_ii)*I \
+                 fails at pivot {k})"
+            ),
+        ));
+    }
+    for i in 0..m {
+        if bl[i] > bu[i] {
+            return Err(QpFormatError::at(
+                format!("bl[{i}]"),
+                format!("bl[{i}] > bu[{i}] ({} > {})", bl[i], bu[i]),
+            ));
+        }
+    }
+    for j in 0..n {
+        if lb[j] > ub[j] {
+            return Err(QpFormatError::at(
+                format!("lb[{j}]"),
+                format!("lb[{j}] > ub[{j}] ({} > {})", lb[j], ub[j]),
+            ));
+        }
+    }
+    Ok(DenseQp {
+        name,
+        n,
+        h,
+        f,
+        m,
+        a,
+        bl,
+        bu,
+        lb,
+        ub,
+    })
+}
+
+/// Parses one problem from the text of a `.json` document (or one `.jsonl` line), validating
+/// everything listed in the [module documentation](self).
+pub fn parse_problem(text: &str) -> Result<DenseQp, QpFormatError> {
+    problem_from_node(&parse_node(text)?)
+}
+
+/// [`parse_problem`] on raw bytes: invalid UTF-8 is an error, not a panic.
+pub fn parse_problem_bytes(bytes: &[u8]) -> Result<DenseQp, QpFormatError> {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => parse_problem(text),
+        Err(e) => Err(QpFormatError::at(
+            "",
+            format!("not valid UTF-8 (byte {})", e.valid_up_to()),
+        )),
+    }
+}
+
+/// One problem of a file with where it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileEntry {
+    /// 1-based line of a `.jsonl` file; `None` for a `.json` file.
+    pub line: Option<usize>,
+    /// The problem, or why that line (or document) is not one; errors carry the line.
+    pub problem: Result<DenseQp, QpFormatError>,
+}
+
+/// Splits the text of a `.jsonl` file into problems: one per non-blank line (lines holding
+/// only whitespace are skipped; `\r\n` endings are accepted). Errors carry their 1-based line.
+pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
+    text.split('\n')
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| FileEntry {
+            line: Some(i + 1),
+            problem: parse_problem(l).map_err(|e| e.on_line(i + 1)),
+        })
+        .collect()
+}
+
+/// Reads a problem file: `.jsonl` (extension, case-insensitive) is one problem per line via
+/// [`parse_jsonl`]; anything else is one JSON document via [`parse_problem`]. The outer error
+/// is for a file that cannot be read or is not UTF-8; per-problem errors are in the entries.
+pub fn parse_file(path: &Path) -> Result<Vec<FileEntry>, QpFormatError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| QpFormatError::at("", format!("cannot read {}: {e}", path.display())))?;
+    let text = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let bad = e.utf8_error().valid_up_to();
+            return Err(QpFormatError::at(
+                "",
+                format!("{} is not valid UTF-8 (byte {bad})", path.display()),
+            ));
+        }
+    };
+    let jsonl = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("jsonl"));
+    if jsonl {
+        Ok(parse_jsonl(&text))
+    } else {
+        Ok(vec![FileEntry {
+            line: None,
+            problem: parse_problem(&text),
+        }])
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer.
+
+#[derive(Serialize)]
+struct Out<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    name: Option<&'a str>,
+    n: usize,
+    #[serde(rename = "H")]
+    h: Vec<&'a [f64]>,
+    f: &'a [f64],
+    #[serde(rename = "A", skip_serializing_if = "Option::is_none")]
+    a: Option<Vec<&'a [f64]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bl: Option<Vec<Option<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bu: Option<Vec<Option<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lb: Option<Vec<Option<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ub: Option<Vec<Option<f64>>>,
+}
+
+fn bounds(v: &[f64]) -> Vec<Option<f64>> {
+    v.iter().map(|x| x.is_finite().then_some(*x)).collect()
+}
+
+fn rows(v: &[f64], n: usize) -> Vec<&[f64]> {
+    if n == 0 {
+        Vec::new()
+    } else {
+        v.chunks(n).collect()
+    }
+}
+
+/// Writes `qp` as one line of exchange-format JSON (no trailing newline), suitable for a
+/// `.json` file or a `.jsonl` line. Keys come in the order `name, n, H, f, A, bl, bu, lb, ub`;
+/// `A`, `bl`, `bu` are omitted when `m == 0`, `lb` / `ub` when every entry is unbounded.
+/// Infinite bounds are written as `null`; numbers use the shortest representation that reads
+/// back to the same `f64`, so [`parse_problem`]`(&to_json(qp)) == Ok(qp)` for every valid
+/// `qp`. A non-finite entry of `H`, `f` or `A` (which the format cannot express) is written as
+/// `null` and is refused when read back.
+pub fn to_json(qp: &DenseQp) -> String {
+    let any_finite = |v: &[f64]| v.iter().any(|x| x.is_finite());
+    let has_var_bounds = any_finite(&qp.lb) || any_finite(&qp.ub);
+    let out = Out {
+        name: qp.name.as_deref(),
+        n: qp.n,
+        h: rows(&qp.h, qp.n),
+        f: &qp.f,
+        a: (qp.m > 0).then(|| rows(&qp.a, qp.n)),
+        bl: (qp.m > 0).then(|| bounds(&qp.bl)),
+        bu: (qp.m > 0).then(|| bounds(&qp.bu)),
+        lb: has_var_bounds.then(|| bounds(&qp.lb)),
+        ub: has_var_bounds.then(|| bounds(&qp.ub)),
+    };
+    // Serialising plain strings, numbers and arrays cannot fail.
+    serde_json::to_string(&out).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SIMPLE: &str = r#"{"name": "s", "n": 2, "H": [[1, 0], [0, 1]], "f": [-1, -1],
+        "A": [[1, 1]], "bl": [null], "bu": [1], "lb": [0, 0], "ub": [10, null]}"#;
+
+    fn err(text: &str) -> QpFormatError {
+        parse_problem(text).expect_err("should be refused")
+    }
+
+    fn with(key: &str, value: &str) -> String {
+        // SIMPLE with `key` replaced (or added) by `value`.
+        let mut v: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(SIMPLE).expect("valid");
+        v.remove(key);
+        let mut s = serde_json::to_string(&v).expect("ser");
+        s.pop();
+        format!("{s},\"{key}\":{value}}}")
+    }
+
+    #[test]
+    fn parses_simple() {
+        let qp = parse_problem(SIMPLE).expect("valid");
+        assert_eq!(qp.name.as_deref(), Some("s"));
+        assert_eq!((qp.n, qp.m), (2, 1));
+        assert_eq!(qp.h, vec![1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(qp.bl, vec![f64::NEG_INFINITY]);
+        assert_eq!(qp.bu, vec![1.0]);
+        assert_eq!(qp.ub, vec![10.0, f64::INFINITY]);
+    }
+
+    #[test]
+    fn optional_fields_default() {
+        let qp = parse_problem(r#"{"n":1,"H":[[2]],"f":[1]}"#).expect("valid");
+        assert_eq!(qp.m, 0);
+        assert_eq!(qp.lb, vec![f64::NEG_INFINITY]);
+        assert_eq!(qp.ub, vec![f64::INFINITY]);
+        assert!(qp.name.is_none());
+        let qp = parse_problem(r#"{"n":1,"H":[[2]],"f":[1],"A":[]}"#).expect("valid");
+        assert_eq!(qp.m, 0);
+    }
+
+    #[test]
+    fn field_errors_name_the_field() {
+        let cases: &[(String, &str, &str)] = &[
+            (with("f", "[1,2,3]"), "f", "expected 2 numbers, got 3"),
+            (
+                with("H", "[[1,0],[0]]"),
+                "H[1]",
+                "expected 2 numbers, got 1",
+            ),
+            (with("H", "[[1,0],[0,\"NaN\"]]"), "H[1][1]", "NaN"),
+            (with("H", "[[1,0.5],[0,1]]"), "H[1][0]", "not symmetric"),
+            (with("H", "[[1,2],[2,1]]"), "H", "not positive semidefinite"),
+            (with("H", "[[1,0],[0,null]]"), "H[1][1]", "got null"),
+            (with("bl", "[2]"), "bl[0]", "bl[0] > bu[0]"),
+            (with("lb", "[11, 0]"), "lb[0]", "lb[0] > ub[0]"),
+            (with("ub", "[\"Infinity\", 1]"), "ub[0]", "a string"),
+            (with("bu", "[true]"), "bu[0]", "boolean"),
+            (with("n", "0"), "n", "at least 1"),
+            (with("n", "-2"), "n", "at least 1"),
+            (with("n", "2.0"), "n", "integer"),
+            (with("n", "3"), "H", "expected 3 rows, got 2"),
+            (with("name", "7"), "name", "expected a string"),
+            (
+                with("A", "[[1,1],[1,0]]"),
+                "bl",
+                "expected 2 numbers or nulls, got 1",
+            ),
+            (with("A", "{}"), "A", "array of arrays"),
+        ];
+        for (text, path, needle) in cases {
+            let e = err(text);
+            assert_eq!(&e.path, path, "{text}: {e}");
+            assert!(e.message.contains(needle), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn missing_required() {
+        assert_eq!(err(r#"{"H":[[1]],"f":[1]}"#).path, "n");
+        assert_eq!(err(r#"{"n":1,"f":[1]}"#).path, "H");
+        assert_eq!(err(r#"{"n":1,"H":[[1]]}"#).path, "f");
+        let e = err(r#"{"n":1,"H":[[1]],"f":[1],"A":[[1]]}"#);
+        assert_eq!(e.path, "bl");
+        let e = err(r#"{"n":1,"H":[[1]],"f":[1],"A":[[1]],"bl":[1]}"#);
+        assert_eq!(e.path, "bu");
+    }
+
+    #[test]
+    fn unknown_and_duplicate_keys() {
+        let e = err(&with("Ub", "[1,1]"));
+        assert!(e.message.contains("unknown key \"Ub\""), "{e}");
+        let e = err(r#"{"n":1,"H":[[1]],"f":[1],"f":[2]}"#);
+        assert_eq!(e.path, "f");
+        assert!(e.message.contains("duplicate"), "{e}");
+    }
+
+    #[test]
+    fn syntax_errors_carry_position_and_path() {
+        let e = err(r#"{"n":1,"H":[[1e999]],"f":[1]}"#);
+        assert_eq!(e.path, "H[0][0]", "{e}");
+        assert!(e.message.contains("out of range"), "{e}");
+        assert_eq!(e.line, Some(1));
+        assert!(e.column.is_some());
+        let e = err("{\"n\":1,\n\"H\":[[1]],\n\"f\":[1,]}");
+        assert_eq!(e.line, Some(3), "{e}");
+        let e = err(r#"{"n":1,"H":[[1]],"f":[1]} {}"#);
+        assert!(e.message.contains("trailing"), "{e}");
+        let e = err("[1,2]");
+        assert!(e.message.contains("expected a JSON object"), "{e}");
+        assert!(parse_problem("").is_err());
+        assert!(parse_problem_bytes(&[0xff, 0xfe]).is_err());
+        let deep = "[".repeat(10_000);
+        assert!(parse_problem(&deep).is_err());
+    }
+
+    #[test]
+    fn jsonl_skips_blank_lines_and_numbers_them() {
+        let text = format!("{SIMPLE_LINE}\n\n  \n{{\"n\":0}}\r\n{SIMPLE_LINE}\r\n");
+        let entries = parse_jsonl(&text);
+        assert_eq!(entries.len(), 3);
+        assert_eq!(entries[0].line, Some(1));
+        assert!(entries[0].problem.is_ok());
+        assert_eq!(entries[1].line, Some(4));
+        let e = entries[1].problem.clone().expect_err("n = 0");
+        assert_eq!(e.line, Some(4));
+        assert!(e.to_string().starts_with("line 4: n: "), "{e}");
+        assert_eq!(entries[2].line, Some(5));
+        assert!(entries[2].problem.is_ok());
+    }
+
+    const SIMPLE_LINE: &str = r#"{"n":1,"H":[[1]],"f":[0],"lb":[1]}"#;
+
+    #[test]
+    fn round_trip() {
+        let qp = parse_problem(SIMPLE).expect("valid");
+        let text = to_json(&qp);
+        assert!(!text.contains('\n'));
+        assert_eq!(parse_problem(&text), Ok(qp));
+        let qp = DenseQp {
+            name: None,
+            n: 2,
+            h: vec![0.1 + 0.2, 1e-300, 1e-300, 7.0],
+            f: vec![-1.0 / 3.0, 1e300],
+            m: 2,
+            a: vec![1.0, -2.5, 0.0, 1e-17],
+            bl: vec![f64::NEG_INFINITY, 3.0],
+            bu: vec![4.0, 3.0],
+            lb: vec![f64::NEG_INFINITY; 2],
+            ub: vec![f64::INFINITY; 2],
+        };
+        let text = to_json(&qp);
+        assert!(!text.contains("lb"), "{text}");
+        assert_eq!(parse_problem(&text), Ok(qp));
+    }
+}
