@@ -5,6 +5,7 @@
 
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
+pub mod cli;
 pub mod dense;
 pub mod gen;
 pub mod qpjson;

@@ -399,8 +399,8 @@ fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
         let Some(slot) = KEYS.iter().position(|key| key == k) else {
             let short: String = k.chars().take(40).collect();
             return Err(QpFormatError::at(
-                "",
-                format!("unknown key {short:?} (allowed: name, n, H, f, A, bl, bu, lb, ub)"),
+                short,
+                "unknown key (allowed: name, n, H, f, A, bl, bu, lb, ub)",
             ));
         };
         if fields[slot].is_some() {
@@ -749,7 +749,8 @@ mod tests {
     #[test]
     fn unknown_and_duplicate_keys() {
         let e = err(&with("Ub", "[1,1]"));
-        assert!(e.message.contains("unknown key \"Ub\""), "{e}");
+        assert_eq!(e.path, "Ub");
+        assert!(e.message.contains("unknown key"), "{e}");
         let e = err(r#"{"n":1,"H":[[1]],"f":[1],"f":[2]}"#);
         assert_eq!(e.path, "f");
         assert!(e.message.contains("duplicate"), "{e}");
