@@ -99,7 +99,8 @@ impl fmt::Display for QpFormatError {
             (None, Some(c)) => write!(f, "column {c}: ")?,
             (None, None) => {}
         }
-        if self.path.is_empty() {
+        // Messages such as "bl[3] > bu[3] (...)" already start with their path.
+        if self.path.is_empty() || self.message.starts_with(&self.path) {
             f.write_str(&self.message)
         } else {
             write!(f, "{}: {}", self.path, self.message)

@@ -1,0 +1,476 @@
+//! End-to-end tests of `wbc qp solve`: the built binary on files written to a temp dir, one
+//! per exit code of the spec, hostile inputs included.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value;
+
+const SIMPLE: &str = r#"{"name": "simple", "n": 3,
+  "H": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "f": [-1, -2, -3],
+  "A": [[1, 1, 1], [1, -1, 0]], "bl": [3, -0.5], "bu": [3, null],
+  "lb": [0, 0, 0], "ub": [null, null, 1.5]}"#;
+/// Hand-derived KKT point of SIMPLE (see examples/qp/README.md).
+const SIMPLE_X: [f64; 3] = [0.5, 1.0, 1.5];
+const SIMPLE_OBJ: f64 = -5.25;
+
+/// x >= 0 and x0 + x1 <= -1: no feasible point.
+const INFEASIBLE: &str = r#"{"name": "infeasible", "n": 2, "H": [[1, 0], [0, 1]], "f": [0, 0],
+  "A": [[1, 1]], "bl": [null], "bu": [-1], "lb": [0, 0]}"#;
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+impl Run {
+    fn records(&self) -> Vec<Value> {
+        self.stdout
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("bad line {l:?}: {e}")))
+            .collect()
+    }
+}
+
+fn tmp_path(ext: &str) -> PathBuf {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_qp");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let k = COUNTER.fetch_add(1, Ordering::SeqCst);
+    dir.join(format!("p{}_{k}.{ext}", std::process::id()))
+}
+
+fn run_path(path: &Path, args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve"])
+        .arg(path)
+        .args(args)
+        .output()
+        .expect("run wbc");
+    let run = Run {
+        code: out.status.code().expect("exited normally, not by a signal"),
+        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
+        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
+    };
+    assert!(
+        !run.stderr.contains("panicked"),
+        "wbc panicked: {}",
+        run.stderr
+    );
+    run
+}
+
+fn run_bytes(contents: &[u8], ext: &str, args: &[&str]) -> Run {
+    let path = tmp_path(ext);
+    std::fs::write(&path, contents).expect("write");
+    run_path(&path, args)
+}
+
+fn run_json(contents: &str, args: &[&str]) -> Run {
+    run_bytes(contents.as_bytes(), "json", args)
+}
+
+fn x_of(rec: &Value) -> Vec<f64> {
+    rec["x"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no x in {rec}"))
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect()
+}
+
+/// Expects exit 2 with a stderr message containing every needle.
+fn expect_invalid(contents: &str, needles: &[&str]) {
+    let r = run_json(contents, &[]);
+    assert_eq!(r.code, 2, "stdout {} stderr {}", r.stdout, r.stderr);
+    for n in needles {
+        assert!(r.stderr.contains(n), "stderr {:?} lacks {n:?}", r.stderr);
+    }
+    let recs = r.records();
+    assert_eq!(recs.len(), 1, "{}", r.stdout);
+    assert_eq!(recs[0]["status"], "invalid_input");
+    assert!(recs[0]["x"].is_null());
+}
+
+/// SIMPLE with the value of `key` replaced by the raw JSON `value`.
+fn simple_with(key: &str, value: &str) -> String {
+    let mut v: serde_json::Map<String, Value> = serde_json::from_str(SIMPLE).expect("valid");
+    v.remove(key);
+    let mut s = serde_json::to_string(&v).expect("ser");
+    s.pop();
+    format!("{s},\"{key}\":{value}}}")
+}
+
+#[test]
+fn good_problem_exits_0_with_the_known_solution() {
+    let r = run_json(SIMPLE, &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let recs = r.records();
+    assert_eq!(recs.len(), 1);
+    let rec = &recs[0];
+    let mut sorted: Vec<&str> = rec
+        .as_object()
+        .expect("object")
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    sorted.sort_unstable();
+    assert_eq!(
+        sorted,
+        [
+            "iterations",
+            "message",
+            "name",
+            "objective",
+            "solve_time_us",
+            "solver",
+            "status",
+            "x"
+        ]
+    );
+    assert_eq!(rec["name"], "simple");
+    assert_eq!(rec["solver"], "kernel");
+    assert_eq!(rec["status"], "optimal");
+    for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+        assert!((got - want).abs() <= 1e-9, "x = {:?}", x_of(rec));
+    }
+    let obj = rec["objective"].as_f64().expect("objective");
+    assert!((obj - SIMPLE_OBJ).abs() <= 1e-9, "{obj}");
+    assert!(rec["iterations"].as_u64().expect("int") >= 1);
+    assert!(rec["solve_time_us"].as_f64().expect("number") > 0.0);
+}
+
+#[test]
+fn shipped_example_solves_by_both_solvers() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/qp/simple.json");
+    let r = run_path(&path, &["--solver", "both"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let recs = r.records();
+    assert_eq!(recs.len(), 3, "{}", r.stdout);
+    assert_eq!(recs[0]["solver"], "kernel");
+    assert_eq!(recs[1]["solver"], "clarabel");
+    assert_eq!(recs[2]["solver"], "both");
+    for rec in &recs[..2] {
+        assert_eq!(rec["status"], "optimal", "{rec}");
+        for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+            assert!((got - want).abs() <= 1e-6 * (1.0 + want.abs()), "{rec}");
+        }
+    }
+    let diff = recs[2]["max_abs_diff_x"].as_f64().expect("number");
+    let direct = x_of(&recs[0])
+        .iter()
+        .zip(x_of(&recs[1]))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert_eq!(diff, direct);
+    assert!(diff < 1e-6, "{diff}");
+    assert_eq!(recs[2]["kernel_status"], "optimal");
+    assert_eq!(recs[2]["clarabel_status"], "optimal");
+    assert!(recs[2]["abs_diff_objective"].as_f64().expect("number") < 1e-6);
+}
+
+#[test]
+fn shipped_batch_solves_cold_and_warm_alike() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/qp/batch.jsonl");
+    let cold = run_path(&path, &[]);
+    let warm = run_path(&path, &["--warm"]);
+    assert_eq!(cold.code, 0, "{}", cold.stderr);
+    assert_eq!(warm.code, 0, "{}", warm.stderr);
+    let (c, w) = (cold.records(), warm.records());
+    assert_eq!(c.len(), 5);
+    assert_eq!(w.len(), 5);
+    let want: [&[f64]; 5] = [
+        &[2.0, 0.0],
+        &[1.0, 2.0],
+        &SIMPLE_X,
+        &[0.55, 1.05, 1.4],
+        &[0.0, 3.0],
+    ];
+    for ((rc, rw), want) in c.iter().zip(&w).zip(want) {
+        assert_eq!(rc["name"], rw["name"]);
+        for x in [x_of(rc), x_of(rw)] {
+            for (got, want) in x.iter().zip(want) {
+                assert!((got - want).abs() <= 1e-8, "{rc} / {rw}");
+            }
+        }
+    }
+}
+
+#[test]
+fn malformed_json_exits_2() {
+    let r = run_json(r#"{"n": 3, "H": [[1, 0, 0], "#, &[]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("line 1"), "{}", r.stderr);
+    assert_eq!(r.records()[0]["status"], "invalid_input");
+    let r = run_json("", &[]);
+    assert_eq!(r.code, 2);
+    let r = run_json("[]", &["--solver", "both"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("expected a JSON object"), "{}", r.stderr);
+    // One record per selected solver, no comparison for a refused problem.
+    assert_eq!(r.records().len(), 2);
+}
+
+#[test]
+fn wrong_lengths_exit_2_naming_the_field() {
+    expect_invalid(
+        &simple_with("f", "[1, 2]"),
+        &["f: expected 3 numbers, got 2"],
+    );
+    expect_invalid(
+        &simple_with("H", "[[1, 0, 0], [0, 1], [0, 0, 1]]"),
+        &["H[1]: expected 3 numbers, got 2"],
+    );
+    expect_invalid(&simple_with("bu", "[3]"), &["bu: expected 2"]);
+    expect_invalid(&simple_with("n", "0"), &["n: must be at least 1"]);
+    expect_invalid(&simple_with("n", "4"), &["H: expected 4 rows, got 3"]);
+    expect_invalid(r#"{"H": [[1]], "f": [1]}"#, &["n: missing"]);
+}
+
+#[test]
+fn nan_and_inf_smuggled_as_strings_exit_2() {
+    expect_invalid(
+        &simple_with("H", r#"[[1, 0, 0], [0, "NaN", 0], [0, 0, 1]]"#),
+        &["H[1][1]", "NaN"],
+    );
+    expect_invalid(&simple_with("ub", r#"[null, "Infinity", 1.5]"#), &["ub[1]"]);
+    expect_invalid(&simple_with("f", r#"[-1, -2, "-inf"]"#), &["f[2]"]);
+    // NaN / Infinity as bare words are not JSON at all.
+    let r = run_json(&simple_with("f", "[NaN, 0, 0]"), &[]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("f[0]"), "{}", r.stderr);
+}
+
+#[test]
+fn overflowing_number_exits_2() {
+    expect_invalid(
+        &simple_with("f", "[-1, 1e999, -3]"),
+        &["f[1]", "out of range"],
+    );
+    let huge_int = format!("[-1, -2, {}]", "9".repeat(400));
+    expect_invalid(&simple_with("f", &huge_int), &["f[2]"]);
+}
+
+#[test]
+fn empty_interval_exits_2() {
+    expect_invalid(&simple_with("bu", "[3, -1]"), &["bl[1] > bu[1]"]);
+    expect_invalid(&simple_with("bu", "[2, null]"), &["bl[0] > bu[0]"]);
+    expect_invalid(&simple_with("lb", "[0, 0, 2]"), &["lb[2] > ub[2]"]);
+}
+
+#[test]
+fn asymmetric_and_nonconvex_h_exit_2() {
+    expect_invalid(
+        &simple_with("H", "[[1, 0, 0], [0.5, 1, 0], [0, 0, 1]]"),
+        &["H[1][0]", "not symmetric"],
+    );
+    expect_invalid(
+        &simple_with("H", "[[1, 0, 0], [0, -1, 0], [0, 0, 1]]"),
+        &["H: not positive semidefinite"],
+    );
+}
+
+#[test]
+fn kernel_invalid_input_exits_2() {
+    // Finite, so the reader accepts it, but beyond the kernel's max_abs_input (1e100).
+    let text = simple_with("f", "[-1, -2, -1e150]");
+    let r = run_json(&text, &[]);
+    assert_eq!(r.code, 2, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "invalid_input");
+    assert!(
+        rec["message"].as_str().expect("str").contains("f[2]"),
+        "{rec}"
+    );
+    assert!(r.stderr.contains("f[2]"), "{}", r.stderr);
+}
+
+#[test]
+fn unknown_and_duplicate_keys_exit_2() {
+    expect_invalid(&simple_with("Ub", "[1, 1, 1]"), &["Ub: unknown key"]);
+    let dup = SIMPLE.replacen(r#""n": 3,"#, r#""n": 3, "n": 3,"#, 1);
+    expect_invalid(&dup, &["n: duplicate key"]);
+}
+
+fn identity_problem(n: usize, m: usize) -> String {
+    let h: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect();
+    let a: Vec<Vec<f64>> = (0..m)
+        .map(|i| (0..n).map(|j| if j == i % n { 1.0 } else { 0.0 }).collect())
+        .collect();
+    serde_json::json!({
+        "name": format!("big{n}x{m}"),
+        "n": n,
+        "H": h,
+        "f": vec![-1.0; n],
+        "A": a,
+        "bl": vec![Value::Null; m],
+        "bu": vec![10.0; m],
+    })
+    .to_string()
+}
+
+#[test]
+fn too_large_problem_exits_5() {
+    let r = run_json(&identity_problem(200, 0), &[]);
+    assert_eq!(r.code, 5, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "unsupported");
+    assert!(r.stderr.contains("n = 200"), "{}", r.stderr);
+    assert!(r.stderr.contains("capacity of 128"), "{}", r.stderr);
+
+    let r = run_json(&identity_problem(4, 513), &[]);
+    assert_eq!(r.code, 5, "{}", r.stderr);
+    assert!(r.stderr.contains("m = 513"), "{}", r.stderr);
+
+    // At capacity exactly it is solved.
+    let r = run_json(&identity_problem(128, 0), &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let x = x_of(&r.records()[0]);
+    assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-12));
+
+    // Clarabel alone has no such capacity; both: kernel refuses, Clarabel solves.
+    let big = identity_problem(200, 0);
+    assert_eq!(run_json(&big, &["--solver", "clarabel"]).code, 0);
+    let r = run_json(&big, &["--solver", "both"]);
+    assert_eq!(r.code, 5);
+    let recs = r.records();
+    assert_eq!(recs[1]["status"], "optimal");
+    assert!(recs[2]["max_abs_diff_x"].is_null());
+}
+
+#[test]
+fn infeasible_problem_exits_3() {
+    for solver in ["kernel", "clarabel", "both"] {
+        let r = run_json(INFEASIBLE, &["--solver", solver]);
+        assert_eq!(r.code, 3, "{solver}: {}", r.stdout);
+        for rec in r.records().iter().filter(|r| r["solver"] != "both") {
+            assert_eq!(rec["status"], "infeasible", "{rec}");
+            assert!(rec["x"].is_null() && rec["objective"].is_null());
+        }
+    }
+}
+
+#[test]
+fn unbounded_problem_exits_3_with_message() {
+    let text = r#"{"n": 1, "H": [[0]], "f": [-1], "lb": [0]}"#;
+    let r = run_json(text, &[]);
+    assert_eq!(r.code, 3, "{}", r.stdout);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "infeasible");
+    assert_eq!(rec["message"], "unbounded (dual infeasible)");
+}
+
+#[test]
+fn iteration_limit_exits_4() {
+    let r = run_json(SIMPLE, &["--max-iter", "1"]);
+    assert_eq!(r.code, 4, "{}", r.stdout);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "iteration_limit");
+    assert!(rec["iterations"].as_u64().expect("int") <= 1);
+    assert_eq!(x_of(rec).len(), 3);
+    let r = run_json(SIMPLE, &["--max-iter", "1", "--solver", "clarabel"]);
+    assert_eq!(r.code, 4, "{}", r.stdout);
+    // Enough iterations: optimal again.
+    assert_eq!(run_json(SIMPLE, &["--max-iter", "50"]).code, 0);
+}
+
+#[test]
+fn unreadable_file_exits_2() {
+    let missing = tmp_path("json").with_file_name("does-not-exist.json");
+    let r = run_path(&missing, &[]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("cannot read"), "{}", r.stderr);
+    assert!(r.stdout.is_empty());
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    assert_eq!(run_path(dir, &[]).code, 2);
+    let r = run_bytes(&[0xff, 0xfe, b'{', 0x80], "json", &[]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("UTF-8"), "{}", r.stderr);
+}
+
+#[test]
+fn jsonl_reports_lines_and_most_severe_code() {
+    let one = |s: &str| s.replace('\n', " ");
+    let bad = simple_with("bu", "[3, -1]");
+    // good, blank, infeasible, bad (line 4), too big (line 5)
+    let text = format!(
+        "{}\n\n{}\n{}\n{}\n",
+        one(SIMPLE),
+        one(INFEASIBLE),
+        bad,
+        identity_problem(200, 0)
+    );
+    let r = run_bytes(text.as_bytes(), "jsonl", &[]);
+    assert_eq!(r.code, 2, "2 beats 5 and 3: {}", r.stdout);
+    let recs = r.records();
+    assert_eq!(recs.len(), 4, "blank line skipped: {}", r.stdout);
+    let statuses: Vec<&str> = recs
+        .iter()
+        .map(|r| r["status"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(
+        statuses,
+        ["optimal", "infeasible", "invalid_input", "unsupported"]
+    );
+    assert!(r.stderr.contains("line 4: bl[1] > bu[1]"), "{}", r.stderr);
+    assert_eq!(
+        recs[2]["name"].as_str().expect("name").rsplit(':').next(),
+        Some("4")
+    );
+
+    let text = format!("{}\n{}\n", one(INFEASIBLE), identity_problem(200, 0));
+    assert_eq!(
+        run_bytes(text.as_bytes(), "jsonl", &[]).code,
+        5,
+        "5 beats 3"
+    );
+    // SIMPLE needs 3 working-set changes, this infeasible one is detected within 2.
+    let quick_infeasible =
+        r#"{"name":"inf1","n":1,"H":[[1]],"f":[0],"A":[[1]],"bl":[1],"bu":[null],"ub":[0]}"#;
+    let text = format!("{}\n{quick_infeasible}\n", one(SIMPLE));
+    let r = run_bytes(text.as_bytes(), "jsonl", &["--max-iter", "2"]);
+    let statuses: Vec<Value> = r.records().iter().map(|r| r["status"].clone()).collect();
+    assert_eq!(statuses, ["iteration_limit", "infeasible"], "{}", r.stdout);
+    assert_eq!(r.code, 3, "3 beats 4");
+}
+
+#[test]
+fn garbage_never_panics() {
+    let inputs: [&[u8]; 8] = [
+        b"\0\0\0",
+        b"{{{{{{{{{{{{{{{{{{",
+        b"{\"n\":",
+        b"null",
+        b"{\"n\": 1e3}",
+        b"{\"n\": 18446744073709551616, \"H\": [], \"f\": []}",
+        b"\xef\xbb\xbf{}",
+        b"{\"n\": 1, \"H\": [[1]], \"f\": [1], \"A\": [[1]], \"bl\": [null], \"bu\": [null]} x",
+    ];
+    for bytes in inputs {
+        for ext in ["json", "jsonl"] {
+            let r = run_bytes(bytes, ext, &["--solver", "both"]);
+            assert_eq!(r.code, 2, "{:?}: {} {}", bytes, r.stdout, r.stderr);
+        }
+    }
+    let deep = "[".repeat(100_000);
+    assert_eq!(run_json(&deep, &[]).code, 2);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve", "x.json", "--solver", "gurobi"])
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve", "--help"])
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("--max-iter"));
+}
