@@ -36,7 +36,14 @@
 //! ```
 #![cfg_attr(not(test), no_std)]
 
+pub mod arm4;
+pub mod arm4_control;
+pub mod hqp;
+pub mod nullspace;
 pub mod qp;
+pub mod report;
 mod scalar;
+pub mod tasks;
+pub mod wqp;
 
 pub use scalar::Real;

@@ -36,7 +36,14 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     /// Fails with [`InputErrorKind::Capacity`] when `n > N` or `m > M`, and
     /// [`InputErrorKind::Length`] when `n == 0`.
     pub fn new(n: usize, m: usize) -> Result<Self, InputError> {
-        let mut p = Self {
+        let mut p = Self::empty();
+        p.reset(n, m)?;
+        Ok(p)
+    }
+
+    /// A problem of size `0 x 0` (storage for a later [`QpProblem::reset`]); infallible.
+    pub fn empty() -> Self {
+        Self {
             n: 0,
             m: 0,
             h: SMatrix::zeros(),
@@ -46,12 +53,11 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
             bu: SVector::repeat(T::INFINITY),
             lb: SVector::repeat(-T::INFINITY),
             ub: SVector::repeat(T::INFINITY),
-        };
-        p.reset(n, m)?;
-        Ok(p)
+        }
     }
 
-    /// Sets the sizes to `n x m` and clears the used part to the state of [`QpProblem::new`].
+    /// Sets the sizes to `n x m` and clears the used part to the state of [`QpProblem::new`]
+    /// (only the leading blocks are touched, so a large-capacity problem resets cheaply).
     /// On error the problem is left unchanged.
     pub fn reset(&mut self, n: usize, m: usize) -> Result<(), InputError> {
         if n == 0 {
@@ -65,13 +71,17 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         }
         self.n = n;
         self.m = m;
-        self.h.fill(T::zero());
-        self.f.fill(T::zero());
-        self.at.fill(T::zero());
-        self.bl.fill(-T::INFINITY);
-        self.bu.fill(T::INFINITY);
-        self.lb.fill(-T::INFINITY);
-        self.ub.fill(T::INFINITY);
+        for j in 0..n {
+            self.h.as_mut_slice()[j * N..j * N + n].fill(T::zero());
+        }
+        for i in 0..m {
+            self.at.as_mut_slice()[i * N..i * N + n].fill(T::zero());
+        }
+        self.f.as_mut_slice()[..n].fill(T::zero());
+        self.bl.as_mut_slice()[..m].fill(-T::INFINITY);
+        self.bu.as_mut_slice()[..m].fill(T::INFINITY);
+        self.lb.as_mut_slice()[..n].fill(-T::INFINITY);
+        self.ub.as_mut_slice()[..n].fill(T::INFINITY);
         Ok(())
     }
 

@@ -1,0 +1,310 @@
+//! The arm's whole-body controller of Sect. 4 (spec `arm4.md`, "Control problem each cycle").
+//!
+//! Each cycle builds, over `x = [qdd; tau]` in R^8, the hard dynamics `[M, -I] x = -c`, the
+//! hard torque bounds `|tau| <= tau_max`, and one level per task in the order x > y > theta >
+//! posture (> joint limit in scenario B): TCP tasks `A = [J_i, 0]`,
+//! `b = xdd_ref + Kp (x_ref - x) + Kd (xd_ref - xd) - Jdot_i qd`, posture `A = [I, 0]`,
+//! `b = Kp (q_ref - q) - Kd qd`. It is then solved by WQP (priority as weights) or
+//! HQP-nullspace (strict priority). Everything is fixed-size; nothing allocates.
+
+use nalgebra::{Matrix1x4, Matrix4, Vector1, Vector3, Vector4};
+
+use crate::arm4::{Arm4, ArmModel};
+use crate::hqp::HqpNullspace;
+use crate::qp::Status;
+use crate::report::{WbcReport, WbcSettings};
+use crate::tasks::TaskStack;
+use crate::wqp::Wqp;
+use crate::Real;
+
+/// Levels of the arm's hierarchy: x, y, theta, posture, joint limit.
+pub const ARM_LEVELS: usize = 5;
+/// The arm's task stack: 8 variables, 8 task rows, 4 hard rows, 5 levels.
+pub type ArmTasks<T> = TaskStack<T, 8, 8, 4, ARM_LEVELS>;
+/// WQP workspace at the arm's capacity (8 variables, 16 rows).
+pub type ArmWqp<T> = Wqp<T, 8, 16>;
+/// HQP-nullspace workspace at the arm's capacity.
+pub type ArmHqp<T> = HqpNullspace<T, 8, 8, 16, ARM_LEVELS>;
+/// Report of one arm control step.
+pub type ArmReport<T> = WbcReport<T, ARM_LEVELS>;
+
+/// How the priorities are resolved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Priority<T> {
+    /// One weighted QP with these weights for x, y, theta, posture (and joint limit).
+    Weighted([T; ARM_LEVELS]),
+    /// Strict hierarchy, HQP-nullspace; every row weight 1.
+    Nullspace,
+}
+
+/// A PD gain pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Gains<T> {
+    /// Proportional gain.
+    pub kp: T,
+    /// Derivative gain.
+    pub kd: T,
+}
+
+/// Controller parameters: gains, torque limits, posture reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmParams<T> {
+    /// Gains of the x and y tasks (spec: Kp 100, Kd 30).
+    pub xy: Gains<T>,
+    /// Gains of the theta task (Kp 35, Kd 10).
+    pub theta: Gains<T>,
+    /// Gains of the posture task (Kp 20, Kd 8).
+    pub posture: Gains<T>,
+    /// Torque limits `|tau_i| <= tau_max_i` (scenario A: 150, 80, 8, 2 N m).
+    pub tau_max: Vector4<T>,
+    /// Posture reference `q_ref`.
+    pub q_ref: Vector4<T>,
+}
+
+impl<T: Real> ArmParams<T> {
+    /// The spec's gains and scenario A's limits and posture reference (`q_ref = 0`).
+    pub fn scenario_a() -> Self {
+        Self {
+            xy: Gains {
+                kp: T::c(100.0),
+                kd: T::c(30.0),
+            },
+            theta: Gains {
+                kp: T::c(35.0),
+                kd: T::c(10.0),
+            },
+            posture: Gains {
+                kp: T::c(20.0),
+                kd: T::c(8.0),
+            },
+            tau_max: Vector4::new(T::c(150.0), T::c(80.0), T::c(8.0), T::c(2.0)),
+            q_ref: Vector4::zeros(),
+        }
+    }
+}
+
+/// The TCP reference `(x, y, theta)` with its velocity and acceleration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TcpReference<T> {
+    /// Position reference.
+    pub p: Vector3<T>,
+    /// Velocity reference.
+    pub v: Vector3<T>,
+    /// Acceleration reference.
+    pub a: Vector3<T>,
+}
+
+impl<T: Real> TcpReference<T> {
+    /// A constant set point (scenario A: `(0.6, 0.9, 0)`).
+    pub fn fixed(p: Vector3<T>) -> Self {
+        Self {
+            p,
+            v: Vector3::zeros(),
+            a: Vector3::zeros(),
+        }
+    }
+}
+
+/// An optional joint-limit task on `q_1` (scenario B's task 5): `A = [1 0 0 0 | 0]`, target
+/// acceleration `b`, with its activation `alpha` (the weight factor for WQP).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitTask<T> {
+    /// Target acceleration of joint 1 (eq. 32).
+    pub b: T,
+    /// Activation in `[0, 1]` (eq. 35).
+    pub alpha: T,
+}
+
+/// The output of one control step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmCommand<T> {
+    /// Joint accelerations of the solution.
+    pub qdd: Vector4<T>,
+    /// Joint torques to apply, always finite and within `tau_max` (clamped when the solve
+    /// did not end optimal; zero when the input was refused).
+    pub tau: Vector4<T>,
+    /// Status and per-level diagnostics.
+    pub report: ArmReport<T>,
+}
+
+/// Fills `ts` with the cycle's hierarchy. `weights` are the per-level row weights (all 1 for
+/// the hierarchical methods). Fails (without panicking) on non-finite model data.
+pub fn build_tasks<T: Real>(
+    model: &ArmModel<T>,
+    q: &Vector4<T>,
+    qd: &Vector4<T>,
+    reference: &TcpReference<T>,
+    params: &ArmParams<T>,
+    limit: Option<LimitTask<T>>,
+    weights: &[T; ARM_LEVELS],
+    ts: &mut ArmTasks<T>,
+) -> Result<(), crate::qp::InputError> {
+    ts.clear();
+    // Hard: M qdd - tau = -c, |tau| <= tau_max.
+    let mut dyn_rows = nalgebra::SMatrix::<T, 4, 8>::zeros();
+    dyn_rows.fixed_view_mut::<4, 4>(0, 0).copy_from(&model.mass);
+    dyn_rows
+        .fixed_view_mut::<4, 4>(0, 4)
+        .copy_from(&(-Matrix4::identity()));
+    let rhs = -model.bias;
+    ts.add_hard(&dyn_rows, &rhs, &rhs)?;
+    for i in 0..4 {
+        ts.set_bounds(4 + i, -params.tau_max[i], params.tau_max[i])?;
+    }
+    let xd = model.jacobian * qd;
+    let gains = [params.xy, params.xy, params.theta];
+    for t in 0..3 {
+        let g = gains[t];
+        let b = reference.a[t]
+            + g.kp * (reference.p[t] - model.tcp[t])
+            + g.kd * (reference.v[t] - xd[t])
+            - model.jdot_qd[t];
+        ts.begin_level()?;
+        ts.add_task(
+            &model.jacobian.fixed_rows::<1>(t),
+            &Vector1::new(b),
+            weights[t],
+        )?;
+    }
+    let g = params.posture;
+    let bp = (params.q_ref - q) * g.kp - qd * g.kd;
+    ts.begin_level()?;
+    ts.add_task(&Matrix4::<T>::identity(), &bp, weights[3])?;
+    if let Some(l) = limit {
+        ts.begin_level()?;
+        let a = Matrix1x4::new(T::one(), T::zero(), T::zero(), T::zero());
+        ts.add_task(&a, &Vector1::new(l.b), weights[4])?;
+    }
+    Ok(())
+}
+
+/// The arm controller: model, task stack and both solver workspaces, all fixed-size.
+#[derive(Clone, Debug)]
+pub struct ArmController<T: Real> {
+    /// The arm model.
+    pub arm: Arm4<T>,
+    /// Gains, limits and posture reference.
+    pub params: ArmParams<T>,
+    /// Formulation settings.
+    pub settings: WbcSettings<T>,
+    /// The last cycle's task stack (for inspection and export).
+    pub tasks: ArmTasks<T>,
+    wqp: ArmWqp<T>,
+    hqp: ArmHqp<T>,
+    started: bool,
+}
+
+impl<T: Real> ArmController<T> {
+    /// A controller for the paper's arm with scenario A's parameters.
+    pub fn scenario_a() -> Self {
+        Self::new(Arm4::paper(), ArmParams::scenario_a())
+    }
+
+    /// A controller with the given model and parameters and default settings.
+    pub fn new(arm: Arm4<T>, params: ArmParams<T>) -> Self {
+        Self {
+            arm,
+            params,
+            settings: WbcSettings::default(),
+            tasks: ArmTasks::with_full_width(),
+            wqp: ArmWqp::new(),
+            hqp: ArmHqp::new(),
+            started: false,
+        }
+    }
+
+    /// The WQP workspace (its last QP, for export).
+    pub fn wqp(&self) -> &ArmWqp<T> {
+        &self.wqp
+    }
+
+    /// The HQP workspace.
+    pub fn hqp(&self) -> &ArmHqp<T> {
+        &self.hqp
+    }
+
+    /// One control step at state `(q, qd)`: model, tasks, solve. Warm-starts from the previous
+    /// step after the first. Never panics; see [`ArmCommand`] for what the torques guarantee.
+    pub fn step(
+        &mut self,
+        priority: Priority<T>,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        reference: &TcpReference<T>,
+        limit: Option<LimitTask<T>>,
+    ) -> ArmCommand<T> {
+        self.step_with(priority, q, qd, reference, limit, |_, _| {})
+    }
+
+    /// [`ArmController::step`], passing every QP solved (level index, problem) to `on_qp`.
+    pub fn step_with(
+        &mut self,
+        priority: Priority<T>,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        reference: &TcpReference<T>,
+        limit: Option<LimitTask<T>>,
+        mut on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
+    ) -> ArmCommand<T> {
+        let model = self.arm.model(q, qd);
+        let weights = match priority {
+            Priority::Weighted(w) => {
+                let mut w = w;
+                if let Some(l) = limit {
+                    w[4] *= l.alpha;
+                }
+                w
+            }
+            Priority::Nullspace => [T::one(); ARM_LEVELS],
+        };
+        let warm = self.started;
+        let mut out = ArmCommand {
+            qdd: Vector4::zeros(),
+            tau: Vector4::zeros(),
+            report: ArmReport::default(),
+        };
+        if let Err(e) = build_tasks(
+            &model,
+            q,
+            qd,
+            reference,
+            &self.params,
+            limit,
+            &weights,
+            &mut self.tasks,
+        ) {
+            out.report.status = Status::from(e);
+            self.started = false;
+            return out;
+        }
+        let (report, x) = match priority {
+            Priority::Weighted(_) => {
+                let r = self.wqp.solve(&self.tasks, &self.settings, warm);
+                on_qp(0, self.wqp.qp());
+                (r, self.wqp.solution())
+            }
+            Priority::Nullspace => {
+                let r = self
+                    .hqp
+                    .solve_with(&self.tasks, &self.settings, warm, &mut on_qp);
+                (r, self.hqp.solution())
+            }
+        };
+        out.report = report;
+        if x.len() >= 8 {
+            for i in 0..4 {
+                out.qdd[i] = x[i];
+                let lim = self.params.tau_max[i];
+                out.tau[i] = x[4 + i].max(-lim).min(lim);
+            }
+        }
+        if !(0..4).all(|i| out.tau[i].finite() && out.qdd[i].finite()) {
+            out.tau = Vector4::zeros();
+            out.qdd = Vector4::zeros();
+        }
+        self.started = true;
+        out
+    }
+}

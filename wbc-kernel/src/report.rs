@@ -1,0 +1,84 @@
+//! Settings and per-level diagnostics shared by the WQP and HQP formulations.
+
+use crate::qp::{Settings, Status};
+use crate::Real;
+
+/// Settings of a multi-task formulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct WbcSettings<T> {
+    /// The QP solver's settings, used for every QP.
+    pub qp: Settings<T>,
+    /// Regularisation `eps` of every QP: `+ eps ||z||^2` over its free variable (the spec's
+    /// `1e-6`; keeps each QP strictly convex). Default `1e-6`.
+    pub regularization: T,
+    /// Rank tolerance: a pivot of the rank-revealing QR of `A_k N_{k-1}` counts when above
+    /// `rank_tol * max(1, largest pivot)`. Default `1e-9` (f64), `1e-5` (f32).
+    pub rank_tol: T,
+    /// A level `k >= 2` QP reported infeasible (degenerate round-off) is solved once more with
+    /// its inequality bounds widened by this amount; if still infeasible the level keeps the
+    /// previous solution. Default `1e-9` (f64), `1e-5` (f32).
+    pub infeasible_relax: T,
+}
+
+impl<T: Real> Default for WbcSettings<T> {
+    fn default() -> Self {
+        let single = T::EPSILON > T::c(1e-10);
+        Self {
+            qp: Settings::default(),
+            regularization: T::c(1e-6),
+            rank_tol: T::c(if single { 1e-5 } else { 1e-9 }),
+            infeasible_relax: T::c(if single { 1e-5 } else { 1e-9 }),
+        }
+    }
+}
+
+/// Diagnostics of one priority level, returned by value.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LevelReport<T> {
+    /// Status of this level's QP (`Unsolved` when the level was skipped because no freedom
+    /// was left, or for WQP, where one QP serves all levels).
+    pub status: Status,
+    /// Rank of the level's equality rows projected into the remaining nullspace: the degrees
+    /// of freedom this level used.
+    pub rank: u8,
+    /// Dimension of the nullspace left for the levels below.
+    pub nullspace_dim: u8,
+    /// The level's weighted squared task residual at the final solution.
+    pub residual: T,
+    /// Euclidean norm of the level's soft-inequality slacks.
+    pub slack_norm: T,
+    /// Working-set changes of the level's QP.
+    pub iterations: u32,
+    /// `true` when the level's QP needed the widened-bounds retry or kept the previous solution.
+    pub fallback: bool,
+}
+
+/// The outcome of one multi-task solve: the overall status and one report per level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WbcReport<T, const NL: usize> {
+    /// `Optimal` when every solved QP was optimal; otherwise the first non-optimal level's
+    /// status (the solution is still finite; see the formulation's docs).
+    pub status: Status,
+    /// Total working-set changes over all QPs.
+    pub iterations: u32,
+    /// Largest working-set changes of any one QP.
+    pub max_level_iterations: u32,
+    /// Per-level diagnostics (`levels` entries are used).
+    pub level: [LevelReport<T>; NL],
+    /// Number of levels reported.
+    pub levels: usize,
+}
+
+impl<T: Real, const NL: usize> Default for WbcReport<T, NL> {
+    fn default() -> Self {
+        Self {
+            status: Status::Unsolved,
+            iterations: 0,
+            max_level_iterations: 0,
+            level: [LevelReport::default(); NL],
+            levels: 0,
+        }
+    }
+}

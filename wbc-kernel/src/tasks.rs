@@ -1,0 +1,394 @@
+//! The multi-task problem description of eq. (7): equality tasks, soft and hard constraints and
+//! priority levels, in flat fixed-capacity storage.
+//!
+//! The API reads as levels of tasks: [`TaskStack::begin_level`] opens a priority level (levels
+//! are numbered from 0, the highest priority), [`TaskStack::add_task`] adds an equality task
+//! `min ||A x - b||^2_W` (6b) to it and [`TaskStack::add_soft_inequality`] a soft inequality
+//! `l <= C x + v <= u`, `min ||v||^2_W` (6c). [`TaskStack::add_hard`] and
+//! [`TaskStack::set_bounds`] add hard constraints (6d) that hold on every level. Inside, every
+//! task row is one column of a stacked matrix with level break points (the DAQP layout), so a
+//! stack is rebuilt every control cycle without allocating.
+
+use nalgebra::{Dim, Matrix, SMatrix, SVector, Storage, U1};
+
+use crate::qp::{InputError, InputErrorKind};
+use crate::Real;
+
+/// What a stored task row is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum RowKind {
+    /// A row of an equality task: `w (a'x - b)^2` is minimised.
+    #[default]
+    Equality,
+    /// A row of a soft inequality: `lo <= a'x + v <= hi`, `w v^2` is minimised.
+    SoftInequality,
+}
+
+/// A multi-task problem over `nx <= NX` decision variables with at most `NR` task rows (equality
+/// and soft), `NH` hard rows and `NL` levels.
+#[derive(Clone, Debug)]
+pub struct TaskStack<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize> {
+    nx: usize,
+    /// Task rows, one per column.
+    pub(crate) a: SMatrix<T, NX, NR>,
+    /// Equality rows: target `b`; soft rows: lower bound.
+    pub(crate) lo: SVector<T, NR>,
+    /// Equality rows: equal to `lo`; soft rows: upper bound.
+    pub(crate) hi: SVector<T, NR>,
+    pub(crate) w: SVector<T, NR>,
+    pub(crate) kind: [RowKind; NR],
+    pub(crate) rows: usize,
+    /// `level_end[k]` is one past the last row of level `k`.
+    pub(crate) level_end: [usize; NL],
+    pub(crate) levels: usize,
+    /// Hard rows, one per column: `hl <= c'x <= hu` (equality when equal).
+    pub(crate) c: SMatrix<T, NX, NH>,
+    pub(crate) hl: SVector<T, NH>,
+    pub(crate) hu: SVector<T, NH>,
+    pub(crate) hard: usize,
+    pub(crate) lb: SVector<T, NX>,
+    pub(crate) ub: SVector<T, NX>,
+}
+
+impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize>
+    TaskStack<T, NX, NR, NH, NL>
+{
+    /// An empty stack over `nx` variables (no levels, no constraints, unbounded variables).
+    /// Fails when `nx` is 0 or above `NX`.
+    pub fn new(nx: usize) -> Result<Self, InputError> {
+        if nx == 0 || nx > NX {
+            let kind = if nx == 0 {
+                InputErrorKind::Length
+            } else {
+                InputErrorKind::Capacity
+            };
+            return Err(InputError::new("nx", nx, kind));
+        }
+        Ok(Self::blank(nx))
+    }
+
+    /// An empty stack over all `NX` variables; infallible.
+    pub fn with_full_width() -> Self {
+        Self::blank(NX)
+    }
+
+    fn blank(nx: usize) -> Self {
+        Self {
+            nx,
+            a: SMatrix::zeros(),
+            lo: SVector::zeros(),
+            hi: SVector::zeros(),
+            w: SVector::zeros(),
+            kind: [RowKind::Equality; NR],
+            rows: 0,
+            level_end: [0; NL],
+            levels: 0,
+            c: SMatrix::zeros(),
+            hl: SVector::zeros(),
+            hu: SVector::zeros(),
+            hard: 0,
+            lb: SVector::repeat(-T::INFINITY),
+            ub: SVector::repeat(T::INFINITY),
+        }
+    }
+
+    /// Removes every level, task and constraint (keeps `nx`), for the next control cycle.
+    pub fn clear(&mut self) {
+        self.rows = 0;
+        self.levels = 0;
+        self.hard = 0;
+        self.lb.fill(-T::INFINITY);
+        self.ub.fill(T::INFINITY);
+    }
+
+    /// Number of decision variables.
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Number of levels opened so far.
+    pub fn levels(&self) -> usize {
+        self.levels
+    }
+
+    /// Number of task rows (equality and soft) over all levels.
+    pub fn task_rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of soft-inequality rows over all levels.
+    pub fn soft_rows(&self) -> usize {
+        self.kind[..self.rows]
+            .iter()
+            .filter(|k| **k == RowKind::SoftInequality)
+            .count()
+    }
+
+    /// Number of hard rows.
+    pub fn hard_rows(&self) -> usize {
+        self.hard
+    }
+
+    /// Rows `start..end` of level `k` (empty when `k` is not a level).
+    pub fn level_rows(&self, k: usize) -> core::ops::Range<usize> {
+        if k >= self.levels {
+            return 0..0;
+        }
+        let start = if k == 0 { 0 } else { self.level_end[k - 1] };
+        start..self.level_end[k]
+    }
+
+    /// Opens a new, lower-priority level; tasks added next belong to it.
+    pub fn begin_level(&mut self) -> Result<(), InputError> {
+        if self.levels >= NL {
+            return Err(InputError::new(
+                "levels",
+                self.levels + 1,
+                InputErrorKind::Capacity,
+            ));
+        }
+        self.level_end[self.levels] = self.rows;
+        self.levels += 1;
+        Ok(())
+    }
+
+    /// Adds the equality task `min w ||A x - b||^2` to the current level. `A` may have fewer
+    /// columns than `nx`: the missing trailing columns are zero (a task on `qdd` in
+    /// `x = [qdd; tau]` passes `J` alone).
+    pub fn add_task<R: Dim, C: Dim, S: Storage<T, R, C>, R2: Dim, S2: Storage<T, R2, U1>>(
+        &mut self,
+        a: &Matrix<T, R, C, S>,
+        b: &Matrix<T, R2, U1, S2>,
+        weight: T,
+    ) -> Result<(), InputError> {
+        if b.nrows() != a.nrows() {
+            return Err(InputError::new("b", b.nrows(), InputErrorKind::Length));
+        }
+        self.push_rows(a, |i| (b[i], b[i]), weight, RowKind::Equality, "A")
+    }
+
+    /// Adds the soft inequality `lo <= C x + v <= hi`, `min w ||v||^2` to the current level
+    /// (`-inf` / `+inf` for a free side).
+    pub fn add_soft_inequality<
+        R: Dim,
+        C: Dim,
+        S: Storage<T, R, C>,
+        R2: Dim,
+        S2: Storage<T, R2, U1>,
+        S3: Storage<T, R2, U1>,
+    >(
+        &mut self,
+        c: &Matrix<T, R, C, S>,
+        lo: &Matrix<T, R2, U1, S2>,
+        hi: &Matrix<T, R2, U1, S3>,
+        weight: T,
+    ) -> Result<(), InputError> {
+        if lo.nrows() != c.nrows() || hi.nrows() != c.nrows() {
+            return Err(InputError::new("lo", lo.nrows(), InputErrorKind::Length));
+        }
+        for i in 0..c.nrows() {
+            check_interval("soft", i, lo[i], hi[i])?;
+        }
+        self.push_rows(c, |i| (lo[i], hi[i]), weight, RowKind::SoftInequality, "C")
+    }
+
+    fn push_rows<R: Dim, C: Dim, S: Storage<T, R, C>>(
+        &mut self,
+        a: &Matrix<T, R, C, S>,
+        bounds: impl Fn(usize) -> (T, T),
+        weight: T,
+        kind: RowKind,
+        field: &'static str,
+    ) -> Result<(), InputError> {
+        if self.levels == 0 {
+            return Err(InputError::new("levels", 0, InputErrorKind::Length));
+        }
+        if a.ncols() > self.nx {
+            return Err(InputError::new(field, a.ncols(), InputErrorKind::Length));
+        }
+        if self.rows + a.nrows() > NR {
+            return Err(InputError::new(
+                field,
+                self.rows + a.nrows(),
+                InputErrorKind::Capacity,
+            ));
+        }
+        if !weight.finite() || weight < T::zero() {
+            return Err(InputError::new(
+                "weight",
+                self.rows,
+                InputErrorKind::NonFinite,
+            ));
+        }
+        for i in 0..a.nrows() {
+            for j in 0..a.ncols() {
+                if !a[(i, j)].finite() {
+                    return Err(InputError::new(
+                        field,
+                        i * a.ncols() + j,
+                        InputErrorKind::NonFinite,
+                    ));
+                }
+            }
+            let (lo, _) = bounds(i);
+            if kind == RowKind::Equality && !lo.finite() {
+                return Err(InputError::new("b", i, InputErrorKind::NonFinite));
+            }
+        }
+        for i in 0..a.nrows() {
+            let r = self.rows;
+            for j in 0..self.nx {
+                self.a[(j, r)] = if j < a.ncols() { a[(i, j)] } else { T::zero() };
+            }
+            let (lo, hi) = bounds(i);
+            self.lo[r] = lo;
+            self.hi[r] = hi;
+            self.w[r] = weight;
+            self.kind[r] = kind;
+            self.rows += 1;
+        }
+        self.level_end[self.levels - 1] = self.rows;
+        Ok(())
+    }
+
+    /// Adds hard rows `lo <= C x <= hi` (6d), which hold on every level; `lo == hi` makes a row
+    /// an equality (the dynamics `[M, -I] x = -c`). Missing trailing columns are zero.
+    pub fn add_hard<
+        R: Dim,
+        C: Dim,
+        S: Storage<T, R, C>,
+        R2: Dim,
+        S2: Storage<T, R2, U1>,
+        S3: Storage<T, R2, U1>,
+    >(
+        &mut self,
+        c: &Matrix<T, R, C, S>,
+        lo: &Matrix<T, R2, U1, S2>,
+        hi: &Matrix<T, R2, U1, S3>,
+    ) -> Result<(), InputError> {
+        if lo.nrows() != c.nrows() || hi.nrows() != c.nrows() {
+            return Err(InputError::new("hard", lo.nrows(), InputErrorKind::Length));
+        }
+        if c.ncols() > self.nx {
+            return Err(InputError::new("hard", c.ncols(), InputErrorKind::Length));
+        }
+        if self.hard + c.nrows() > NH {
+            return Err(InputError::new(
+                "hard",
+                self.hard + c.nrows(),
+                InputErrorKind::Capacity,
+            ));
+        }
+        for i in 0..c.nrows() {
+            for j in 0..c.ncols() {
+                if !c[(i, j)].finite() {
+                    return Err(InputError::new(
+                        "hard",
+                        i * c.ncols() + j,
+                        InputErrorKind::NonFinite,
+                    ));
+                }
+            }
+            check_interval("hard", i, lo[i], hi[i])?;
+        }
+        for i in 0..c.nrows() {
+            let r = self.hard;
+            for j in 0..self.nx {
+                self.c[(j, r)] = if j < c.ncols() { c[(i, j)] } else { T::zero() };
+            }
+            self.hl[r] = lo[i];
+            self.hu[r] = hi[i];
+            self.hard += 1;
+        }
+        Ok(())
+    }
+
+    /// Sets the hard simple bounds `lo <= x_j <= hi` (unbounded by default).
+    pub fn set_bounds(&mut self, j: usize, lo: T, hi: T) -> Result<(), InputError> {
+        if j >= self.nx {
+            return Err(InputError::new("bounds", j, InputErrorKind::Length));
+        }
+        check_interval("bounds", j, lo, hi)?;
+        self.lb[j] = lo;
+        self.ub[j] = hi;
+        Ok(())
+    }
+
+    /// Row `r` of the stacked task matrix (length `nx`).
+    pub fn task_row(&self, r: usize) -> &[T] {
+        if r >= self.rows {
+            return &[];
+        }
+        &self.a.as_slice()[r * NX..r * NX + self.nx]
+    }
+
+    /// Kind, weight and `(lo, hi)` of task row `r` (`lo == hi == b` for an equality row).
+    pub fn task_row_info(&self, r: usize) -> (RowKind, T, T, T) {
+        let r = r.min(NR.saturating_sub(1));
+        (self.kind[r], self.w[r], self.lo[r], self.hi[r])
+    }
+
+    /// Hard row `r` (length `nx`).
+    pub fn hard_row(&self, r: usize) -> &[T] {
+        if r >= self.hard {
+            return &[];
+        }
+        &self.c.as_slice()[r * NX..r * NX + self.nx]
+    }
+
+    /// Bounds `(lo, hi)` of hard row `r`.
+    pub fn hard_bounds(&self, r: usize) -> (T, T) {
+        let r = r.min(NH.saturating_sub(1));
+        (self.hl[r], self.hu[r])
+    }
+
+    /// Simple bounds `(lo, hi)` of variable `j`.
+    pub fn bounds(&self, j: usize) -> (T, T) {
+        let j = j.min(NX - 1);
+        (self.lb[j], self.ub[j])
+    }
+
+    /// `sum_rows w (a'x - b)^2` over the equality rows of level `k` plus `w d^2` over its soft
+    /// rows, `d` the distance of `a'x` to `[lo, hi]`: the level's weighted squared residual.
+    pub fn level_residual(&self, k: usize, x: &[T]) -> T {
+        let mut acc = T::zero();
+        for r in self.level_rows(k) {
+            let ax = dot(self.task_row(r), x);
+            let e = match self.kind[r] {
+                RowKind::Equality => ax - self.lo[r],
+                RowKind::SoftInequality => {
+                    if ax < self.lo[r] {
+                        self.lo[r] - ax
+                    } else if ax > self.hi[r] {
+                        ax - self.hi[r]
+                    } else {
+                        T::zero()
+                    }
+                }
+            };
+            acc += self.w[r] * e * e;
+        }
+        acc
+    }
+}
+
+fn check_interval<T: Real>(field: &'static str, i: usize, lo: T, hi: T) -> Result<(), InputError> {
+    if lo.nan() || hi.nan() || lo == T::INFINITY || hi == -T::INFINITY {
+        return Err(InputError::new(field, i, InputErrorKind::NonFinite));
+    }
+    if lo > hi {
+        return Err(InputError::new(field, i, InputErrorKind::EmptyInterval));
+    }
+    Ok(())
+}
+
+/// Dot product of two equally long slices (the shorter length counts).
+#[inline]
+pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let mut s = T::zero();
+    for (x, y) in a.iter().zip(b) {
+        s += *x * *y;
+    }
+    s
+}
