@@ -135,3 +135,38 @@ impl DenseQp {
         worst
     }
 }
+
+impl DenseQp {
+    /// Copies the used part of a kernel problem (any scalar, widened to `f64`), for export
+    /// in the exchange format and for solving it with Clarabel.
+    pub fn from_kernel<T: Real, const N: usize, const M: usize>(
+        p: &QpProblem<T, N, M>,
+        name: Option<String>,
+    ) -> Self {
+        let (n, m) = (p.n(), p.m());
+        let mut q = DenseQp {
+            name,
+            n,
+            m,
+            h: Vec::with_capacity(n * n),
+            f: (0..n).map(|i| p.linear()[i].to_f64()).collect(),
+            a: Vec::with_capacity(m * n),
+            ..Default::default()
+        };
+        for i in 0..n {
+            for j in 0..n {
+                q.h.push(p.hessian()[(i, j)].to_f64());
+            }
+            let (lo, hi) = p.var_bounds(i);
+            q.lb.push(lo.to_f64());
+            q.ub.push(hi.to_f64());
+        }
+        for r in 0..m {
+            q.a.extend(p.row(r).iter().map(|v| v.to_f64()));
+            let (lo, hi) = p.row_bounds(r);
+            q.bl.push(lo.to_f64());
+            q.bu.push(hi.to_f64());
+        }
+        q
+    }
+}
