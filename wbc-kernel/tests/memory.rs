@@ -17,8 +17,14 @@ fn solver_bound<T>(n: usize, m: usize) -> usize {
 fn solver_at_arm_capacity_fits_its_bound() {
     assert!(size_of::<QpSolver<f32, 8, 16>>() <= solver_bound::<f32>(8, 16));
     assert!(size_of::<QpSolver<f64, 8, 16>>() <= solver_bound::<f64>(8, 16));
-    assert!(size_of::<QpSolver<f32, 8, 16>>() <= 1200, "README states ~1.1 KiB");
-    assert!(size_of::<QpSolver<f64, 8, 16>>() <= 2048, "README states ~2 KiB");
+    assert!(
+        size_of::<QpSolver<f32, 8, 16>>() <= 1200,
+        "README states ~1.1 KiB"
+    );
+    assert!(
+        size_of::<QpSolver<f64, 8, 16>>() <= 2048,
+        "README states ~2 KiB"
+    );
 }
 
 #[test]
