@@ -227,8 +227,30 @@ pub fn settings() -> DefaultSettings<f64> {
 
 /// Solves `qp` with Clarabel (settings from [`settings`]). Never panics: malformed input gives
 /// `"invalid_input"`, and a panic inside Clarabel is caught and reported as `"unsupported"`.
+///
+/// When Clarabel stalls at those tight tolerances (`InsufficientProgress`, which happens on
+/// QPs whose curvature is only the `1e-6` regularisation in some directions, like the arm's
+/// torque directions), the problem is solved once more at Clarabel's own default tolerances
+/// (`1e-8`) and the message says so.
 pub fn solve(qp: &DenseQp) -> ClarabelResult {
-    solve_with(qp, settings())
+    let first = solve_with(qp, settings());
+    if first.status == "unsupported" && first.message.starts_with("InsufficientProgress") {
+        let mut retry = solve_with(
+            qp,
+            DefaultSettings {
+                verbose: false,
+                ..DefaultSettings::default()
+            },
+        );
+        retry.solve_time_us += first.solve_time_us;
+        retry.iterations += first.iterations;
+        retry.message = format!(
+            "{} (after InsufficientProgress at 1e-10, solved at Clarabel's default 1e-8 tolerances)",
+            retry.message
+        );
+        return retry;
+    }
+    first
 }
 
 /// [`solve`] with explicit Clarabel settings (e.g. a smaller `max_iter`).
