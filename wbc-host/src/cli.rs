@@ -110,6 +110,8 @@ pub enum Command {
         #[command(subcommand)]
         command: QpCommand,
     },
+    /// Closed-loop simulations of the 4-DoF arm (Sect. 4 of the paper).
+    Sim(crate::cli_sim::SimArgs),
 }
 
 /// `wbc qp ...` commands.
@@ -362,11 +364,10 @@ fn record(
 
 #[cfg(feature = "clarabel")]
 fn clarabel_record(qp: &DenseQp, name: &str, max_iter: Option<u32>) -> SolveRecord {
-    let mut settings = crate::clarabel_qp::settings();
-    if let Some(k) = max_iter {
-        settings.max_iter = k;
-    }
-    let r = crate::clarabel_qp::solve_with(qp, settings);
+    let r = match max_iter {
+        Some(k) => crate::clarabel_qp::solve_limited(qp, k),
+        None => crate::clarabel_qp::solve(qp),
+    };
     record(
         name,
         "clarabel",
@@ -525,9 +526,6 @@ where
             };
         }
     };
-    let Command::Qp {
-        command: QpCommand::Solve(args),
-    } = cli.command;
     let worker = std::thread::Builder::new()
         .name("wbc-solve".into())
         .stack_size(64 << 20)
@@ -536,7 +534,12 @@ where
             let stderr = std::io::stderr();
             let mut out = stdout.lock();
             let mut err = stderr.lock();
-            let code = run_solve(&args, &mut out, &mut err);
+            let code = match &cli.command {
+                Command::Qp {
+                    command: QpCommand::Solve(args),
+                } => run_solve(args, &mut out, &mut err),
+                Command::Sim(args) => crate::cli_sim::run_sim(args, &mut out, &mut err),
+            };
             let _ = out.flush();
             code
         });

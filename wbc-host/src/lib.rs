@@ -7,6 +7,7 @@ pub mod arm_sim;
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
 pub mod cli;
+pub mod cli_sim;
 pub mod dense;
 pub mod gen;
 pub mod hqp_original;
