@@ -16,8 +16,13 @@
 //!   side of every other row, and `x_j <= ub[j]`, `-x_j <= -lb[j]` for each finite side of every
 //!   other variable. Infinite sides are skipped.
 //!
-//! Tolerances are tight (`tol_gap_abs`, `tol_gap_rel`, `tol_feas` = `1e-10`, `max_iter` 500)
-//! because the tests compare `x` with the kernel's to `1e-6` relative.
+//! Tolerances are tight (`tol_gap_abs`, `tol_gap_rel`, `tol_feas` = `1e-12`, `max_iter` 500)
+//! because the tests compare `x` with the kernel's to `1e-6` relative. `1e-10` is not enough
+//! for that: on strongly convex QPs with modulus `1e-2` Clarabel's stopping point at `1e-10`
+//! was up to `2.8e-6` (relative) from the kernel's exact active-set answer, the kernel's
+//! point having the lower objective and no worse feasibility; at `1e-12` the worst of the same
+//! 1000 problems was `3.2e-8`. When the tight tolerances stall, [`solve`] retries once at
+//! Clarabel's defaults (`1e-8`) and says so in the message.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
@@ -206,16 +211,18 @@ fn to_conic(qp: &DenseQp) -> Conic {
     Conic { p, g, b, cones }
 }
 
-/// The settings [`solve`] uses: Clarabel's defaults with tight tolerances (`1e-10` on the
-/// absolute and relative gap and on feasibility), reduced-accuracy tolerances of `1e-7`
-/// (reached only when the tight ones stall, and then reported as `"optimal"` with a note),
-/// `max_iter` 500, silent.
+/// Gap and feasibility tolerance of [`settings`].
+pub const TIGHT_TOL: f64 = 1e-12;
+
+/// The settings [`solve`] uses first: Clarabel's defaults with tight tolerances
+/// ([`TIGHT_TOL`] on the absolute and relative gap and on feasibility), reduced-accuracy
+/// tolerances of `1e-7` (reached only when the tight ones stall), `max_iter` 500, silent.
 pub fn settings() -> DefaultSettings<f64> {
     DefaultSettings {
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        tol_ktratio: 1e-8,
+        tol_gap_abs: TIGHT_TOL,
+        tol_gap_rel: TIGHT_TOL,
+        tol_feas: TIGHT_TOL,
+        tol_ktratio: 1e-10,
         reduced_tol_gap_abs: 1e-7,
         reduced_tol_gap_rel: 1e-7,
         reduced_tol_feas: 1e-7,
@@ -225,32 +232,88 @@ pub fn settings() -> DefaultSettings<f64> {
     }
 }
 
-/// Solves `qp` with Clarabel (settings from [`settings`]). Never panics: malformed input gives
-/// `"invalid_input"`, and a panic inside Clarabel is caught and reported as `"unsupported"`.
-///
-/// When Clarabel stalls at those tight tolerances (`InsufficientProgress`, which happens on
-/// QPs whose curvature is only the `1e-6` regularisation in some directions, like the arm's
-/// torque directions), the problem is solved once more at Clarabel's own default tolerances
-/// (`1e-8`) and the message says so.
+/// Solves `qp` with Clarabel ([`solve_limited`] with `max_iter` 500). Never panics: malformed
+/// input gives `"invalid_input"`, and a panic inside Clarabel is caught and reported as
+/// `"unsupported"`.
 pub fn solve(qp: &DenseQp) -> ClarabelResult {
-    let first = solve_with(qp, settings());
-    if first.status == "unsupported" && first.message.starts_with("InsufficientProgress") {
-        let mut retry = solve_with(
-            qp,
+    solve_limited(qp, 500)
+}
+
+/// Tolerances tried in turn by [`solve_limited`]: [`TIGHT_TOL`], then `1e-10`, then
+/// Clarabel's own defaults (`1e-8`, with its default reduced tolerances).
+pub const RETRY_TOLS: [f64; 3] = [TIGHT_TOL, 1e-10, 1e-8];
+
+/// Solves `qp` at [`settings`] with `max_iter` replaced. When Clarabel stalls at those tight
+/// tolerances (`InsufficientProgress`, which happens on QPs whose curvature is only a small
+/// regularisation in some directions, like the arm's torque directions; or `AlmostSolved`,
+/// only the reduced `1e-7` accuracy reached), the problem is solved again at the next, looser
+/// tolerance of [`RETRY_TOLS`] (same `max_iter`), down to Clarabel's defaults. The first
+/// `Solved` answer is returned, its message then saying what happened, e.g.
+/// `Solved (after InsufficientProgress at 1e-12, solved at 1e-10)` (it starts with the
+/// status of the attempt returned). When no attempt reaches `Solved`, the first
+/// `AlmostSolved` answer is returned, or else the last attempt. Iterations and time add up
+/// over all attempts.
+pub fn solve_limited(qp: &DenseQp, max_iter: u32) -> ClarabelResult {
+    let attempt = |k: usize, tol: f64| {
+        let s = if k + 1 == RETRY_TOLS.len() {
             DefaultSettings {
+                max_iter,
                 verbose: false,
                 ..DefaultSettings::default()
-            },
-        );
-        retry.solve_time_us += first.solve_time_us;
-        retry.iterations += first.iterations;
-        retry.message = format!(
-            "{} (after InsufficientProgress at 1e-10, solved at Clarabel's default 1e-8 tolerances)",
-            retry.message
-        );
-        return retry;
+            }
+        } else {
+            DefaultSettings {
+                max_iter,
+                tol_gap_abs: tol,
+                tol_gap_rel: tol,
+                tol_feas: tol,
+                ..settings()
+            }
+        };
+        solve_with(qp, s)
+    };
+    let stalled = |r: &ClarabelResult| {
+        (r.status == "unsupported" && r.message.starts_with("InsufficientProgress"))
+            || r.message.starts_with("AlmostSolved")
+    };
+    let mut iterations = 0;
+    let mut time = 0.0;
+    let mut history: Vec<String> = Vec::new();
+    let mut almost: Option<ClarabelResult> = None;
+    let mut last = None;
+    for (k, tol) in RETRY_TOLS.into_iter().enumerate() {
+        let r = attempt(k, tol);
+        iterations += r.iterations;
+        time += r.solve_time_us;
+        if !stalled(&r) {
+            last = Some((r, tol));
+            break;
+        }
+        let what = r.message.split(':').next().unwrap_or("").to_string();
+        history.push(format!("{what} at {tol:e}"));
+        if almost.is_none() && r.status == "optimal" {
+            almost = Some(r.clone());
+        }
+        last = Some((r, tol));
     }
-    first
+    let Some((last, tol)) = last else {
+        return ClarabelResult::refused("unsupported", "no attempt made".into());
+    };
+    let mut out = if stalled(&last) {
+        almost.unwrap_or(last)
+    } else {
+        last
+    };
+    out.iterations = iterations;
+    out.solve_time_us = time;
+    if !history.is_empty() && !stalled(&out) {
+        out.message = format!(
+            "{} (after {}, solved at {tol:e})",
+            out.message,
+            history.join(", ")
+        );
+    }
+    out
 }
 
 /// [`solve`] with explicit Clarabel settings (e.g. a smaller `max_iter`).
