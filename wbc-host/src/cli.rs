@@ -32,8 +32,10 @@
 //!   iteration limit, the minimiser over its final working set, which may violate other
 //!   constraints: the message gives the violation), `null` otherwise.
 //! * `objective`: `1/2 x'Hx + f'x` at `x`, from the file's data; `null` with `x`.
-//! * `solve_time_us`: kernel, wall time of [`DenseQp::fill_kernel`] plus the solve; Clarabel,
-//!   its setup plus solve. Parsing is never included.
+//! * `solve_time_us`: kernel, wall time of [`DenseQp::fill_kernel`] plus the solve (the fill
+//!   resets the whole 128 x 512 container, a fixed cost of the order of 0.1 ms that dominates
+//!   small problems); Clarabel, its setup plus solve, summed over the tolerance retries of
+//!   [`crate::clarabel_qp::solve_limited`]. Parsing is never included.
 //!
 //! Kernel statuses map to the spec's: `Optimal` → `optimal`, `IterationLimit` →
 //! `iteration_limit`, `Infeasible` → `infeasible`, `Unbounded` → `infeasible` (message
@@ -256,6 +258,10 @@ pub struct KernelRunner {
 impl KernelRunner {
     /// A runner with default kernel settings, `max_iterations` replaced by `max_iter` when
     /// given; `warm` makes every solve a `solve_warm` from the previous working set.
+    ///
+    /// The problem container (about 660 kB) is built on the stack before it is boxed, which
+    /// overflows a default 2 MiB test thread: call this from a thread with at least 8 MiB of
+    /// stack ([`run`] uses 64 MiB).
     pub fn new(max_iter: Option<u32>, warm: bool) -> Self {
         let mut settings = Settings::default();
         if let Some(k) = max_iter {
