@@ -10,8 +10,8 @@
 //! That last property currently holds only for well-scaled positive definite problems
 //! (`well_scaled_optimal_is_feasible`); over arbitrary or semidefinite data it fails because
 //! of the solver bugs reproduced in `qp_regressions.rs`, so those two properties
-//! (`optimal_is_feasible_arbitrary`, `valid_convex_optimal_is_feasible`) are `#[ignore]`d
-//! until the fix; run them with `-- --ignored`.
+//! (`optimal_is_feasible_arbitrary`, `valid_convex_optimal_is_feasible`) guard the fixes
+//! of the bugs in `qp_regressions.rs`.
 //!
 //! The capacities are small (`N = 8`, `M = 10`) so that many cases run quickly.
 
@@ -338,7 +338,6 @@ proptest! {
 
     /// Arbitrary data: an `Optimal` answer satisfies every constraint within tolerance.
     #[test]
-    #[ignore = "fails until the solver bugs in qp_regressions.rs are fixed"]
     fn optimal_is_feasible_arbitrary(r in raw(boxed_wild, boxed_side)) {
         arbitrary_case::<f64>(&r, false, true)?;
         arbitrary_case::<f32>(&r, false, true)?;
@@ -346,7 +345,6 @@ proptest! {
 
     /// Valid convex data of any rank (LPs included): an `Optimal` answer is feasible.
     #[test]
-    #[ignore = "fails until the solver bugs in qp_regressions.rs are fixed"]
     fn valid_convex_optimal_is_feasible(r in raw(boxed_tame, boxed_tame_side), mode in 2..4u8) {
         let r = Raw { h_mode: mode, ..r };
         arbitrary_case::<f64>(&r, true, true)?;

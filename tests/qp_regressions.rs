@@ -1,16 +1,16 @@
-//! Minimal reproducers of kernel QP solver bugs found by the test suite.
+//! Regression tests: minimal reproducers of kernel QP solver bugs found by the test suite,
+//! each asserting the documented behaviour the fixed solver now delivers.
 //!
-//! Each test asserts the documented behaviour and currently **fails**; it is `#[ignore]`d
-//! with the reason so that the suite stays green until the solver is fixed. Run them with
-//! `cargo test --test qp_regressions -- --ignored`; remove the `#[ignore]` once fixed.
-//!
-//! Common root cause (as far as black-box testing tells): the iterate is formed as the
+//! Root cause of bugs 1, 2, 4, 5 and 6: the iterate is formed as the
 //! unconstrained minimiser plus a step back to the working set, so when
 //! `|x_unconstrained| = |H^-1 f|` is large compared with the solution (a large `|f|` against
 //! a small curvature, or in proximal mode `|f| / rho` with `rho = 1e-6` / `1e-3`), the
 //! result keeps only about `u |f| / lambda` absolute accuracy, and `Optimal` is reported
 //! even when [`SolveInfo::max_violation`](wbc_kernel::qp::SolveInfo) shows the working set
-//! itself is violated.
+//! itself is violated. Fixed by one step of iterative refinement of the working set before
+//! `Optimal` is accepted. Bug 3 (proximal rounds that never settle): the proximal
+//! unconstrained minimiser is now formed as a correction of the round's centre,
+//! `x_k - (H + rho I)^-1 (H x_k + f)`, so its round-off no longer scales with `|f| / rho`.
 
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, SolveInfo, Status};
 use wbc_kernel::Real;
@@ -54,7 +54,6 @@ fn solve<T: Real>(
 /// `x = 1.3009033` (error 6e-5, a feasible but wrong point); with `f = 1e16` it returns
 /// `x = 2.0`, with `f = 1e17` `x = 0` (violating the bound by 1.3, still `Optimal`).
 #[test]
-#[ignore = "solver bug: large |f| / lambda(H) loses the active bound (x = 1.3009 for 1.3008)"]
 fn huge_linear_term_loses_active_bound_f64() {
     let lb = 1.3008449492355239;
     for f in [1e12, 1e16, 1e17] {
@@ -73,7 +72,6 @@ fn huge_linear_term_loses_active_bound_f64() {
 /// `x = 1.3007813`, below the bound by `6.4e-5` (primal_tol is `1e-5`); `f = 1e8` gives
 /// `x = 0`.
 #[test]
-#[ignore = "solver bug: large |f| / lambda(H) loses the active bound in f32 (x = 0 for 1.3008)"]
 fn huge_linear_term_loses_active_bound_f32() {
     let lb = 1.3008449492355239f64;
     for f in [1e5, 1e8] {
@@ -98,7 +96,6 @@ fn huge_linear_term_loses_active_bound_f32() {
 /// above the upper bound by `2.7e-5`; `f = -1e12` gives `x = 0` (violation 0.82). In f32,
 /// `f = -1e3` already gives `x = -0.8125` (violation `6e-3`).
 #[test]
-#[ignore = "solver bug: proximal rounds with |f| / rho large violate the active bound"]
 fn lp_huge_linear_term_violates_bound() {
     let ub = -0.8187526536172153;
     for f in [-1e6, -1e12] {
@@ -168,7 +165,6 @@ fn lp4() -> ([f64; 4], [([f64; 4], f64, f64); 4], [(f64, f64); 4]) {
 /// (Also: `Status::IterationLimit` is documented as "`max_iterations` working-set changes",
 /// but here it comes from `max_prox_rounds`.)
 #[test]
-#[ignore = "solver bug: LP proximal rounds never converge (IterationLimit after 200 rounds)"]
 fn lp_proximal_rounds_do_not_converge_f64() {
     let (f, rows, bounds) = lp4();
     let z = [0.0; 4];
@@ -181,7 +177,6 @@ fn lp_proximal_rounds_do_not_converge_f64() {
 /// Bug 4 (f32, the same LP): `Optimal` with row 3 (in the final working set) violated by
 /// `6.5e-4` (relative `1.2e-4`, twelve times `primal_tol = 1e-5`).
 #[test]
-#[ignore = "solver bug: f32 LP Optimal with a working-set row violated by 6.5e-4"]
 fn lp_optimal_violates_working_row_f32() {
     let (f, rows, bounds) = lp4();
     let z = [0.0; 4];
@@ -200,7 +195,6 @@ fn lp_optimal_violates_working_row_f32() {
 /// but returns `Optimal`, 0 iterations, `x_0 = 0.3125` — violating its own active lower bound
 /// by `4.8e-4` (reported in `max_violation`). A cold solve of the same problem is right.
 #[test]
-#[ignore = "solver bug: warm start with a full working set returns x violating it"]
 fn warm_start_full_working_set_wrong_x() {
     let l = [
         [
@@ -260,7 +254,6 @@ fn warm_start_full_working_set_wrong_x() {
 /// ill-conditioned 3x3 `L`, `x_0` fixed at 0, `-2.1899 <= x_1 <= 0`, `-1.6926 <= x_2 <= 0`,
 /// `f = (0, 2.01, 1.81)`: `Optimal` with `x_1 = -2.1914`, below its bound by `1.5e-3`.
 #[test]
-#[ignore = "solver bug: f32 Optimal with a simple bound violated by 1.5e-3"]
 fn f32_optimal_violates_bound() {
     let l = [
         [

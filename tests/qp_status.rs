@@ -337,7 +337,6 @@ fn semidefinite_rank_deficient_matches_clarabel_f64() {
 /// (seeds 809, 810, 813, 833, 837, 838), the rounds' noise `u |f| / rho` staying above
 /// `prox_tol` (see `qp_regressions.rs`, bug 3).
 #[test]
-#[ignore = "solver bug: f32 proximal rounds do not converge (qp_regressions.rs, bug 3)"]
 fn semidefinite_rank_deficient_matches_clarabel_f32() {
     semidefinite::<f32>();
 }
@@ -372,7 +371,6 @@ fn linear_program<T: Real>() {
 /// rounds, although their objective matches Clarabel to `4e-10` (f64) and their KKT
 /// residuals are tiny (`qp_regressions.rs`, bugs 3 and 4).
 #[test]
-#[ignore = "solver bug: LP proximal rounds do not converge (qp_regressions.rs, bugs 3-4)"]
 fn linear_program_matches_clarabel() {
     both!(linear_program);
 }

@@ -32,38 +32,49 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     work: &mut SMatrix<T, N, N>,
     j: &mut SMatrix<T, N, N>,
 ) -> Factor {
-    // Column-oriented Cholesky: L stored in the lower triangle of `work`.
-    for k in 0..n {
-        let mut d = h[(k, k)] + shift;
-        for p in 0..k {
-            d -= work[(k, p)] * work[(k, p)];
+    // U = L' in `work`: column i of U is row i of L, so every inner product below runs over
+    // contiguous memory. Row-oriented: row i of L from rows 0..i.
+    for i in 0..n {
+        for k in 0..i {
+            let s = {
+                let ui = col(work, i, k);
+                let uk = col(work, k, k);
+                h[(i, k)] - dot(ui, uk)
+            };
+            let lkk = work[(k, k)];
+            work[(k, i)] = s / lkk;
         }
+        let d = h[(i, i)] + shift - {
+            let ui = col(work, i, i);
+            dot(ui, ui)
+        };
         if d < -neg {
             return Factor::Indefinite;
         }
-        if d <= tiny {
+        if !(d > tiny) {
             return Factor::Singular;
         }
-        let lkk = d.sqrt();
-        work[(k, k)] = lkk;
-        let inv = T::one() / lkk;
-        for i in k + 1..n {
-            let mut s = h[(i, k)];
-            for p in 0..k {
-                s -= work[(i, p)] * work[(k, p)];
-            }
-            work[(i, k)] = s * inv;
-        }
+        work[(i, i)] = d.sqrt();
     }
-    // J = L^{-T}: column c of L^{-1} solves L v = e_c (v is zero above c); J's row c is v'.
+    // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
+    // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
     j.fill(T::zero());
     for c in 0..n {
         for i in c..n {
-            let mut s = if i == c { T::one() } else { T::zero() };
-            for p in c..i {
-                s -= work[(i, p)] * j[(c, p)];
-            }
-            j[(c, i)] = s / work[(i, i)];
+            let s = {
+                let ui = &col(work, i, i)[c..];
+                let v = &col(j, c, i)[c..];
+                let rhs = if i == c { T::one() } else { T::zero() };
+                rhs - dot(ui, v)
+            };
+            j[(i, c)] = s / work[(i, i)];
+        }
+    }
+    // `j` now holds X = L^{-1} (lower); J = X' (upper).
+    for c in 0..n {
+        for i in c + 1..n {
+            j[(c, i)] = j[(i, c)];
+            j[(i, c)] = T::zero();
         }
     }
     Factor::Ok
@@ -90,10 +101,51 @@ pub(crate) fn rotate_columns<T: Real, const N: usize>(
     c: T,
     s: T,
 ) {
-    for i in 0..n {
-        let a = m[(i, p)];
-        let b = m[(i, p + 1)];
-        m[(i, p)] = c * a + s * b;
-        m[(i, p + 1)] = c * b - s * a;
+    let (left, right) = m.as_mut_slice().split_at_mut((p + 1) * N);
+    let a = &mut left[p * N..p * N + n];
+    let b = &mut right[..n];
+    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+        let (u, v) = (*x, *y);
+        *x = c * u + s * v;
+        *y = c * v - s * u;
     }
+}
+
+/// `a . b` over the shorter length, with four independent accumulators (no bounds checks in
+/// the loop, no chain of dependent additions).
+#[inline]
+pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [T::zero(); 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        acc[0] += *x * *y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `y += alpha x` over the shorter length.
+#[inline]
+pub(crate) fn axpy<T: Real>(y: &mut [T], alpha: T, x: &[T]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * *xi;
+    }
+}
+
+/// Column `k` (leading `n` entries) of a column-major `N x C` matrix.
+#[inline]
+pub(crate) fn col<T: Real, const N: usize, const C: usize>(
+    m: &SMatrix<T, N, C>,
+    k: usize,
+    n: usize,
+) -> &[T] {
+    &m.as_slice()[k * N..k * N + n]
 }

@@ -245,12 +245,21 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
                 Ok(())
             }
         };
+        // Fast path: one comparison per entry (`|v| <= big` is false for NaN and infinity);
+        // the entry-by-entry pass that names the offender runs only when it fails.
+        let in_range = |s: &[T]| s.iter().all(|v| v.abs() <= big);
         let mut hmax = T::zero();
-        for i in 0..n {
-            for j in 0..n {
-                let v = self.h[(i, j)];
-                check("H", i * n + j, v)?;
-                hmax = hmax.max(v.abs());
+        let mut ok = true;
+        for j in 0..n {
+            let c = &self.h.as_slice()[j * N..j * N + n];
+            ok &= in_range(c);
+            hmax = c.iter().fold(hmax, |a, v| a.max(v.abs()));
+        }
+        if !ok {
+            for i in 0..n {
+                for j in 0..n {
+                    check("H", i * n + j, self.h[(i, j)])?;
+                }
             }
         }
         let stol = settings.symmetry_tol * (T::one() + hmax);
@@ -265,12 +274,16 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
                 }
             }
         }
-        for j in 0..n {
-            check("f", j, self.f[j])?;
+        if !in_range(&self.f.as_slice()[..n]) {
+            for j in 0..n {
+                check("f", j, self.f[j])?;
+            }
         }
         for i in 0..m {
-            for j in 0..n {
-                check("A", i * n + j, self.at[(j, i)])?;
+            if !in_range(&self.at.as_slice()[i * N..i * N + n]) {
+                for j in 0..n {
+                    check("A", i * n + j, self.at[(j, i)])?;
+                }
             }
         }
         let bound = |field: &'static str, idx: usize, v: T| -> Result<(), InputError> {

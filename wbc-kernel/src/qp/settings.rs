@@ -18,6 +18,11 @@ pub struct Settings<T> {
     /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
     /// Default `1e-20` (f64), `1e-10` (f32): squared, so about `1e-10` / `1e-5` in norm.
     pub dependency_tol: T,
+    /// A violated constraint whose normal depends on working-set equalities alone is set aside
+    /// as redundant (instead of reported infeasible) when its violation is within
+    /// `redundancy_tol * (||a|| + |b|)`: round-off of a duplicated or combined equality.
+    /// Default `1e-8` (f64), `1e-4` (f32): ten times `primal_tol`.
+    pub redundancy_tol: T,
     /// `|H[i][j] - H[j][i]| <= symmetry_tol * (1 + max|H|)` is accepted as symmetric
     /// (the solver uses the lower triangle). Default `1e-9` (f64), `1e-5` (f32).
     pub symmetry_tol: T,
@@ -54,6 +59,7 @@ impl<T: Real> Default for Settings<T> {
             max_iterations: 1000,
             primal_tol: pick(1e-9, 1e-5),
             dependency_tol: pick(1e-20, 1e-10),
+            redundancy_tol: pick(1e-8, 1e-4),
             symmetry_tol: pick(1e-9, 1e-5),
             singular_tol: pick(1e-12, 1e-6),
             prox_rho: pick(1e-6, 1e-3),

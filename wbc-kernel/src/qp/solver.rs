@@ -20,7 +20,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::factor::{cholesky_inverse, givens, rotate_columns, Factor};
+use super::factor::{axpy, cholesky_inverse, col, dot, givens, rotate_columns, Factor};
 use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
 use crate::Real;
@@ -74,8 +74,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     x: SVector<T, N>,
     /// Unconstrained minimiser of the current (proximal) objective.
     x0: SVector<T, N>,
-    /// Effective linear term (`f - rho x_k` in proximal mode).
+    /// Effective linear term: `f`, or in proximal mode the gradient `H x_k + f` at the centre.
     feff: SVector<T, N>,
+    /// Centre of the proximal round (`x_k`), zero in strictly convex mode: `x0 = base - J J' feff`
+    /// is formed as a small correction of the centre, so round-off does not scale with `1/rho`.
+    base: SVector<T, N>,
     y_bounds: SVector<T, N>,
     y_rows: SVector<T, M>,
     /// `J = L^{-T} Q`.
@@ -93,8 +96,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     q: usize,
     in_ws_bound: [bool; N],
     in_ws_row: [bool; M],
-    /// Rows with a zero normal, which never enter the working set.
+    /// Rows with a zero normal, or found redundant within `redundancy_tol` during this solve,
+    /// which never enter the working set.
     skip_row: [bool; M],
+    /// Bounds found redundant within `redundancy_tol` during this solve.
+    skip_bound: [bool; N],
     info: SolveInfo<T>,
 }
 
@@ -113,6 +119,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             x: SVector::zeros(),
             x0: SVector::zeros(),
             feff: SVector::zeros(),
+            base: SVector::zeros(),
             y_bounds: SVector::zeros(),
             y_rows: SVector::zeros(),
             j: SMatrix::zeros(),
@@ -128,6 +135,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             in_ws_bound: [false; N],
             in_ws_row: [false; M],
             skip_row: [false; M],
+            skip_bound: [false; N],
             info: SolveInfo::default(),
         }
     }
@@ -304,14 +312,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         warm[..warm_len].copy_from_slice(&self.act[..warm_len]);
         self.q = 0;
         self.in_ws_bound[..n].fill(false);
+        self.skip_bound[..n].fill(false);
         self.in_ws_row[..m].fill(false);
         for c in warm.iter().take(warm_len) {
             self.try_install(p, s, *c);
         }
-
         let mut iterations = 0u32;
         if rho == T::zero() {
             self.feff.copy_from(&p.f);
+            self.base.fill(T::zero());
             let st = self.solve_strict(p, s, &mut iterations);
             return (st, iterations, 0);
         }
@@ -326,9 +335,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut rounds = 0u32;
         loop {
             rounds += 1;
+            // Round k minimises 1/2 x'(H + rho I)x + (f - rho x_k)'x; its unconstrained
+            // minimiser is x_k - (H + rho I)^-1 (H x_k + f).
             for i in 0..n {
-                self.feff[i] = p.f[i] - rho * xk[i];
+                self.feff[i] = p.f[i] + dot(col(&p.h, i, n), &xk.as_slice()[..n]);
             }
+            self.base.copy_from(&xk);
             let st = self.solve_strict(p, s, &mut iterations);
             if st != Status::Optimal {
                 return (st, iterations, rounds);
@@ -471,19 +483,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// `x0 = -J J' feff`.
     fn unconstrained_min(&mut self) {
         let n = self.n;
+        let f = &self.feff.as_slice()[..n];
+        self.x0.copy_from(&self.base);
         for k in 0..n {
-            let mut t = T::zero();
-            for i in 0..n {
-                t += self.j[(i, k)] * self.feff[i];
-            }
-            self.d[k] = t;
-        }
-        for i in 0..n {
-            let mut v = T::zero();
-            for k in 0..n {
-                v += self.j[(i, k)] * self.d[k];
-            }
-            self.x0[i] = -v;
+            let jk = col(&self.j, k, n);
+            let t = dot(jk, f);
+            axpy(&mut self.x0.as_mut_slice()[..n], -t, jk);
         }
     }
 
@@ -495,18 +500,16 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let c = self.act[k];
             let (_, b) = side(p, n, c);
             let e = b - ndot(p, n, c, &self.x0);
-            let mut v = e;
-            for i in 0..k {
-                v -= self.r[(i, k)] * self.z[i];
-            }
+            let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
             self.z[k] = v / self.r[(k, k)];
         }
-        for i in 0..n {
-            let mut v = self.x0[i];
-            for k in 0..q {
-                v += self.j[(i, k)] * self.z[k];
-            }
-            self.x[i] = v;
+        self.x.copy_from(&self.x0);
+        for k in 0..q {
+            axpy(
+                &mut self.x.as_mut_slice()[..n],
+                self.z[k],
+                col(&self.j, k, n),
+            );
         }
         for k in (0..q).rev() {
             let mut v = self.z[k];
@@ -514,6 +517,28 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 v -= self.r[(k, i)] * self.u[i];
             }
             self.u[k] = v / self.r[(k, k)];
+        }
+    }
+
+    /// One step of iterative refinement of the working set: `x += J_1 w` with
+    /// `R' w = b_A - N_A' x`. The iterate `x0 + J_1 w` carries the round-off of `x0`
+    /// (`eps |H^-1 f|`, huge for a large `f` over a small curvature or `1 / rho`); the
+    /// residual is small, so its correction is accurate.
+    fn refine(&mut self, p: &QpProblem<T, N, M>) {
+        let (n, q) = (self.n, self.q);
+        for k in 0..q {
+            let c = self.act[k];
+            let (_, b) = side(p, n, c);
+            let e = b - ndot(p, n, c, &self.x);
+            let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
+            self.z[k] = v / self.r[(k, k)];
+        }
+        for k in 0..q {
+            axpy(
+                &mut self.x.as_mut_slice()[..n],
+                self.z[k],
+                col(&self.j, k, n),
+            );
         }
     }
 
@@ -527,31 +552,20 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 self.d[k] = sg * self.j[(id, k)];
             }
         } else {
-            let a = &p.at.as_slice()[(id - n) * N..(id - n) * N + n];
+            let a = col(&p.at, id - n, n);
             for k in 0..n {
-                let col = &self.j.as_slice()[k * N..k * N + n];
-                let mut t = T::zero();
-                for i in 0..n {
-                    t += col[i] * a[i];
-                }
-                self.d[k] = sg * t;
+                self.d[k] = sg * dot(col(&self.j, k, n), a);
             }
         }
     }
 
     /// Squared norms of `d` outside and over the working set part: `(||d_2||^2, ||d||^2)`.
     fn d_norms(&self) -> (T, T) {
-        let mut d1 = T::zero();
-        let mut d2 = T::zero();
-        for k in 0..self.n {
-            let v = self.d[k] * self.d[k];
-            if k < self.q {
-                d1 += v;
-            } else {
-                d2 += v;
-            }
-        }
-        (d2, d1 + d2)
+        let d = self.d.as_slice();
+        let d1 = &d[..self.q];
+        let d2 = &d[self.q..self.n];
+        let s2 = dot(d2, d2);
+        (s2, dot(d1, d1) + s2)
     }
 
     /// Appends constraint `c` (with `d = J'n_c` computed) to the working set: rotates
@@ -668,7 +682,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if self.in_ws_bound[jx] {
+            if self.in_ws_bound[jx] || self.skip_bound[jx] {
                 continue;
             }
             let v = self.x[jx];
@@ -685,11 +699,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             if self.in_ws_row[i] || self.skip_row[i] {
                 continue;
             }
-            let a = &p.at.as_slice()[i * N..i * N + n];
-            let mut ax = T::zero();
-            for k in 0..n {
-                ax += a[k] * self.x[k];
-            }
+            let ax = dot(col(&p.at, i, n), &self.x.as_slice()[..n]);
             let (lo, hi) = (p.bl[i], p.bu[i]);
             let id = (n + i) as u32;
             let sc = self.row_norm[i];
@@ -708,10 +718,20 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let n = self.n;
         let mut zero_steps = 0u32;
         let mut bland = false;
+        let mut refined = false;
         loop {
             let Some((c, mut slack)) = self.most_violated(p, s, bland) else {
-                return Inner::Optimal;
+                if refined {
+                    return Inner::Optimal;
+                }
+                // Before accepting, restore the working set to round-off of `x` itself (the
+                // iterate was formed from `x0`, whose magnitude can dwarf the solution's)
+                // and scan once more.
+                self.refine(p);
+                refined = true;
+                continue;
             };
+            refined = false;
             let eq = is_equality(p, n, c);
             let mut up = T::zero();
             // Step loop: partial steps drop constraints until `c` can be added.
@@ -724,12 +744,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
                 let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
-                    for i in 0..n {
-                        let mut v = T::zero();
-                        for k in q..n {
-                            v += self.j[(i, k)] * self.d[k];
-                        }
-                        self.z[i] = v;
+                    self.z.fill(T::zero());
+                    for k in q..n {
+                        axpy(
+                            &mut self.z.as_mut_slice()[..n],
+                            self.d[k],
+                            col(&self.j, k, n),
+                        );
                     }
                     -slack / d2
                 } else {
@@ -760,6 +781,25 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     }
                 }
                 if !full.finite() && !partial.finite() {
+                    // `c` depends on working-set equalities only. Within round-off of them (and
+                    // before any step for it changed the multipliers) it is redundant: set it
+                    // aside for this solve. Otherwise nothing can satisfy it together with the
+                    // working set.
+                    let id = c.id as usize;
+                    let (_, b) = side(p, n, c);
+                    let scale = if id < n {
+                        T::one()
+                    } else {
+                        self.row_norm[id - n]
+                    };
+                    if up == T::zero() && -slack <= s.redundancy_tol * (scale + b.abs()) {
+                        if id < n {
+                            self.skip_bound[id] = true;
+                        } else {
+                            self.skip_row[id - n] = true;
+                        }
+                        break;
+                    }
                     return Inner::Infeasible;
                 }
                 let t = if full <= partial { full } else { partial };
@@ -772,9 +812,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     zero_steps = 0;
                 }
                 if full.finite() {
-                    for i in 0..n {
-                        self.x[i] += t * self.z[i];
-                    }
+                    axpy(&mut self.x.as_mut_slice()[..n], t, &self.z.as_slice()[..n]);
                     slack += t * d2;
                 }
                 for k in 0..q {
@@ -827,12 +865,7 @@ fn ndot<T: Real, const N: usize, const M: usize>(
     if id < n {
         sg * v[id]
     } else {
-        let a = &p.at.as_slice()[(id - n) * N..(id - n) * N + n];
-        let mut t = T::zero();
-        for k in 0..n {
-            t += a[k] * v[k];
-        }
-        sg * t
+        sg * dot(col(&p.at, id - n, n), &v.as_slice()[..n])
     }
 }
 
