@@ -22,8 +22,7 @@
 //! every QP is strictly convex. In `f32` the same cycles may end `IterationLimit` (WQP: the
 //! `eps = 1e-6` curvature of the torque directions is below f32's `singular_tol * max H_ii`,
 //! so the solver runs proximal rounds, which can exhaust `max_prox_rounds` while a torque
-//! bound binds) or `Infeasible` on a lower HQP level (see the ignored `bug_f32_*` tests at
-//! the end); there only a non-refusal status and the torque invariants are asserted.
+//! bound binds); there only a non-refusal status and the torque invariants are asserted.
 
 use nalgebra::{Vector3, Vector4};
 use rand::rngs::SmallRng;
@@ -345,18 +344,18 @@ fn random_sweep_f32() {
     random_sweep::<f32>(0xa4_0002);
 }
 
-/// Minimal reproduction, QP level: a 1-variable level QP of HQP-nullspace in f32 (the posture
+/// Regression (was a bug), QP level: a 1-variable level QP of HQP-nullspace in f32 (the posture
 /// level of the cycle at `q0`, `qd = 50` rad/s, exported from `step_with` and widened to f64
 /// exactly). `u = 0` satisfies every row exactly (the intervals were clamped to contain the
 /// current point), but the feasible set is the single point `{0}` (rows 1 and 2 bound `u`
 /// from opposite sides at 0) and the unconstrained minimiser is `u = -2.5e4`. The f32 solver
-/// reports `Infeasible`, which its `Status` contract reserves for constraints without a
-/// common point; the f64 solver on the same data returns `u = 0` (test below). Likely cause:
-/// the primal tolerance `1e-5 (1 + |b| / ||a||)` is absolute here (`b = 0`) while the iterates
-/// carry an f32 round-off of `ulp(2.5e4) ~ 2e-3`.
+/// reported `Infeasible`, which its `Status` contract reserves for constraints without a
+/// common point; the f64 solver on the same data returns `u = 0` (test below). Cause: the
+/// primal tolerance `1e-5 (1 + |b| / ||a||)` is absolute here (`b = 0`) while the iterate
+/// carried an f32 round-off of `ulp(2.5e4) ~ 2e-3`. The solver now refines the working set
+/// before declaring a dependent constraint infeasible.
 #[test]
-#[ignore = "bug: f32 QpSolver reports Infeasible on a QP whose point u = 0 satisfies every row"]
-fn bug_f32_qp_infeasible_with_a_feasible_point() {
+fn f32_qp_with_a_single_feasible_point_is_solved() {
     let st = degenerate_level_qp::<f32>();
     assert_eq!(st.0, Status::Optimal);
 }
@@ -397,15 +396,14 @@ fn degenerate_level_qp<T: Real>() -> (Status, f64) {
     (info.status, s.solution()[0].to_f64())
 }
 
-/// Minimal reproduction, controller level: one `f32` HQP-nullspace step from scenario A's
-/// start pose with `qd = 50` rad/s on every joint (30 rad/s too) ends `Infeasible` on the
+/// Regression (was a bug), controller level: one `f32` HQP-nullspace step from scenario A's
+/// start pose with `qd = 50` rad/s on every joint (30 rad/s too) ended `Infeasible` on the
 /// posture level (the fallback keeps `x*` of the level above, so the torques are still safe);
 /// the `f64` controller solves the same step (`huge_velocities_f64`). Two causes combine:
 /// the f32 QP above, and the retry's `infeasible_relax = 1e-5` being below the f32 resolution
 /// of the torques (`ulp(150 N m) ~ 1.5e-5`), so the retry cannot widen the clamped rows.
 #[test]
-#[ignore = "bug: f32 HQP-nullspace reports Infeasible on a feasible cycle (q0, qd = 50 rad/s)"]
-fn bug_f32_hqp_infeasible_at_high_speed() {
+fn f32_hqp_at_high_speed_is_solved() {
     let mut ctl = ArmController::<f32>::scenario_a();
     let cmd = ctl.step(
         Priority::Nullspace,

@@ -792,12 +792,24 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     } else {
                         self.row_norm[id - n]
                     };
+                    if up == T::zero() {
+                        // First make sure the violation is not the round-off of a large
+                        // unconstrained minimiser: refine the working set and re-measure.
+                        self.refine(p);
+                        slack = ndot(p, n, c, &self.x) - b;
+                        if -slack <= s.primal_tol * (scale + b.abs()) {
+                            // Counted, so that the loop stays bounded by max_iterations.
+                            *it += 1;
+                            break;
+                        }
+                    }
                     if up == T::zero() && -slack <= s.redundancy_tol * (scale + b.abs()) {
                         if id < n {
                             self.skip_bound[id] = true;
                         } else {
                             self.skip_row[id - n] = true;
                         }
+                        *it += 1;
                         break;
                     }
                     return Inner::Infeasible;
