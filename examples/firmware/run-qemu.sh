@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# Builds the firmware, runs it under QEMU (mps2-an386, Cortex-M4F) with exact instruction
+# counting, decodes its defmt log and prints the measured numbers:
+#
+#   instructions wqp_step N            largest count of any measured WQP-1 control step
+#   instructions wqp_step_median N     median over the cycles
+#   instructions wqp_step_first N      the first (cold) step
+#   instructions hqp_nullspace_step N  ... the same for HQP-nullspace (4 levels)
+#   instructions empty_region N        the measuring overhead that was subtracted
+#   ticks_per_instruction R            SysTick ticks per instruction (25.6 at -icount shift=10)
+#   stack_peak_bytes N                 measured peak stack (painted stack)
+#   flash_bytes N / ram_static_bytes N from the linker symbols
+#
+# Exits with the firmware's status (0: every step finite and optimal), or 124 on a timeout.
+# Installs nothing: needs qemu-system-arm, defmt-print and the thumbv7em-none-eabihf target.
+#
+# Environment: WBC_FIRMWARE_LOG (decoded log, default target/firmware.log),
+# WBC_FIRMWARE_PROFILE (cargo profile, default release), WBC_QEMU_TIMEOUT (seconds, 300),
+# WBC_BUILD_TIMEOUT (seconds, 3000).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+cd "$here"
+
+profile="${WBC_FIRMWARE_PROFILE:-release}"
+log="${WBC_FIRMWARE_LOG:-$here/target/firmware.log}"
+qemu_timeout="${WBC_QEMU_TIMEOUT:-300}"
+build_timeout="${WBC_BUILD_TIMEOUT:-3000}"
+shift_n=10
+
+for tool in cargo qemu-system-arm defmt-print timeout awk; do
+    if ! command -v "$tool" >/dev/null 2>&1; then
+        echo "run-qemu.sh: '$tool' not found (CI installs qemu-system-arm and defmt-print)" >&2
+        exit 127
+    fi
+done
+
+echo "run-qemu.sh: building ($profile)" >&2
+timeout "$build_timeout" cargo build --locked --profile "$profile" --bin wbc-firmware >&2
+elf="$here/target/thumbv7em-none-eabihf/$profile/wbc-firmware"
+[ -f "$elf" ] || { echo "run-qemu.sh: no ELF at $elf" >&2; exit 1; }
+
+mkdir -p "$(dirname "$log")" "$here/target"
+raw="$here/target/firmware-$profile.defmt"
+
+echo "run-qemu.sh: running under QEMU (-icount shift=$shift_n)" >&2
+set +e
+timeout "$qemu_timeout" qemu-system-arm \
+    -M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none \
+    -semihosting-config enable=on,target=native \
+    -icount shift="$shift_n" \
+    -kernel "$elf" >"$raw"
+fw_status=$?
+set -e
+if [ "$fw_status" -eq 124 ]; then
+    echo "run-qemu.sh: QEMU timed out after ${qemu_timeout}s" >&2
+    exit 124
+fi
+
+defmt-print -e "$elf" --log-format "{s}" <"$raw" >"$log"
+echo "run-qemu.sh: decoded log in $log (firmware status $fw_status)" >&2
+
+# Ticks -> instructions: the calibration line gives the empty region E and a region of 1000
+# nops (E + 1000 * R ticks); a step of T ticks executed (T - E) / R instructions.
+awk -v status="$fw_status" '
+function median(arr, n,    i, j, t) {
+    for (i = 2; i <= n; i++) { t = arr[i]; for (j = i - 1; j >= 1 && arr[j] > t; j--) arr[j + 1] = arr[j]; arr[j + 1] = t }
+    return (n % 2) ? arr[(n + 1) / 2] : int((arr[n / 2] + arr[n / 2 + 1]) / 2)
+}
+$1 == "calib" { empty = $3; ratio = ($5 - $3) / 1000 }
+$1 == "cycle" {
+    if (ratio <= 0) { print "run-qemu.sh: no calibration line before the cycles" > "/dev/stderr"; exit 1 }
+    a = $3; ins = int(($10 - empty) / ratio + 0.5)
+    cnt[a]++; v[a, cnt[a]] = ins
+    if (!(a in mx) || ins > mx[a]) mx[a] = ins
+    if (cnt[a] == 1) first[a] = ins
+    if (!(a in order)) { order[a] = ++na; names[na] = a }
+}
+$1 == "stack_peak_bytes" { stack = $2 }
+$1 == "flash_bytes" { flash = $2; ram = $4 }
+END {
+    if (na == 0) { print "run-qemu.sh: no cycle lines in the log" > "/dev/stderr"; exit 1 }
+    printf "ticks_per_instruction %s\n", ratio
+    printf "instructions empty_region %d\n", int(empty / ratio + 0.5)
+    for (k = 1; k <= na; k++) {
+        a = names[k]; n = cnt[a]
+        for (i = 1; i <= n; i++) w[i] = v[a, i]
+        printf "instructions %s_step %d\n", a, mx[a]
+        printf "instructions %s_step_median %d\n", a, median(w, n)
+        printf "instructions %s_step_first %d\n", a, first[a]
+        printf "cycles %s %d\n", a, n
+    }
+    if (stack != "") printf "stack_peak_bytes %d\n", stack
+    if (flash != "") printf "flash_bytes %d\nram_static_bytes %d\n", flash, ram
+    printf "firmware_status %d\n", status
+}' "$log"
+
+exit "$fw_status"

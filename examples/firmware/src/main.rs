@@ -1,0 +1,442 @@
+//! Scenario A on a Cortex-M4F: the f32 kernel (WQP-1, then HQP-nullspace), the arm model and
+//! the plant all on board, under QEMU `mps2-an386`.
+//!
+//! Every control step is measured with SysTick on the core clock; under QEMU
+//! `-icount shift=10` SysTick advances a fixed number of ticks per executed instruction, so
+//! the tick counts give exact instruction counts (see `run-qemu.sh`). Everything is logged
+//! through defmt over semihosting; the line formats are documented in the README. The exit
+//! status (semihosting) is 0 when every step returned finite torques with an optimal solve.
+#![no_std]
+#![no_main]
+
+use core::sync::atomic::{compiler_fence, Ordering};
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use cortex_m_rt::{entry, exception, ExceptionFrame};
+use nalgebra::{Vector3, Vector4};
+use wbc_kernel::arm4::{deg2rad, Arm4};
+use wbc_kernel::arm4_control::{ArmCommand, ArmController, Priority, TcpReference};
+use wbc_kernel::qp::{QpProblem, Status};
+
+use defmt_semihosting as _;
+
+/// Cycles of scenario A per algorithm (the first is cold, the rest warm-started).
+const CYCLES: u32 = 200;
+/// Control period.
+const DT: f32 = 1e-3;
+/// SysTick reload: the full 24-bit range.
+const RELOAD: u32 = 0x00FF_FFFF;
+
+/// Exit codes (also documented in the README).
+const EXIT_NONFINITE: i32 = 1;
+const EXIT_NOT_OPTIMAL: i32 = 2;
+const EXIT_PLANT: i32 = 3;
+const EXIT_HARDFAULT: i32 = 4;
+const EXIT_NO_PERIPHERALS: i32 = 5;
+const EXIT_PANIC: i32 = 101;
+
+/// RAM origin on mps2-an386 (memory.x).
+const RAM_ORIGIN: usize = 0x2000_0000;
+
+#[derive(Clone, Copy)]
+enum Algo {
+    Wqp,
+    HqpNullspace,
+}
+
+impl Algo {
+    fn name(self) -> &'static str {
+        match self {
+            Algo::Wqp => "wqp",
+            Algo::HqpNullspace => "hqp_nullspace",
+        }
+    }
+    fn priority(self) -> Priority<f32> {
+        match self {
+            Algo::Wqp => Priority::Weighted([1000.0, 100.0, 10.0, 1.0, 0.0]),
+            Algo::HqpNullspace => Priority::Nullspace,
+        }
+    }
+}
+
+#[inline(always)]
+fn now() -> u32 {
+    SYST::get_current()
+}
+
+/// Ticks from `start` to `end` of the down-counting 24-bit SysTick (one wrap at most: every
+/// measured region is far below 2^24 ticks).
+#[inline(always)]
+fn elapsed(start: u32, end: u32) -> u32 {
+    start.wrapping_sub(end) & RELOAD
+}
+
+/// The measured region's content: one control step (model, tasks, solve).
+#[inline(never)]
+fn control_step(
+    ctrl: &mut ArmController<f32>,
+    priority: Priority<f32>,
+    q: &Vector4<f32>,
+    qd: &Vector4<f32>,
+    reference: &TcpReference<f32>,
+    out: &mut ArmCommand<f32>,
+) {
+    *out = ctrl.step(priority, q, qd, reference, None);
+}
+
+/// Ticks of an empty measured region (the two SysTick reads and the fences).
+#[inline(never)]
+fn measure_empty() -> u32 {
+    let t0 = now();
+    compiler_fence(Ordering::SeqCst);
+    compiler_fence(Ordering::SeqCst);
+    let t1 = now();
+    elapsed(t0, t1)
+}
+
+/// Ticks of a region of exactly 1000 `nop`s plus the empty region's overhead.
+#[inline(never)]
+fn measure_nops() -> u32 {
+    let t0 = now();
+    compiler_fence(Ordering::SeqCst);
+    // SAFETY: 1000 `nop`s touch neither memory nor registers.
+    unsafe {
+        core::arch::asm!(
+            ".rept 1000",
+            "nop",
+            ".endr",
+            options(nomem, nostack, preserves_flags)
+        )
+    };
+    compiler_fence(Ordering::SeqCst);
+    let t1 = now();
+    elapsed(t0, t1)
+}
+
+/// Writes a QP as one line of numbers (format in the README):
+/// `n N m M H <n*n row-major> f <n> A <m*n row-major> bl <m> bu <m> lb <n> ub <n>`.
+struct QpLine<'a>(&'a QpProblem<f32, 8, 16>);
+
+impl defmt::Format for QpLine<'_> {
+    fn format(&self, fmt: defmt::Formatter<'_>) {
+        let p = self.0;
+        let (n, m) = (p.n(), p.m());
+        defmt::write!(fmt, "n {=usize} m {=usize} H", n, m);
+        let h = p.hessian();
+        for i in 0..n {
+            for j in 0..n {
+                defmt::write!(fmt, " {=f32}", h[(i, j)]);
+            }
+        }
+        defmt::write!(fmt, " f");
+        for &v in p.linear().iter().take(n) {
+            defmt::write!(fmt, " {=f32}", v);
+        }
+        defmt::write!(fmt, " A");
+        for i in 0..m {
+            for j in 0..n {
+                defmt::write!(fmt, " {=f32}", p.a(i, j));
+            }
+        }
+        defmt::write!(fmt, " bl");
+        for i in 0..m {
+            defmt::write!(fmt, " {=f32}", p.row_bounds(i).0);
+        }
+        defmt::write!(fmt, " bu");
+        for i in 0..m {
+            defmt::write!(fmt, " {=f32}", p.row_bounds(i).1);
+        }
+        defmt::write!(fmt, " lb");
+        for j in 0..n {
+            defmt::write!(fmt, " {=f32}", p.var_bounds(j).0);
+        }
+        defmt::write!(fmt, " ub");
+        for j in 0..n {
+            defmt::write!(fmt, " {=f32}", p.var_bounds(j).1);
+        }
+    }
+}
+
+/// Writes a slice of f32 as space-separated numbers.
+struct Numbers<'a>(&'a [f32]);
+
+impl defmt::Format for Numbers<'_> {
+    fn format(&self, fmt: defmt::Formatter<'_>) {
+        for (i, &v) in self.0.iter().enumerate() {
+            if i == 0 {
+                defmt::write!(fmt, "{=f32}", v);
+            } else {
+                defmt::write!(fmt, " {=f32}", v);
+            }
+        }
+    }
+}
+
+fn scenario_q0() -> Vector4<f32> {
+    Vector4::new(
+        deg2rad(90.0f32),
+        deg2rad(-45.0f32),
+        deg2rad(-45.0f32),
+        deg2rad(-45.0f32),
+    )
+}
+
+/// Runs `CYCLES` measured cycles of scenario A with `algo`, the plant integrated on board in
+/// f32 exactly as the host's `arm_sim::run_kernel` does. Returns the worst exit code and the
+/// stack peak (bytes) seen so far.
+#[inline(never)]
+fn run(algo: Algo) -> (i32, u32) {
+    let mut ctrl = ArmController::<f32>::scenario_a();
+    // The peak so far includes the construction of the controller; repaint the free stack
+    // to see the peak of the control loop alone.
+    let (construction_peak, _) = stack_peak();
+    // Stack in use while the loop runs, before any step: main's and this function's frames
+    // (this one holds the controller).
+    let top = core::ptr::addr_of!(_stack_start) as u32;
+    defmt::println!(
+        "stack {=str} frame_bytes {=u32}",
+        algo.name(),
+        top.wrapping_sub(cortex_m::register::msp::read())
+    );
+    repaint_free_stack();
+    let arm = Arm4::<f32>::paper();
+    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
+    let priority = algo.priority();
+    let mut q = scenario_q0();
+    let mut qd = Vector4::<f32>::zeros();
+    let mut cmd = ArmCommand {
+        qdd: Vector4::zeros(),
+        tau: Vector4::zeros(),
+        report: Default::default(),
+    };
+    let mut code = 0;
+    for k in 0..CYCLES {
+        let t0 = now();
+        compiler_fence(Ordering::SeqCst);
+        control_step(&mut ctrl, priority, &q, &qd, &reference, &mut cmd);
+        compiler_fence(Ordering::SeqCst);
+        let t1 = now();
+        let ticks = elapsed(t0, t1);
+        let tau = cmd.tau;
+        let status = cmd.report.status;
+        defmt::println!(
+            "cycle {=u32} {=str} tau {=f32} {=f32} {=f32} {=f32} ticks {=u32} status {=str} iters {=u32}",
+            k,
+            algo.name(),
+            tau[0],
+            tau[1],
+            tau[2],
+            tau[3],
+            ticks,
+            status.name(),
+            cmd.report.iterations
+        );
+        if algo_is_wqp(algo) && k == 0 {
+            // The replay line: the first WQP cycle's QP and the kernel's solution of it.
+            defmt::println!(
+                "qp {=str} cycle {=u32} level 0 {}",
+                algo.name(),
+                k,
+                QpLine(ctrl.wqp().qp())
+            );
+            defmt::println!(
+                "sol {=str} cycle {=u32} level 0 x {}",
+                algo.name(),
+                k,
+                Numbers(ctrl.wqp().solution())
+            );
+        }
+        if !(0..4).all(|i| tau[i].is_finite()) {
+            defmt::println!(
+                "error {=str} cycle {=u32}: non-finite torque",
+                algo.name(),
+                k
+            );
+            code = code.max(EXIT_NONFINITE);
+        }
+        if status != Status::Optimal {
+            defmt::println!(
+                "error {=str} cycle {=u32}: status {}",
+                algo.name(),
+                k,
+                status
+            );
+            code = code.max(EXIT_NOT_OPTIMAL);
+        }
+        let model = arm.model(&q, &qd);
+        let qdd_sim = match model.forward_dynamics(&tau) {
+            Some(v) => v,
+            None => {
+                defmt::println!(
+                    "error {=str} cycle {=u32}: forward dynamics failed",
+                    algo.name(),
+                    k
+                );
+                code = code.max(EXIT_PLANT);
+                Vector4::zeros()
+            }
+        };
+        qd += qdd_sim * DT;
+        q += qd * DT;
+    }
+    let (loop_peak, _) = stack_peak();
+    defmt::println!(
+        "stack {=str} construction_peak_bytes {=u32} loop_peak_bytes {=u32}",
+        algo.name(),
+        construction_peak,
+        loop_peak
+    );
+    (code, construction_peak.max(loop_peak))
+}
+
+fn algo_is_wqp(a: Algo) -> bool {
+    matches!(a, Algo::Wqp)
+}
+
+/// Logs every level QP of the first (cold) HQP-nullspace cycle, for replay on the host. Not
+/// measured; the same QPs as the measured cycle 0 (a fresh controller, cold start).
+#[inline(never)]
+fn replay_hqp_cycle0() {
+    let mut ctrl = ArmController::<f32>::scenario_a();
+    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
+    let q = scenario_q0();
+    let qd = Vector4::<f32>::zeros();
+    let cmd = ctrl.step_with(
+        Priority::Nullspace,
+        &q,
+        &qd,
+        &reference,
+        None,
+        |level, qp| {
+            defmt::println!(
+                "qp hqp_nullspace cycle 0 level {=usize} {}",
+                level,
+                QpLine(qp)
+            );
+        },
+    );
+    defmt::println!(
+        "sol hqp_nullspace cycle 0 x {}",
+        Numbers(ctrl.hqp().solution())
+    );
+    let _ = cmd;
+}
+
+extern "C" {
+    static _stack_start: u32;
+    static _stack_end: u32;
+    static __sdata: u32;
+    static __edata: u32;
+    static __sidata: u32;
+}
+
+/// Flash used (vector table, code, constants, `.data` initialisers) and static RAM
+/// (`.data` + `.bss` + `.uninit`), from the linker script's symbols.
+fn memory_use() -> (u32, u32) {
+    // Only the addresses of the linker symbols are taken.
+    let sdata = core::ptr::addr_of!(__sdata) as usize;
+    let edata = core::ptr::addr_of!(__edata) as usize;
+    let sidata = core::ptr::addr_of!(__sidata) as usize;
+    let stack_end = core::ptr::addr_of!(_stack_end) as usize;
+    (
+        (sidata + (edata - sdata)) as u32,
+        (stack_end - RAM_ORIGIN) as u32,
+    )
+}
+
+/// Bytes of stack used so far: the painted region (`0xCCCC_CCCC`, cortex-m-rt's
+/// `paint-stack`) that is no longer intact, scanned from the bottom of the stack.
+#[inline(never)]
+fn stack_peak() -> (u32, u32) {
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let bottom = core::ptr::addr_of!(_stack_end) as usize;
+    let mut p = bottom;
+    // SAFETY: the linker script's symbols delimit the stack region; the words read from its
+    // bottom up to the first used one lie below the current stack pointer.
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == STACK_PAINT {
+        p += 4;
+    }
+    ((top - p) as u32, (top - bottom) as u32)
+}
+
+/// The paint of cortex-m-rt's `paint-stack`.
+const STACK_PAINT: u32 = 0xCCCC_CCCC;
+
+/// Paints the free stack (from its bottom to 64 bytes below this function's stack pointer)
+/// again, so that a later [`stack_peak`] sees only what ran after this call.
+#[inline(never)]
+fn repaint_free_stack() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    let end = (sp - 64) & !3;
+    while p < end {
+        // SAFETY: the words between the bottom of the stack region and 64 bytes below the
+        // current stack pointer are unused (nothing is allocated there).
+        unsafe { core::ptr::write_volatile(p as *mut u32, STACK_PAINT) };
+        p += 4;
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(cp) = cortex_m::Peripherals::take() else {
+        exit(EXIT_NO_PERIPHERALS)
+    };
+    let mut syst = cp.SYST;
+    syst.set_clock_source(SystClkSource::Core);
+    syst.set_reload(RELOAD);
+    syst.clear_current();
+    syst.enable_counter();
+
+    defmt::println!(
+        "wbc-firmware scenario A, {=u32} cycles per algorithm",
+        CYCLES
+    );
+    let (flash, ram_static) = memory_use();
+    defmt::println!(
+        "flash_bytes {=u32} ram_static_bytes {=u32}",
+        flash,
+        ram_static
+    );
+    defmt::println!(
+        "size_of ArmController {=usize} ArmCommand {=usize}",
+        core::mem::size_of::<ArmController<f32>>(),
+        core::mem::size_of::<ArmCommand<f32>>()
+    );
+    let empty = measure_empty();
+    let nops = measure_nops();
+    defmt::println!("calib empty {=u32} nop1000 {=u32}", empty, nops);
+
+    let (code_wqp, peak_wqp) = run(Algo::Wqp);
+    let (code_hqp, peak_hqp) = run(Algo::HqpNullspace);
+    let code = code_wqp.max(code_hqp);
+    replay_hqp_cycle0();
+    let (peak_end, size) = stack_peak();
+    // The whole run's peak: every measured cycle and every construction (the control loops'
+    // own peaks are logged per algorithm above).
+    let peak = peak_wqp.max(peak_hqp).max(peak_end);
+    defmt::println!(
+        "stack_peak_bytes {=u32} stack_region_bytes {=u32}",
+        peak,
+        size
+    );
+
+    defmt::println!("exit {=i32}", code);
+    exit(code)
+}
+
+fn exit(code: i32) -> ! {
+    semihosting::process::exit(code)
+}
+
+#[exception]
+unsafe fn HardFault(_ef: &ExceptionFrame) -> ! {
+    semihosting::process::exit(EXIT_HARDFAULT)
+}
+
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    defmt::println!("panic");
+    semihosting::process::exit(EXIT_PANIC)
+}

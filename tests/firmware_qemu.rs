@@ -1,0 +1,426 @@
+//! The Cortex-M4F firmware (`examples/firmware`) under QEMU against the host f32 kernel.
+//!
+//! Runs `examples/firmware/run-qemu.sh` (build, QEMU `mps2-an386` with `-icount shift=10`,
+//! defmt decoding), then checks
+//!
+//! * every firmware cycle's torques against the host's `ArmController<f32>` on the same
+//!   scenario-A cycles with the same f32 plant integration (`wbc_host::arm_sim::run_kernel`);
+//! * the exact (icount) instruction counts of the control steps against the ceilings below;
+//! * the replay path: the first WQP cycle's QP as logged by the firmware, turned back into the
+//!   exchange format by `examples/firmware/qp-line-to-json.sh`, solved on the host by
+//!   `wbc qp solve --solver both`, and by the host f32 kernel against the firmware's solution.
+//!
+//! Needs `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target. Without
+//! them the test prints a skip message and passes, unless `WBC_FIRMWARE_TEST=1` (CI), which
+//! makes missing tools a failure. `WBC_FIRMWARE_DECODED_LOG=path` checks an existing decoded
+//! log (and its `run-qemu.sh` output in `path.summary`) instead of running QEMU.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use wbc_host::arm_sim::{run_kernel, Algo, SimOptions};
+use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
+
+/// Ceilings asserted on the exact instruction counts (largest measured step, model and
+/// tasks included). They guard against regressions of the kernel as it is today; the
+/// project's aims (10 000 for the WQP step, 40 000 for HQP-nullspace) are printed next to
+/// the measurements and are not met yet (see examples/firmware/README.md).
+const WQP_STEP_CEILING: u64 = 250_000;
+const HQP_STEP_CEILING: u64 = 120_000;
+/// The aims of the issue, reported (asserted only with `WBC_FIRMWARE_STRICT=1`).
+const WQP_STEP_AIM: u64 = 10_000;
+const HQP_STEP_AIM: u64 = 40_000;
+/// Flash and RAM (static + peak stack) ceilings in bytes, and the aims.
+const FLASH_CEILING: u64 = 160 * 1024;
+const RAM_CEILING: u64 = 32 * 1024;
+const FLASH_AIM: u64 = 64 * 1024;
+const RAM_AIM: u64 = 16 * 1024;
+
+/// Torque agreement, per cycle and joint: `|tau_fw - tau_host| <= TAU_ATOL + TAU_RTOL |tau|`.
+///
+/// Same source, same f32 arithmetic (IEEE-754 single on both sides, no fused multiply-add on
+/// either, correctly rounded sqrt on both), so most builds agree bit for bit. They need not:
+/// the dual active-set solver stops at any point within its f32 KKT tolerances
+/// (`primal_tol = 1e-5`), and which point it reaches depends on comparisons that the
+/// compiler may resolve differently between builds (e.g. `max`/`min` of `+0.0` and `-0.0`,
+/// which IEEE leaves open). Measured: cycle-0 WQP torques of an `opt-level = 2` build differ
+/// from the host by 4e-5 N m (4e-7 relative) and its qdd by 3e-4 rad/s^2. The arm model's
+/// `sin`/`cos` (libm's sincosf, computed in f64 on both sides) are identical. The closed loop
+/// carries such differences forward through the plant, but the step response is strongly
+/// damped: the tolerance below is 25 times the largest difference measured over 200 cycles
+/// of any build tried.
+const TAU_ATOL: f64 = 1e-3;
+const TAU_RTOL: f64 = 1e-4;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tool_ok(cmd: &str, arg: &str) -> bool {
+    Command::new(cmd)
+        .arg(arg)
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+}
+
+fn thumb_target_installed() -> bool {
+    Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| {
+            Path::new(s.trim())
+                .join("lib/rustlib/thumbv7em-none-eabihf")
+                .is_dir()
+        })
+        .unwrap_or(false)
+}
+
+/// One `cycle` line of the decoded log.
+#[derive(Clone, Debug)]
+struct Cycle {
+    k: usize,
+    tau: [f32; 4],
+    ticks: u64,
+    status: String,
+}
+
+fn parse_f32(s: &str) -> f32 {
+    match s {
+        "inf" => f32::INFINITY,
+        "-inf" => f32::NEG_INFINITY,
+        _ => s
+            .parse()
+            .unwrap_or_else(|e| panic!("bad number {s:?}: {e}")),
+    }
+}
+
+fn parse_cycles(log: &str) -> BTreeMap<String, Vec<Cycle>> {
+    let mut out: BTreeMap<String, Vec<Cycle>> = BTreeMap::new();
+    for line in log.lines() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        if t.first() != Some(&"cycle") {
+            continue;
+        }
+        // cycle K ALGO tau T0 T1 T2 T3 ticks N status S iters I
+        assert!(
+            t.len() >= 14 && t[3] == "tau" && t[8] == "ticks",
+            "bad line {line:?}"
+        );
+        out.entry(t[2].to_string()).or_default().push(Cycle {
+            k: t[1].parse().expect("cycle index"),
+            tau: [
+                parse_f32(t[4]),
+                parse_f32(t[5]),
+                parse_f32(t[6]),
+                parse_f32(t[7]),
+            ],
+            ticks: t[9].parse().expect("ticks"),
+            status: t[11].to_string(),
+        });
+    }
+    out
+}
+
+/// `key value` lines of run-qemu.sh's output (`instructions NAME N` keyed as `NAME`).
+fn parse_summary(text: &str) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    for line in text.lines() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.as_slice() {
+            ["instructions", name, v] => {
+                m.insert(name.to_string(), v.to_string());
+            }
+            [key, v] => {
+                m.insert(key.to_string(), v.to_string());
+            }
+            _ => {}
+        }
+    }
+    m
+}
+
+/// A `qp ALGO cycle K level L n N m M H .. f .. A .. bl .. bu .. lb .. ub ..` line.
+struct QpLine {
+    n: usize,
+    m: usize,
+    h: Vec<f32>,
+    f: Vec<f32>,
+    a: Vec<f32>,
+    bl: Vec<f32>,
+    bu: Vec<f32>,
+    lb: Vec<f32>,
+    ub: Vec<f32>,
+}
+
+fn parse_qp_line(line: &str) -> QpLine {
+    let t: Vec<&str> = line.split_whitespace().collect();
+    assert!(
+        t.len() > 9 && t[0] == "qp" && t[6] == "n" && t[8] == "m",
+        "bad qp line"
+    );
+    let n: usize = t[7].parse().expect("n");
+    let m: usize = t[9].parse().expect("m");
+    let mut it = t[10..].iter();
+    let mut section = |name: &str, len: usize| -> Vec<f32> {
+        assert_eq!(
+            it.next().copied(),
+            Some(name),
+            "qp line: expected section {name}"
+        );
+        (0..len)
+            .map(|_| parse_f32(it.next().expect("qp line too short")))
+            .collect()
+    };
+    let q = QpLine {
+        n,
+        m,
+        h: section("H", n * n),
+        f: section("f", n),
+        a: section("A", m * n),
+        bl: section("bl", m),
+        bu: section("bu", m),
+        lb: section("lb", n),
+        ub: section("ub", n),
+    };
+    assert!(it.next().is_none(), "qp line: trailing tokens");
+    q
+}
+
+fn kernel_problem(q: &QpLine) -> QpProblem<f32, 8, 16> {
+    let mut p = QpProblem::<f32, 8, 16>::new(q.n, q.m).expect("capacity");
+    for i in 0..q.n {
+        for j in 0..q.n {
+            p.hessian_mut()[(i, j)] = q.h[i * q.n + j];
+        }
+        p.linear_mut()[i] = q.f[i];
+        p.set_var_bounds(i, q.lb[i], q.ub[i]).expect("bounds");
+    }
+    for r in 0..q.m {
+        p.set_row(r, &q.a[r * q.n..(r + 1) * q.n], q.bl[r], q.bu[r])
+            .expect("row");
+    }
+    p
+}
+
+/// Runs run-qemu.sh (or reads `WBC_FIRMWARE_DECODED_LOG`); returns (decoded log, summary,
+/// path of the decoded log).
+fn firmware_output() -> Option<(String, String, PathBuf)> {
+    if let Ok(path) = std::env::var("WBC_FIRMWARE_DECODED_LOG") {
+        let log = std::fs::read_to_string(&path).expect("read WBC_FIRMWARE_DECODED_LOG");
+        let summary = std::fs::read_to_string(format!("{path}.summary")).unwrap_or_default();
+        return Some((log, summary, PathBuf::from(path)));
+    }
+    let required = std::env::var("WBC_FIRMWARE_TEST").is_ok_and(|v| v == "1");
+    let missing: Vec<&str> = [
+        ("qemu-system-arm", tool_ok("qemu-system-arm", "--version")),
+        ("defmt-print", tool_ok("defmt-print", "--version")),
+        ("thumbv7em-none-eabihf target", thumb_target_installed()),
+    ]
+    .into_iter()
+    .filter(|(_, ok)| !ok)
+    .map(|(name, _)| name)
+    .collect();
+    if !missing.is_empty() {
+        assert!(
+            !required,
+            "WBC_FIRMWARE_TEST=1 but missing: {}",
+            missing.join(", ")
+        );
+        eprintln!(
+            "firmware_qemu: SKIPPED (missing {}; set WBC_FIRMWARE_TEST=1 to require it)",
+            missing.join(", ")
+        );
+        return None;
+    }
+    let dir = root().join("target").join("firmware-test");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let log_path = dir.join("firmware.log");
+    let out = Command::new("bash")
+        .arg(root().join("examples/firmware/run-qemu.sh"))
+        .env("WBC_FIRMWARE_LOG", &log_path)
+        .output()
+        .expect("run run-qemu.sh");
+    let summary = String::from_utf8_lossy(&out.stdout).into_owned();
+    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    eprintln!("{summary}");
+    assert!(
+        out.status.success(),
+        "run-qemu.sh failed with {:?}",
+        out.status
+    );
+    let log = std::fs::read_to_string(&log_path).expect("decoded log");
+    std::fs::write(dir.join("firmware.log.summary"), &summary).expect("write summary");
+    Some((log, summary, log_path))
+}
+
+#[test]
+fn firmware_matches_host_kernel_under_qemu() {
+    let Some((log, summary, log_path)) = firmware_output() else {
+        return;
+    };
+    let cycles = parse_cycles(&log);
+    let strict = std::env::var("WBC_FIRMWARE_STRICT").is_ok_and(|v| v == "1");
+
+    // Torques, cycle by cycle, against the host f32 kernel and the same f32 plant.
+    for (name, algo) in [("wqp", Algo::Wqp1), ("hqp_nullspace", Algo::HqpNullspace)] {
+        let fw = cycles
+            .get(name)
+            .unwrap_or_else(|| panic!("no {name} cycles in the log"));
+        assert!(fw.len() >= 10, "{name}: only {} cycles", fw.len());
+        let opts = SimOptions {
+            steps: fw.len(),
+            dt: 1e-3,
+        };
+        let host = run_kernel::<f32>(algo, &opts, |_, _, _| {});
+        let (mut worst, mut worst_at, mut identical) = (0.0f64, (0, 0), 0usize);
+        for c in fw {
+            assert_eq!(c.status, "optimal", "{name} cycle {}: firmware status", c.k);
+            let h = &host.trajectory[c.k];
+            assert_eq!(
+                h.status,
+                Status::Optimal,
+                "{name} cycle {}: host status",
+                c.k
+            );
+            let mut same = true;
+            for i in 0..4 {
+                let (a, b) = (c.tau[i] as f64, h.tau[i]);
+                same &= a.to_bits() == b.to_bits();
+                let d = (a - b).abs();
+                let allowed = TAU_ATOL + TAU_RTOL * b.abs();
+                assert!(
+                    d <= allowed,
+                    "{name} cycle {} joint {i}: firmware {a} host {b} (|diff| {d:e} > {allowed:e})",
+                    c.k
+                );
+                if d > worst {
+                    worst = d;
+                    worst_at = (c.k, i);
+                }
+            }
+            identical += same as usize;
+        }
+        eprintln!(
+            "firmware_qemu: {name}: {} cycles, {identical} bit-identical to the host, largest |dtau| {worst:e} N m (cycle {}, joint {})",
+            fw.len(),
+            worst_at.0,
+            worst_at.1
+        );
+    }
+
+    // Instruction counts: recomputed from the log's ticks and the calibration line, and
+    // compared with run-qemu.sh's summary.
+    let calib: Vec<f64> = log
+        .lines()
+        .find(|l| l.starts_with("calib "))
+        .expect("calibration line")
+        .split_whitespace()
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let (empty, per_insn) = (calib[0], (calib[1] - calib[0]) / 1000.0);
+    assert!(
+        (per_insn - 25.6).abs() < 1e-9,
+        "SysTick ticks per instruction {per_insn} (expected 25.6 at -icount shift=10)"
+    );
+    let sum = parse_summary(&summary);
+    for (name, ceiling, aim) in [
+        ("wqp", WQP_STEP_CEILING, WQP_STEP_AIM),
+        ("hqp_nullspace", HQP_STEP_CEILING, HQP_STEP_AIM),
+    ] {
+        let worst = cycles[name]
+            .iter()
+            .map(|c| ((c.ticks as f64 - empty) / per_insn).round() as u64)
+            .max()
+            .expect("cycles");
+        if let Some(v) = sum.get(&format!("{name}_step")) {
+            assert_eq!(v.parse::<u64>().ok(), Some(worst), "{name}: summary vs log");
+        }
+        eprintln!(
+            "firmware_qemu: {name} step: {worst} instructions (ceiling {ceiling}, aim {aim}{})",
+            if worst <= aim { ", met" } else { ", NOT met" }
+        );
+        assert!(worst <= ceiling, "{name} step {worst} > ceiling {ceiling}");
+        assert!(!strict || worst <= aim, "{name} step {worst} > aim {aim}");
+    }
+
+    // Flash and RAM.
+    let value = |key: &str| -> u64 {
+        log.lines()
+            .find_map(|l| {
+                let t: Vec<&str> = l.split_whitespace().collect();
+                let i = t.iter().position(|w| *w == key)?;
+                t.get(i + 1)?.parse().ok()
+            })
+            .unwrap_or_else(|| panic!("no {key} in the log"))
+    };
+    let flash = value("flash_bytes");
+    let ram = value("ram_static_bytes") + value("stack_peak_bytes");
+    eprintln!(
+        "firmware_qemu: flash {flash} B (aim {FLASH_AIM}), RAM {ram} B static + peak stack (aim {RAM_AIM})"
+    );
+    assert!(flash <= FLASH_CEILING, "flash {flash} > {FLASH_CEILING}");
+    assert!(ram <= RAM_CEILING, "RAM {ram} > {RAM_CEILING}");
+    assert!(!strict || (flash <= FLASH_AIM && ram <= RAM_AIM));
+
+    // Replay: the first WQP cycle's QP, solved on the host from the firmware's line.
+    let qp_line = log
+        .lines()
+        .find(|l| l.starts_with("qp wqp cycle 0 level 0 "))
+        .expect("replay line");
+    let sol: Vec<f32> = log
+        .lines()
+        .find(|l| l.starts_with("sol wqp cycle 0 level 0 x "))
+        .expect("solution line")
+        .split_whitespace()
+        .skip(7)
+        .map(parse_f32)
+        .collect();
+    let q = parse_qp_line(qp_line);
+    let p = kernel_problem(&q);
+    let mut solver = QpSolver::<f32, 8, 16>::new();
+    let info = solver.solve(&p, &Settings::default());
+    assert_eq!(info.status, Status::Optimal);
+    for (j, (&a, &b)) in solver.solution().iter().zip(&sol).enumerate() {
+        let d = (a as f64 - b as f64).abs();
+        assert!(
+            d <= TAU_ATOL + TAU_RTOL * (b as f64).abs() * 10.0,
+            "replay x[{j}]: host {a} firmware {b}"
+        );
+    }
+    // The converter script and the `wbc qp solve` path (kernel f64 and Clarabel).
+    let json = log_path.with_extension("wqp0.json");
+    let conv = Command::new("bash")
+        .arg(root().join("examples/firmware/qp-line-to-json.sh"))
+        .args([
+            log_path.as_os_str(),
+            "wqp".as_ref(),
+            "0".as_ref(),
+            "0".as_ref(),
+        ])
+        .output()
+        .expect("run qp-line-to-json.sh");
+    assert!(conv.status.success(), "qp-line-to-json.sh failed");
+    std::fs::write(&json, &conv.stdout).expect("write json");
+    let parsed = wbc_host::qpjson::parse_file(&json).expect("exchange format");
+    assert_eq!(parsed.len(), 1);
+    let args = wbc_host::cli::SolveArgs {
+        file: json.clone(),
+        solver: wbc_host::cli::SolverChoice::Both,
+        warm: false,
+        max_iter: None,
+    };
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code = wbc_host::cli::run_solve(&args, &mut out, &mut err);
+    eprintln!("{}", String::from_utf8_lossy(&out));
+    assert_eq!(
+        code,
+        0,
+        "wbc qp solve {}: {}",
+        json.display(),
+        String::from_utf8_lossy(&err)
+    );
+}
