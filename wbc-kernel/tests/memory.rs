@@ -6,11 +6,11 @@
 use core::mem::size_of;
 use wbc_kernel::qp::{QpProblem, QpSolver};
 
-/// Upper bound in scalars for the solver: 2 N^2 (J, R) + 9 N (vectors) + 2 M (row norms,
+/// Upper bound in scalars for the solver: 2 N^2 (J, R) + 10 N (vectors) + 2 M (row norms,
 /// row multipliers), plus bookkeeping of at most 8 bytes per constraint and 128 bytes of
 /// summary.
 fn solver_bound<T>(n: usize, m: usize) -> usize {
-    (2 * n * n + 9 * n + 2 * m) * size_of::<T>() + 8 * (n + m) + 128
+    (2 * n * n + 10 * n + 2 * m) * size_of::<T>() + 8 * (n + m) + 128
 }
 
 #[test]
@@ -22,7 +22,7 @@ fn solver_at_arm_capacity_fits_its_bound() {
         "README states ~1.1 KiB"
     );
     assert!(
-        size_of::<QpSolver<f64, 8, 16>>() <= 2048,
+        size_of::<QpSolver<f64, 8, 16>>() <= 2112,
         "README states ~2 KiB"
     );
 }

@@ -58,7 +58,10 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     }
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
-    j.fill(T::zero());
+    // Only the leading n x n block is ever read: clear just that (N can be far larger).
+    for c in 0..n {
+        j.as_mut_slice()[c * N..c * N + n].fill(T::zero());
+    }
     for c in 0..n {
         for i in c..n {
             let s = {

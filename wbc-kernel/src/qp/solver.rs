@@ -206,8 +206,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if !finite && !matches!(status, Status::InvalidInput(_) | Status::CapacityExceeded) {
             status = Status::NumericalFailure;
         }
-        self.y_bounds.fill(T::zero());
-        self.y_rows.fill(T::zero());
+        self.y_bounds.as_mut_slice()[..n].fill(T::zero());
+        self.y_rows.as_mut_slice()[..self.m].fill(T::zero());
         let zeroed = matches!(
             status,
             Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
@@ -744,7 +744,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
                 let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
-                    self.z.fill(T::zero());
+                    self.z.as_mut_slice()[..n].fill(T::zero());
                     for k in q..n {
                         axpy(
                             &mut self.z.as_mut_slice()[..n],
