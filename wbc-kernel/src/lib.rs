@@ -38,6 +38,7 @@
 
 pub mod arm4;
 pub mod arm4_control;
+pub mod dls;
 pub mod hqp;
 pub mod nullspace;
 pub mod qp;
