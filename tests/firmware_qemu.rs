@@ -321,10 +321,13 @@ fn firmware_matches_host_kernel_under_qemu() {
         .split_whitespace()
         .filter_map(|t| t.parse().ok())
         .collect();
-    let (empty, per_insn) = (calib[0], (calib[1] - calib[0]) / 1000.0);
+    // 1024 ns of virtual time per instruction (shift 10), a 40 ns SysTick period: 25.6 ticks
+    // per instruction; the 1000-nop region confirms it within one tick.
+    let (empty, per_insn) = (calib[0], 25.6);
+    let measured = (calib[1] - calib[0]) / 1000.0;
     assert!(
-        (per_insn - 25.6).abs() < 1e-9,
-        "SysTick ticks per instruction {per_insn} (expected 25.6 at -icount shift=10)"
+        (measured - per_insn).abs() <= 0.0011,
+        "SysTick ticks per instruction {measured} (expected 25.6 at -icount shift=10)"
     );
     let sum = parse_summary(&summary);
     for (name, ceiling, aim) in [

@@ -52,7 +52,7 @@ fi
 
 timeout "$build_timeout" cargo build --locked --profile "$profile" --bin nopanic \
     --features panic-audit >&2
-elf="$here/target/thumbv7em-none-eabihf/$profile/nopanic"
+elf="${CARGO_TARGET_DIR:-$here/target}/thumbv7em-none-eabihf/$profile/nopanic"
 dis="$here/target/nopanic-$profile.dis"
 "$objdump" -d --no-show-raw-insn "$elf" >"$dis"
 
@@ -79,15 +79,17 @@ while read -r addr fn target; do
     # The innermost frame in the kernel (or this crate) with a known line, else any.
     loc="$(echo "$frames" | awk -F: '
         NR % 2 == 0 && $0 ~ /(wbc-kernel|firmware)\/src\// {
-            sub(".*/main/", "", $1); l = $1 ":" $2
+            sub(".*/wbc-kernel/", "wbc-kernel/", $1); sub(".*/examples/firmware/", "examples/firmware/", $1)
+            l = $1 ":" $2
             if ($2 != "0" && best == "") best = l
             if (any == "") any = l
         }
-        END { print (best != "" ? best : (any != "" ? any " (line unknown)" : "outside the kernel")) }')"
+        NR % 2 == 1 && fn == "" && $0 ~ /wbc_kernel::/ { fn = $0; sub(/::h[0-9a-f]+$/, "", fn); gsub(/\$LT\$.*\$GT\$/, "<..>", fn) }
+        END { print (best != "" ? best : (any != "" ? any " (line unknown)" : (fn != "" ? "in " fn " (no kernel line)" : "outside the kernel"))) }')"
     echo "$loc $kind"
 done <"$dis.sites" | sort | uniq -c | sort -k2 >"$report.summary"
 
 echo "check-no-panic: $n call sites into the panic machinery; innermost kernel location, kind, count:"
-awk '{ printf "  %-45s %-40s x%d\n", $2 " " ($3 ~ /^\(/ ? $3 " " $4 : ""), $NF, $1 }' "$report.summary"
+awk '{ c = $1; k = $NF; $1 = ""; $NF = ""; sub(/^ +/, ""); sub(/ +$/, ""); printf "  %-52s %-20s x%d\n", $0, k, c }' "$report.summary"
 echo "check-no-panic: inlined frames of every site in $report"
 exit 1

@@ -37,7 +37,7 @@ done
 
 echo "run-qemu.sh: building ($profile)" >&2
 timeout "$build_timeout" cargo build --locked --profile "$profile" --bin wbc-firmware >&2
-elf="$here/target/thumbv7em-none-eabihf/$profile/wbc-firmware"
+elf="${CARGO_TARGET_DIR:-$here/target}/thumbv7em-none-eabihf/$profile/wbc-firmware"
 [ -f "$elf" ] || { echo "run-qemu.sh: no ELF at $elf" >&2; exit 1; }
 
 mkdir -p "$(dirname "$log")" "$here/target"
@@ -60,14 +60,22 @@ fi
 defmt-print -e "$elf" --log-format "{s}" <"$raw" >"$log"
 echo "run-qemu.sh: decoded log in $log (firmware status $fw_status)" >&2
 
-# Ticks -> instructions: the calibration line gives the empty region E and a region of 1000
-# nops (E + 1000 * R ticks); a step of T ticks executed (T - E) / R instructions.
+# Ticks -> instructions: at -icount shift=10 one instruction takes 1024 ns of virtual time and
+# SysTick (25 MHz core clock) ticks every 40 ns: R = 25.6 ticks per instruction. The
+# calibration line gives the empty region E and a region of 1000 nops, which must confirm R
+# (within the +-1 tick of where the reads fall between instruction boundaries); a step of T
+# ticks executed round((T - E) / R) instructions.
 awk -v status="$fw_status" '
 function median(arr, n,    i, j, t) {
     for (i = 2; i <= n; i++) { t = arr[i]; for (j = i - 1; j >= 1 && arr[j] > t; j--) arr[j + 1] = arr[j]; arr[j + 1] = t }
     return (n % 2) ? arr[(n + 1) / 2] : int((arr[n / 2] + arr[n / 2 + 1]) / 2)
 }
-$1 == "calib" { empty = $3; ratio = ($5 - $3) / 1000 }
+$1 == "calib" {
+    empty = $3; measured = ($5 - $3) / 1000; ratio = 25.6
+    if (measured < 25.59 || measured > 25.61) {
+        print "run-qemu.sh: SysTick gives " measured " ticks per instruction, expected 25.6" > "/dev/stderr"; exit 1
+    }
+}
 $1 == "cycle" {
     if (ratio <= 0) { print "run-qemu.sh: no calibration line before the cycles" > "/dev/stderr"; exit 1 }
     a = $3; ins = int(($10 - empty) / ratio + 0.5)
