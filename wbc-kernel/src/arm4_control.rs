@@ -131,6 +131,7 @@ pub struct ArmCommand<T> {
 
 /// Fills `ts` with the cycle's hierarchy. `weights` are the per-level row weights (all 1 for
 /// the hierarchical methods). Fails (without panicking) on non-finite model data.
+#[allow(clippy::too_many_arguments)] // one argument per input of the control law
 pub fn build_tasks<T: Real>(
     model: &ArmModel<T>,
     q: &Vector4<T>,

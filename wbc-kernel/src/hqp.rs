@@ -99,8 +99,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         mut on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
     ) -> WbcReport<T, NL> {
         let nx = ts.nx();
-        let mut rep = WbcReport::<T, NL>::default();
-        rep.levels = ts.levels();
+        let mut rep = WbcReport::<T, NL> {
+            levels: ts.levels(),
+            ..WbcReport::default()
+        };
         self.nx = nx;
         self.x.fill(T::zero());
         self.basis.reset(nx);

@@ -123,8 +123,10 @@ impl<T: Real, const NQ: usize, const MQ: usize> Wqp<T, NQ, MQ> {
         s: &WbcSettings<T>,
         warm: bool,
     ) -> WbcReport<T, NL> {
-        let mut rep = WbcReport::default();
-        rep.levels = ts.levels();
+        let mut rep = WbcReport {
+            levels: ts.levels(),
+            ..WbcReport::default()
+        };
         if let Err(e) = self.build(ts, s) {
             self.x.fill(T::zero());
             self.nx = ts.nx().min(NQ);
