@@ -48,9 +48,10 @@
 //! Nothing here asserts on timing; a sanity pass before timing checks that every problem
 //! solves and prints the largest difference from Clarabel's solution.
 
+mod common;
+use common::{bench_mode, load_average, slots, stats};
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, Criterion};
@@ -394,18 +395,6 @@ criterion_group! {
 // Summary with Instant.
 // ---------------------------------------------------------------------------------------------
 
-/// Median and 90th percentile of `v` (sorted in place).
-fn stats(v: &mut [f64]) -> (f64, f64) {
-    v.sort_by(|a, b| a.total_cmp(b));
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    (at(0.5), at(0.9))
-}
-
-/// `count` empty time series with room for `reps` entries each.
-fn slots(count: usize, reps: usize) -> Vec<Vec<f64>> {
-    (0..count).map(|_| Vec::with_capacity(reps)).collect()
-}
-
 /// Per-problem medians of `times[problem][rep]`, then their median and 90th percentile.
 fn per_problem(times: &mut [Vec<f64>]) -> (f64, f64) {
     let mut med: Vec<f64> = times.iter_mut().map(|t| stats(t).0).collect();
@@ -591,36 +580,7 @@ fn summary() {
     for l in &sanity_lines {
         let _ = writeln!(out, "  {l}");
     }
-    println!("\n{out}");
-    let path = summary_path();
-    match std::fs::write(&path, &out) {
-        Ok(()) => println!("summary written to {}", path.display()),
-        Err(e) => eprintln!("could not write {}: {e}", path.display()),
-    }
-}
-
-/// `/proc/loadavg` (Linux), to judge how noisy the machine was; `"unknown"` elsewhere.
-fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
-        .unwrap_or_else(|_| "unknown".into())
-}
-
-/// `<target dir>/qp-bench-summary.txt` (`CARGO_TARGET_TMPDIR` is `<target dir>/tmp`).
-fn summary_path() -> PathBuf {
-    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    tmp.parent()
-        .map(|t| t.to_path_buf())
-        .unwrap_or(tmp)
-        .join("qp-bench-summary.txt")
-}
-
-/// `true` for a benchmarking run (`cargo bench`), not `cargo test --benches`, `--list` or
-/// `--profile-time`.
-fn bench_mode() -> bool {
-    let args: Vec<String> = std::env::args().collect();
-    let has = |s: &str| args.iter().any(|a| a == s);
-    has("--bench") && !has("--test") && !has("--list") && !has("--profile-time")
+    common::publish(&out, "qp-bench-summary.txt");
 }
 
 fn main() {
