@@ -267,12 +267,8 @@ impl KernelRunner {
         if let Some(k) = max_iter {
             settings.max_iterations = k;
         }
-        // `new(1, 0)` cannot fail at this capacity; the fallback keeps the no-panic promise
-        // without an unwrap (reset() below sets the real sizes for every problem).
-        let problem = match CliProblem::new(1, 0) {
-            Ok(p) => Box::new(p),
-            Err(_) => unreachable_problem(),
-        };
+        // An empty container; `fill_kernel` resets it to each problem's sizes.
+        let problem = Box::new(CliProblem::empty());
         Self {
             problem,
             solver: Box::new(CliSolver::new()),
@@ -338,13 +334,6 @@ impl KernelRunner {
 }
 
 /// Only reachable if `QpProblem::new(1, 0)` failed at capacity 128 x 512, which it cannot.
-fn unreachable_problem() -> Box<CliProblem> {
-    // Retry through reset on a default-constructed container is impossible (no Default), so
-    // abort the process cleanly instead of panicking with a backtrace.
-    eprintln!("wbc: internal error: cannot allocate the kernel problem");
-    std::process::exit(EXIT_OTHER)
-}
-
 #[allow(clippy::too_many_arguments)]
 fn record(
     name: &str,
