@@ -53,10 +53,10 @@
 //! timing.
 
 mod common;
-use common::{bench_mode, load_average, slots, stats};
+use common::{bench_mode, config, load_average, median_of_medians, slots, stats};
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use criterion::{criterion_group, BatchSize, Criterion};
 use nalgebra::Vector4;
@@ -411,13 +411,6 @@ fn bench_hqp(c: &mut Criterion) {
     group::<f32>(c, HQP, false);
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .sample_size(30)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-}
-
 criterion_group! {
     name = benches;
     config = config();
@@ -427,12 +420,6 @@ criterion_group! {
 // ---------------------------------------------------------------------------------------------
 // Summary with Instant.
 // ---------------------------------------------------------------------------------------------
-
-/// Per-state medians of `times[state][rep]`, then their median and 90th percentile.
-fn per_state(times: &mut [Vec<f64>]) -> (f64, f64) {
-    let mut med: Vec<f64> = times.iter_mut().map(|t| stats(t).0).collect();
-    stats(&mut med)
-}
 
 /// Microseconds since `t`.
 #[inline]
@@ -476,7 +463,7 @@ fn row(what: &'static str, pool: &mut [Vec<f64>], full: &[Vec<f64>]) -> Row {
         );
     Row {
         what,
-        pool: per_state(pool),
+        pool: median_of_medians(pool),
         full_median: stats(&mut med).0,
         worst,
         worst_median,
@@ -642,7 +629,7 @@ fn time_clarabel<T: Real>(b: &Bench<T>) -> ClarabelTimings {
             times[i].push(total);
         }
     }
-    c.pool = per_state(&mut times);
+    c.pool = median_of_medians(&mut times);
     c.mean_iters = iters as f64 / c.qps.max(1) as f64;
     c
 }

@@ -49,10 +49,10 @@
 //! solves and prints the largest difference from Clarabel's solution.
 
 mod common;
-use common::{bench_mode, load_average, slots, stats};
+use common::{bench_mode, config, load_average, median_of_medians, slots};
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
 use wbc_host::clarabel_qp;
@@ -378,13 +378,6 @@ fn bench_n40(c: &mut Criterion) {
     kernel_group::<f64, 40, 80>(c, "n40_f64", &pools, true);
 }
 
-fn config() -> Criterion {
-    Criterion::default()
-        .sample_size(30)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-}
-
 criterion_group! {
     name = benches;
     config = config();
@@ -394,12 +387,6 @@ criterion_group! {
 // ---------------------------------------------------------------------------------------------
 // Summary with Instant.
 // ---------------------------------------------------------------------------------------------
-
-/// Per-problem medians of `times[problem][rep]`, then their median and 90th percentile.
-fn per_problem(times: &mut [Vec<f64>]) -> (f64, f64) {
-    let mut med: Vec<f64> = times.iter_mut().map(|t| stats(t).0).collect();
-    stats(&mut med)
-}
 
 /// Medians (us) of one family.
 struct Timings {
@@ -445,9 +432,9 @@ fn time_kernel<T: Real, const N: usize, const M: usize>(kp: &KernelPools<T>) -> 
         }
     }
     Timings {
-        cold: per_problem(&mut cold),
-        warm: per_problem(&mut warm),
-        drift_cold: per_problem(&mut drift_cold),
+        cold: median_of_medians(&mut cold),
+        warm: median_of_medians(&mut warm),
+        drift_cold: median_of_medians(&mut drift_cold),
     }
 }
 
@@ -485,9 +472,9 @@ fn time_clarabel(pools: &Pools) -> ClarabelTimings {
         }
     }
     ClarabelTimings {
-        cold: per_problem(&mut cold),
-        cold_total: per_problem(&mut cold_total),
-        drift: per_problem(&mut dr),
+        cold: median_of_medians(&mut cold),
+        cold_total: median_of_medians(&mut cold_total),
+        drift: median_of_medians(&mut dr),
         mean_iters: iters as f64 / (REPS_CLARABEL * POOL) as f64,
     }
 }

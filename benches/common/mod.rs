@@ -2,12 +2,30 @@
 //! load, where the summary goes, and whether this is a benchmarking run.
 
 use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::Criterion;
 
 /// Median and 90th percentile of `v` (sorted in place; `v` must not be empty).
 pub fn stats(v: &mut [f64]) -> (f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
     (at(0.5), at(0.9))
+}
+
+/// Median of each series of `times[series][rep]`, then the median and 90th percentile of
+/// those medians.
+pub fn median_of_medians(times: &mut [Vec<f64>]) -> (f64, f64) {
+    let mut med: Vec<f64> = times.iter_mut().map(|t| stats(t).0).collect();
+    stats(&mut med)
+}
+
+/// Criterion settings of both benchmarks: short runs for a shared 2-core machine.
+pub fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
 }
 
 /// `count` empty time series with room for `reps` entries each.

@@ -802,40 +802,23 @@ pub fn drifting_sequence_with(
     steps: usize,
     drift: f64,
 ) -> Vec<DenseQp> {
-    let mut rng = SmallRng::seed_from_u64(seed);
-    let (mut qp, _) = build_random(&mut rng, n, m_eq, m_ineq, &RandomQpOptions::default());
-    let fscale = drift * (1.0 + qp.f.iter().fold(0.0f64, |a, v| a.max(v.abs())));
-    let mut out = Vec::with_capacity(steps);
-    for k in 0..steps {
-        if k > 0 {
-            for v in &mut qp.f {
-                *v += fscale * normal(&mut rng);
-            }
-            let dx: Vec<f64> = (0..n).map(|_| drift * normal(&mut rng)).collect();
-            for c in 0..n {
-                // Infinite sides stay infinite.
-                qp.lb[c] += dx[c];
-                qp.ub[c] += dx[c];
-            }
-            let adx = mat_vec(&qp.a, qp.m, n, &dx);
-            for i in 0..qp.m {
-                qp.bl[i] += adx[i];
-                qp.bu[i] += adx[i];
-            }
-        }
-        let mut step = qp.clone();
-        step.name = Some(format!("drifting_sequence(seed={seed}, n={n}, step={k})"));
-        out.push(step);
-    }
-    out
+    drifting_sequence_opts(
+        seed,
+        n,
+        m_eq,
+        m_ineq,
+        steps,
+        drift,
+        &RandomQpOptions::default(),
+    )
 }
 
 /// [`drifting_sequence_with`] with explicit [`RandomQpOptions`] for the base problem (e.g.
 /// `bounded_var_prob: 1.0` for a box on every variable, like a robot's joint limits). The
 /// drift is the same: Gaussian steps of `drift * (1 + ||f_0||_inf)` on `f` and of `drift` on
 /// the interior point `x0`, every finite bound moving with `x0`, so every member is feasible.
-/// Deterministic in `seed`; with `RandomQpOptions::default()` it equals
-/// [`drifting_sequence_with`] apart from the names.
+/// Deterministic in `seed`; [`drifting_sequence_with`] is this with
+/// `RandomQpOptions::default()`.
 pub fn drifting_sequence_opts(
     seed: u64,
     n: usize,
