@@ -27,8 +27,9 @@ pub struct Settings<T> {
     /// (the solver uses the lower triangle). Default `1e-9` (f64), `1e-5` (f32).
     pub symmetry_tol: T,
     /// A Cholesky pivot `<= singular_tol * max(1, max H_ii)` marks H as singular (then the
-    /// proximal iterations below are used); a pivot `< -sqrt(singular_tol) * max(1, max H_ii)`
-    /// marks it indefinite and the input is refused. Default `1e-12` (f64), `1e-6` (f32).
+    /// proximal iterations below are used, as they are after a pivot
+    /// `< -sqrt(singular_tol) * max(1, max H_ii)`); H is refused as not convex when
+    /// `H + rho I` does not factor either. Default `1e-12` (f64), `1e-6` (f32).
     pub singular_tol: T,
     /// Proximal weight `rho` for a semidefinite H: each round solves
     /// `min 1/2 x'(H + rho I)x + (f - rho x_k)'x` (proximal-point iteration), whose fixed point

@@ -54,6 +54,9 @@ pub struct SolveInfo<T> {
     pub active: u32,
 }
 
+/// Refinement passes at most per call of `refine`.
+const REFINE_PASSES: usize = 4;
+
 /// Outcome of the inner loop.
 enum Inner {
     Optimal,
@@ -290,11 +293,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut rho = T::zero();
         match cholesky_inverse(&p.h, rho, n, tiny, neg, &mut self.r, &mut self.j) {
             Factor::Ok => {}
-            Factor::Indefinite => {
-                self.q = 0;
-                return (not_convex(), 0, 0);
-            }
-            Factor::Singular => {
+            // A clearly negative pivot of a semidefinite H can be round-off (rank-deficient H
+            // in f32): H counts as convex when H + rho I factors, and is refused otherwise.
+            Factor::Indefinite | Factor::Singular => {
                 rho = s.prox_rho * hdiag;
                 match cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j) {
                     Factor::Ok => {}
@@ -524,21 +525,38 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// `R' w = b_A - N_A' x`. The iterate `x0 + J_1 w` carries the round-off of `x0`
     /// (`eps |H^-1 f|`, huge for a large `f` over a small curvature or `1 / rho`); the
     /// residual is small, so its correction is accurate.
-    fn refine(&mut self, p: &QpProblem<T, N, M>) {
+    fn refine(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) {
         let (n, q) = (self.n, self.q);
-        for k in 0..q {
-            let c = self.act[k];
-            let (_, b) = side(p, n, c);
-            let e = b - ndot(p, n, c, &self.x);
-            let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
-            self.z[k] = v / self.r[(k, k)];
-        }
-        for k in 0..q {
-            axpy(
-                &mut self.x.as_mut_slice()[..n],
-                self.z[k],
-                col(&self.j, k, n),
-            );
+        // Each pass shrinks the error by about eps |x0| / |x|; a few passes reach round-off
+        // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
+        // removes noise below the tolerance, which the proximal rounds' stopping test needs);
+        // later ones only while the set does not hold yet.
+        for pass in 0..REFINE_PASSES {
+            let mut holds = true;
+            for k in 0..q {
+                let c = self.act[k];
+                let (_, b) = side(p, n, c);
+                let e = b - ndot(p, n, c, &self.x);
+                let id = c.id as usize;
+                let scale = if id < n {
+                    T::one()
+                } else {
+                    self.row_norm[id - n]
+                };
+                holds &= e.abs() <= s.primal_tol * (scale + b.abs());
+                let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
+                self.z[k] = v / self.r[(k, k)];
+            }
+            if holds && pass > 0 {
+                break;
+            }
+            for k in 0..q {
+                axpy(
+                    &mut self.x.as_mut_slice()[..n],
+                    self.z[k],
+                    col(&self.j, k, n),
+                );
+            }
         }
     }
 
@@ -727,7 +745,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 // Before accepting, restore the working set to round-off of `x` itself (the
                 // iterate was formed from `x0`, whose magnitude can dwarf the solution's)
                 // and scan once more.
-                self.refine(p);
+                self.refine(p, s);
                 refined = true;
                 continue;
             };
@@ -795,7 +813,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     if up == T::zero() {
                         // First make sure the violation is not the round-off of a large
                         // unconstrained minimiser: refine the working set and re-measure.
-                        self.refine(p);
+                        self.refine(p, s);
                         slack = ndot(p, n, c, &self.x) - b;
                         if -slack <= s.primal_tol * (scale + b.abs()) {
                             // Counted, so that the loop stays bounded by max_iterations.
