@@ -154,6 +154,29 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The weighted QP of eq. 8 in its original form, over `[x; v]` (`x = [qdd; tau]` for the
+/// arm, one slack per soft row): every task row of `ts` weighted in the objective, the hard
+/// rows (equalities included) and bounds as constraints, `eps ||[x; v]||^2` added. This is
+/// the independent reference for the kernel's WQP, which solves the same problem in the
+/// nullspace of the hard equalities.
+pub fn wqp_qp<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    ts: &TaskStack<f64, NX, NR, NH, NL>,
+    s: &WbcSettings<f64>,
+) -> DenseQp {
+    let mut q = level_qp_rows(
+        ts,
+        s,
+        0..ts.task_rows(),
+        0,
+        &vec![0.0; ts.nx()],
+        &[],
+        false,
+        0.0,
+    );
+    q.name = Some("wqp (eq. 8)".into());
+    q
+}
+
 /// The QP (10) of level `k` around `xs = x*_{k-1}`.
 fn level_qp<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
     ts: &TaskStack<f64, NX, NR, NH, NL>,
@@ -164,8 +187,24 @@ fn level_qp<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
     widen: bool,
     relax: f64,
 ) -> DenseQp {
+    level_qp_rows(ts, s, ts.level_rows(k), k, xs, vstar, widen, relax)
+}
+
+/// The QP (10) with the task rows `objective` in the objective and the rows of levels
+/// `0..k` fixed at `xs` (equalities) or with frozen slacks (soft rows).
+#[allow(clippy::too_many_arguments)]
+fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    ts: &TaskStack<f64, NX, NR, NH, NL>,
+    s: &WbcSettings<f64>,
+    objective: std::ops::Range<usize>,
+    k: usize,
+    xs: &[f64],
+    vstar: &[f64],
+    widen: bool,
+    relax: f64,
+) -> DenseQp {
     let nx = ts.nx();
-    let rows: Vec<usize> = ts.level_rows(k).collect();
+    let rows: Vec<usize> = objective.collect();
     let soft: Vec<usize> = rows
         .iter()
         .copied()

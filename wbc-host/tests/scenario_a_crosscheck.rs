@@ -1,8 +1,10 @@
 //! Scenario A (spec `arm4.md`), cycle by cycle: the kernel's solutions against independent
 //! ones, over all 10 000 cycles (Clarabel included: every cycle, ~40 s of the run).
 //!
-//! * **WQP-1 vs Clarabel**: the WQP each cycle exports (`on_qp`) is solved by Clarabel and its
-//!   `x` compared with the kernel's `[qdd; tau]` of that cycle.
+//! * **WQP-1 vs Clarabel**: at every state of the WQP-1 closed loop, eq. 8 in the paper's form
+//!   (over `[qdd; tau]`, dynamics as constraints; `hqp_original::wqp_qp`) is solved by Clarabel
+//!   and its `x` compared with the kernel's `[qdd; tau]` of that cycle (which the kernel gets
+//!   from the same problem reduced to the dynamics' nullspace).
 //! * **HQP-nullspace vs HQP-original**: at every state of the HQP-nullspace closed loop the
 //!   same hierarchy (`build_tasks`) is solved by the host's HQP-original (eq. 10), once on the
 //!   kernel QP solver and once on Clarabel, and the whole `x = [qdd; tau]` compared.
@@ -33,8 +35,7 @@
 use nalgebra::Vector4;
 use wbc_host::arm_sim::{run_kernel, Algo, Sample, ScenarioA, SimOptions};
 use wbc_host::clarabel_qp;
-use wbc_host::dense::DenseQp;
-use wbc_host::hqp_original::{Backend, HqpOriginal};
+use wbc_host::hqp_original::{wqp_qp, Backend, HqpOriginal};
 use wbc_kernel::arm4::Arm4;
 use wbc_kernel::arm4_control::{build_tasks, ArmParams, ArmTasks, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
@@ -79,18 +80,39 @@ fn bound_active(x: &[f64], tau_max: &Vector4<f64>) -> bool {
 #[test]
 fn wqp1_matches_clarabel_every_cycle() {
     let opts = SimOptions::default();
-    let mut clarabel: Vec<Vec<f64>> = Vec::with_capacity(opts.steps);
-    let r = run_kernel::<f64>(Algo::Wqp1, &opts, |k, level, qp| {
-        assert_eq!((k, level), (clarabel.len(), 0), "one WQP per cycle");
-        let c = clarabel_qp::solve(&DenseQp::from_kernel(qp, Some(format!("wqp1 {k}"))));
-        assert_eq!(c.status, "optimal", "cycle {k}: {}", c.message);
-        clarabel.push(c.x.expect("optimal has x"));
+    let mut exported = 0;
+    let r = run_kernel::<f64>(Algo::Wqp1, &opts, |k, level, _| {
+        assert_eq!((k, level), (exported, 0), "one WQP per cycle");
+        exported += 1;
     });
-    assert_eq!(clarabel.len(), opts.steps);
+    assert_eq!(exported, opts.steps);
     assert_eq!(r.summary.non_optimal_cycles, 0);
+    let arm = Arm4::<f64>::paper();
+    let params = ArmParams::<f64>::scenario_a();
+    let reference = ScenarioA::reference::<f64>();
+    let settings = WbcSettings::<f64>::default();
+    let mut ts = ArmTasks::<f64>::with_full_width();
     let mut worst = (0.0, 0);
-    for (k, xc) in clarabel.iter().enumerate() {
-        let d = rel(xc, &x_of(&r.trajectory[k]));
+    for (k, s) in r.trajectory[..opts.steps].iter().enumerate() {
+        let (q, qd) = (Vector4::from(s.q), Vector4::from(s.qd));
+        build_tasks(
+            &arm.model(&q, &qd),
+            &q,
+            &qd,
+            &reference,
+            &params,
+            None,
+            &ScenarioA::wqp1(),
+            &mut ts,
+        )
+        .unwrap();
+        // Eq. 8 as the paper writes it, over [qdd; tau] with the dynamics as constraints:
+        // the kernel solves it in the dynamics' nullspace, Clarabel in this form.
+        let qp = wqp_qp(&ts, &settings);
+        let c = clarabel_qp::solve(&qp);
+        assert_eq!(c.status, "optimal", "cycle {k}: {}", c.message);
+        let xc = c.x.expect("optimal has x");
+        let d = rel(&xc, &x_of(s));
         assert!(
             d <= SOLVER_TOL,
             "cycle {k}: kernel WQP-1 differs from Clarabel by {d:e}"

@@ -390,7 +390,7 @@ impl<T: Real> Trig<T> {
         let mut s = [T::zero(); 4];
         let mut c = [T::zero(); 4];
         for i in 0..4 {
-            let (si, ci) = phi[i].sin_cos();
+            let (si, ci) = phi[i].sincos();
             s[i] = si;
             c[i] = ci;
         }

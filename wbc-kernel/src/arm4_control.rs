@@ -22,7 +22,7 @@ pub const ARM_LEVELS: usize = 5;
 /// The arm's task stack: 8 variables, 8 task rows, 4 hard rows, 5 levels.
 pub type ArmTasks<T> = TaskStack<T, 8, 8, 4, ARM_LEVELS>;
 /// WQP workspace at the arm's capacity (8 variables, 16 rows).
-pub type ArmWqp<T> = Wqp<T, 8, 16>;
+pub type ArmWqp<T> = Wqp<T, 8, 8, 16>;
 /// HQP-nullspace workspace at the arm's capacity.
 pub type ArmHqp<T> = HqpNullspace<T, 8, 8, 16, ARM_LEVELS>;
 /// Report of one arm control step.
@@ -298,7 +298,7 @@ impl<T: Real> ArmController<T> {
             for i in 0..4 {
                 out.qdd[i] = x[i];
                 let lim = self.params.tau_max[i];
-                out.tau[i] = x[4 + i].max(-lim).min(lim);
+                out.tau[i] = x[4 + i].larger(-lim).smaller(lim);
             }
         }
         if !(0..4).all(|i| out.tau[i].finite() && out.qdd[i].finite()) {

@@ -20,12 +20,10 @@
 //! may violate the hard bounds), while the first task level takes the iterate. When the
 //! nullspace is empty the remaining levels are skipped.
 
-use nalgebra::SVector;
-
-use crate::nullspace::NullspaceBasis;
-use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
+use crate::qp::{QpProblem, QpSolver, Status};
+use crate::reduced::{soft_distance, Carry, Reduced};
 use crate::report::{WbcReport, WbcSettings};
-use crate::tasks::{dot, RowKind, TaskStack};
+use crate::tasks::{RowKind, TaskStack};
 use crate::Real;
 
 /// HQP-nullspace workspace: `NX` decision variables, QP capacity `NQ` (`>= nx + soft rows of
@@ -34,11 +32,7 @@ use crate::Real;
 #[derive(Clone, Debug)]
 pub struct HqpNullspace<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize>
 {
-    basis: NullspaceBasis<T, NX>,
-    x: SVector<T, NX>,
-    vstar: SVector<T, MQ>,
-    ahat: SVector<T, NX>,
-    qp: QpProblem<T, NQ, MQ>,
+    red: Reduced<T, NX, NQ, MQ>,
     solvers: [QpSolver<T, NQ, MQ>; NL],
     nx: usize,
 }
@@ -57,11 +51,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// An empty workspace.
     pub fn new() -> Self {
         Self {
-            basis: NullspaceBasis::identity(0),
-            x: SVector::zeros(),
-            vstar: SVector::zeros(),
-            ahat: SVector::zeros(),
-            qp: QpProblem::empty(),
+            red: Reduced::new(),
             solvers: core::array::from_fn(|_| QpSolver::new()),
             nx: 0,
         }
@@ -69,13 +59,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 
     /// The solution `x*` of the last solve (length `nx`).
     pub fn solution(&self) -> &[T] {
-        &self.x.as_slice()[..self.nx]
+        &self.red.x.as_slice()[..self.nx]
     }
 
     /// The QP of the level solved last (after [`HqpNullspace::solve_with`], the QP of every
     /// level is passed to its callback).
     pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {
-        &self.qp
+        &self.red.qp
     }
 
     /// Solves the hierarchy of `ts`; `warm` starts each level from that level's working set
@@ -91,6 +81,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs).
+    ///
+    /// Inconsistent hard equalities (a dependent row that `x*` misses), or hard equalities
+    /// that leave no freedom and put `x*` outside a hard inequality or bound, make the status
+    /// `Infeasible`; the levels are still solved in the nullspace of the independent rows.
     pub fn solve_with<const NR: usize, const NH: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -104,44 +98,43 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             ..WbcReport::default()
         };
         self.nx = nx;
-        self.x.fill(T::zero());
-        self.basis.reset(nx);
-
         // Level 0: minimum-norm solution of the hard equalities and their nullspace.
-        for r in 0..ts.hard_rows() {
-            let (lo, hi) = ts.hard_bounds(r);
-            if lo == hi {
-                let c = ts.hard_row(r);
-                let e = lo - dot(c, &self.x.as_slice()[..nx]);
-                self.basis.eliminate(c, s.rank_tol, Some((e, &mut self.x)));
-            }
-        }
-
-        let mut status = Status::Optimal;
+        let consistent = self.red.start(ts, s);
+        // With no freedom left no level QP checks the hard inequalities: check them here.
+        let consistent = consistent && (self.red.basis.dim() > 0 || self.red.hard_feasible(ts, s));
+        let mut status = if consistent {
+            Status::Optimal
+        } else {
+            Status::Infeasible
+        };
         let mut soft_before = 0usize;
         for k in 0..ts.levels() {
             let rows = ts.level_rows(k);
-            let soft_here = rows
-                .clone()
-                .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
-                .count();
-            let r_dim = self.basis.dim();
+            let soft_rows = || {
+                rows.clone()
+                    .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
+            };
+            let soft_here = soft_rows().count();
+            let r_dim = self.red.basis.dim();
             if r_dim == 0 {
                 // No freedom left: the level cannot change x*.
                 rep.level[k].nullspace_dim = 0;
-                for (j, r) in rows
-                    .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
-                    .enumerate()
-                {
-                    self.vstar[soft_before + j] = soft_distance(ts, r, &self.x.as_slice()[..nx]);
+                for (j, r) in soft_rows().enumerate() {
+                    self.red.vstar[soft_before + j] =
+                        soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
                 }
                 soft_before += soft_here;
                 continue;
             }
-            let clamp = k > 0;
-            let mut lev_status = match self.build_level(ts, s, k, soft_before, clamp, T::zero()) {
+            let carry = Carry {
+                rows: rows.clone(),
+                frozen: 0..rows.start,
+                clamp: k > 0,
+                level: k,
+            };
+            let mut lev_status = match self.red.build(ts, s, &carry, T::zero()) {
                 Ok(()) => {
-                    on_qp(k, &self.qp);
+                    on_qp(k, &self.red.qp);
                     self.solve_level(k, s, warm)
                 }
                 Err(e) => Status::from(e),
@@ -149,11 +142,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             let mut fallback = false;
             if lev_status == Status::Infeasible && k > 0 {
                 fallback = true;
-                if self
-                    .build_level(ts, s, k, soft_before, clamp, s.infeasible_relax)
-                    .is_ok()
-                {
-                    on_qp(k, &self.qp);
+                if self.red.build(ts, s, &carry, s.infeasible_relax).is_ok() {
+                    on_qp(k, &self.red.qp);
                     lev_status = self.solve_level(k, s, warm);
                 }
             }
@@ -166,26 +156,22 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             rep.max_level_iterations = rep.max_level_iterations.max(info.iterations);
             if accept {
                 let z = self.solvers[k].solution();
-                self.basis.add_image(&z[..r_dim], &mut self.x);
+                self.red.basis.add_image(&z[..r_dim], &mut self.red.x);
                 let mut sl = T::zero();
                 for j in 0..soft_here {
                     let v = z[r_dim + j];
-                    self.vstar[soft_before + j] = v;
+                    self.red.vstar[soft_before + j] = v;
                     sl += v * v;
                 }
-                l.slack_norm = sl.sqrt();
+                l.slack_norm = sl.root();
             } else {
                 fallback = true;
-                for (j, r) in rows
-                    .clone()
-                    .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
-                    .enumerate()
-                {
-                    let v = soft_distance(ts, r, &self.x.as_slice()[..nx]);
-                    self.vstar[soft_before + j] = v;
+                for (j, r) in soft_rows().enumerate() {
+                    let v = soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
+                    self.red.vstar[soft_before + j] = v;
                     l.slack_norm += v * v;
                 }
-                l.slack_norm = l.slack_norm.sqrt();
+                l.slack_norm = l.slack_norm.root();
             }
             l.status = lev_status;
             l.fallback = fallback;
@@ -197,19 +183,19 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             let mut rank = 0u8;
             for r in rows {
                 if ts.task_row_info(r).0 == RowKind::Equality
-                    && self.basis.eliminate(ts.task_row(r), s.rank_tol, None)
+                    && self.red.basis.eliminate(ts.task_row(r), s.rank_tol, None)
                 {
                     rank += 1;
                 }
             }
             l.rank = rank;
-            l.nullspace_dim = self.basis.dim() as u8;
+            l.nullspace_dim = self.red.basis.dim() as u8;
         }
         for k in 0..ts.levels() {
-            rep.level[k].residual = ts.level_residual(k, &self.x.as_slice()[..nx]);
+            rep.level[k].residual = ts.level_residual(k, &self.red.x.as_slice()[..nx]);
         }
-        if !(0..nx).all(|i| self.x[i].finite()) {
-            self.x.fill(T::zero());
+        if !(0..nx).all(|i| self.red.x[i].finite()) {
+            self.red.x.fill(T::zero());
             status = Status::NumericalFailure;
         }
         rep.status = status;
@@ -219,155 +205,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     fn solve_level(&mut self, k: usize, s: &WbcSettings<T>, warm: bool) -> Status {
         let solver = &mut self.solvers[k];
         let info = if warm {
-            solver.solve_warm(&self.qp, &s.qp)
+            solver.solve_warm(&self.red.qp, &s.qp)
         } else {
-            solver.solve(&self.qp, &s.qp)
+            solver.solve(&self.red.qp, &s.qp)
         };
         info.status
-    }
-
-    /// Writes the QP (16) of level `k` into `self.qp`.
-    fn build_level<const NR: usize, const NH: usize>(
-        &mut self,
-        ts: &TaskStack<T, NX, NR, NH, NL>,
-        s: &WbcSettings<T>,
-        k: usize,
-        soft_before: usize,
-        clamp: bool,
-        relax: T,
-    ) -> Result<(), InputError> {
-        let nx = ts.nx();
-        let r = self.basis.dim();
-        let rows = ts.level_rows(k);
-        let soft_here = rows
-            .clone()
-            .filter(|&i| ts.task_row_info(i).0 == RowKind::SoftInequality)
-            .count();
-        let hard_ineq = (0..ts.hard_rows()).filter(|&i| {
-            let (lo, hi) = ts.hard_bounds(i);
-            lo != hi
-        });
-        let finite_bounds = (0..nx).filter(|&j| {
-            let (lo, hi) = ts.bounds(j);
-            lo.finite() || hi.finite()
-        });
-        let m = soft_here + soft_before + hard_ineq.clone().count() + finite_bounds.clone().count();
-        if r + soft_here > NQ || m > MQ {
-            return Err(InputError::new("levels", k, InputErrorKind::Capacity));
-        }
-        self.qp.reset(r + soft_here, m)?;
-        let xs = self.x;
-        let xsl = &xs.as_slice()[..nx];
-        // Interval of a row whose current value is `v`, shifted to the step `N u`.
-        let interval = |lo: T, hi: T, v: T| -> (T, T) {
-            let (mut l, mut h) = (lo - v - relax, hi - v + relax);
-            if clamp {
-                l = l.min(T::zero());
-                h = h.max(T::zero());
-            }
-            (l, h)
-        };
-        let mut row = 0;
-        let mut soft = 0;
-        for i in rows {
-            let a = ts.task_row(i);
-            let (kind, w, lo, hi) = ts.task_row_info(i);
-            self.basis.project(a, &mut self.ahat);
-            let ax = dot(a, xsl);
-            match kind {
-                RowKind::Equality => {
-                    let e = ax - lo;
-                    let h = self.qp.hessian_mut();
-                    for p in 0..r {
-                        let wa = w * self.ahat[p];
-                        for q in 0..=p {
-                            h[(p, q)] += wa * self.ahat[q];
-                        }
-                    }
-                    let f = self.qp.linear_mut();
-                    for p in 0..r {
-                        f[p] += w * e * self.ahat[p];
-                    }
-                }
-                RowKind::SoftInequality => {
-                    let col = r + soft;
-                    self.qp.hessian_mut()[(col, col)] += w;
-                    for p in 0..r {
-                        self.qp.set_a(row, p, self.ahat[p])?;
-                    }
-                    self.qp.set_a(row, col, T::one())?;
-                    // The level's own soft rows are not clamped: their slack absorbs violation.
-                    self.qp
-                        .set_row_bounds(row, lo - ax - relax, hi - ax + relax)?;
-                    row += 1;
-                    soft += 1;
-                }
-            }
-        }
-        // Soft rows of higher levels, with their slacks frozen (16d).
-        let mut ordinal = 0;
-        for lk in 0..k {
-            for i in ts.level_rows(lk) {
-                let (kind, _, lo, hi) = ts.task_row_info(i);
-                if kind != RowKind::SoftInequality {
-                    continue;
-                }
-                let a = ts.task_row(i);
-                self.basis.project(a, &mut self.ahat);
-                let v = self.vstar[ordinal];
-                let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
-                for p in 0..r {
-                    self.qp.set_a(row, p, self.ahat[p])?;
-                }
-                self.qp.set_row_bounds(row, l, h)?;
-                row += 1;
-                ordinal += 1;
-            }
-        }
-        for i in hard_ineq {
-            let c = ts.hard_row(i);
-            let (lo, hi) = ts.hard_bounds(i);
-            self.basis.project(c, &mut self.ahat);
-            let (l, h) = interval(lo, hi, dot(c, xsl));
-            for p in 0..r {
-                self.qp.set_a(row, p, self.ahat[p])?;
-            }
-            self.qp.set_row_bounds(row, l, h)?;
-            row += 1;
-        }
-        for j in finite_bounds {
-            let (lo, hi) = ts.bounds(j);
-            let (l, h) = interval(lo, hi, xs[j]);
-            for p in 0..r {
-                self.qp.set_a(row, p, self.basis.get(j, p))?;
-            }
-            self.qp.set_row_bounds(row, l, h)?;
-            row += 1;
-        }
-        let h = self.qp.hessian_mut();
-        for p in 0..r + soft_here {
-            h[(p, p)] += s.regularization;
-            for q in 0..p {
-                h[(q, p)] = h[(p, q)];
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Distance of a soft row's value to its interval (the slack it needs at `x`).
-fn soft_distance<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
-    ts: &TaskStack<T, NX, NR, NH, NL>,
-    r: usize,
-    x: &[T],
-) -> T {
-    let (_, _, lo, hi) = ts.task_row_info(r);
-    let ax = dot(ts.task_row(r), x);
-    if ax < lo {
-        lo - ax
-    } else if ax > hi {
-        hi - ax
-    } else {
-        T::zero()
     }
 }

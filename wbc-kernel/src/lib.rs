@@ -42,9 +42,10 @@ pub mod dls;
 pub mod hqp;
 pub mod nullspace;
 pub mod qp;
+mod reduced;
 pub mod report;
 mod scalar;
 pub mod tasks;
 pub mod wqp;
 
-pub use scalar::Real;
+pub use scalar::{sin_cos_f32, Real};

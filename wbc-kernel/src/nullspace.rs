@@ -16,12 +16,15 @@ use nalgebra::{SMatrix, SVector};
 use crate::Real;
 
 /// An orthonormal basis of the freedom left, with its dimension.
+///
+/// The basis is the columns `first..nx` of `n` (so `r = nx - first`): eliminating a row drops
+/// the basis' first column by moving `first`, without shifting the others. Columns are
+/// `NX` long; rows `nx..NX` stay zero.
 #[derive(Clone, Debug)]
 pub struct NullspaceBasis<T: Real, const NX: usize> {
     n: SMatrix<T, NX, NX>,
     nx: usize,
-    r: usize,
-    ahat: SVector<T, NX>,
+    first: usize,
 }
 
 impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
@@ -30,8 +33,7 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         let mut b = Self {
             n: SMatrix::zeros(),
             nx: 0,
-            r: 0,
-            ahat: SVector::zeros(),
+            first: 0,
         };
         b.reset(nx);
         b
@@ -40,47 +42,71 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// Resets to `N = I_nx` (`nx` is clamped to `NX`).
     pub fn reset(&mut self, nx: usize) {
         let nx = nx.min(NX);
-        self.n.fill(T::zero());
-        for i in 0..nx {
-            self.n[(i, i)] = T::one();
+        for (i, c) in self.n.data.0.iter_mut().enumerate() {
+            *c = [T::zero(); NX];
+            if i < nx {
+                c[i] = T::one();
+            }
         }
         self.nx = nx;
-        self.r = nx;
+        self.first = 0;
     }
 
     /// Dimension `r` of the nullspace left.
     pub fn dim(&self) -> usize {
-        self.r
+        self.nx - self.first
+    }
+
+    /// The basis columns (`NX` long, entries `nx..` zero). Every loop over a column runs over
+    /// the compile-time length `NX`: fully unrolled, no bounds checks.
+    fn columns(&self) -> &[[T; NX]] {
+        self.n.data.0.get(self.first..self.nx).unwrap_or(&[])
+    }
+
+    fn columns_mut(&mut self) -> &mut [[T; NX]] {
+        self.n
+            .data
+            .0
+            .get_mut(self.first..self.nx)
+            .unwrap_or(&mut [])
     }
 
     /// Entry `N[i][j]`, `i < nx`, `j < r` (zero outside).
     pub fn get(&self, i: usize, j: usize) -> T {
-        if i < self.nx && j < self.r {
-            self.n[(i, j)]
-        } else {
-            T::zero()
+        match self.columns().get(j) {
+            Some(c) if i < self.nx => c.get(i).copied().unwrap_or(T::zero()),
+            _ => T::zero(),
+        }
+    }
+
+    /// `out[..r] = N[i][..r]`, row `i` of the basis (zero for `i >= nx`).
+    pub fn row(&self, i: usize, out: &mut SVector<T, NX>) {
+        for (o, c) in out.iter_mut().zip(self.columns()) {
+            *o = c.get(i).copied().unwrap_or(T::zero());
         }
     }
 
     /// `out[..r] = N' a` for a row `a` of length `nx`.
     pub fn project(&self, a: &[T], out: &mut SVector<T, NX>) {
-        for j in 0..self.r {
-            let col = &self.n.as_slice()[j * NX..j * NX + self.nx];
-            let mut s = T::zero();
-            for (c, v) in col.iter().zip(a) {
-                s += *c * *v;
-            }
-            out[j] = s;
+        let a = self.pad(a);
+        for (o, c) in out.iter_mut().zip(self.columns()) {
+            *o = dot_fixed(c, &a);
         }
+    }
+
+    /// `a` (its first `nx` entries) zero-padded to `NX`.
+    fn pad(&self, a: &[T]) -> [T; NX] {
+        let mut p = [T::zero(); NX];
+        for (pi, ai) in p.iter_mut().zip(a).take(self.nx) {
+            *pi = *ai;
+        }
+        p
     }
 
     /// `x += N u` for `u` of length `r`.
     pub fn add_image(&self, u: &[T], x: &mut SVector<T, NX>) {
-        for j in 0..self.r.min(u.len()) {
-            let uj = u[j];
-            for i in 0..self.nx {
-                x[i] += self.n[(i, j)] * uj;
-            }
+        for (c, &uj) in self.columns().iter().zip(u) {
+            axpy_fixed(&mut x.data.0[0], uj, c);
         }
     }
 
@@ -88,57 +114,59 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// moves `x` within the old nullspace so that `a'x` gains `e` (the minimum-norm step).
     /// Returns `true` when the row was independent (counts for the rank).
     pub fn eliminate(&mut self, a: &[T], tol: T, target: Option<(T, &mut SVector<T, NX>)>) -> bool {
-        let r = self.r;
-        if r == 0 {
+        if self.dim() == 0 {
             return false;
         }
-        let mut an = T::zero();
-        for v in a.iter().take(self.nx) {
-            an += *v * *v;
+        let ap = self.pad(a);
+        let an = dot_fixed(&ap, &ap);
+        let mut v = [T::zero(); NX];
+        for (vj, c) in v.iter_mut().zip(self.columns()) {
+            *vj = dot_fixed(c, &ap);
         }
-        let mut ahat = self.ahat;
-        self.project(a, &mut ahat);
-        let mut s = T::zero();
-        for j in 0..r {
-            s += ahat[j] * ahat[j];
-        }
-        let norm = s.sqrt();
-        if !(norm > tol * an.sqrt().max(T::one())) {
+        let norm = dot_fixed(&v, &v).root();
+        if !(norm > tol * an.root().larger(T::one())) {
             return false;
         }
-        // H = I - beta v v', v = â - alpha e_1, alpha = -sign(â_1) ||â||.
-        let alpha = if ahat[0] >= T::zero() { -norm } else { norm };
-        ahat[0] -= alpha;
-        let vtv = -T::c(2.0) * alpha * ahat[0];
+        // H = I - beta v v', v = â - alpha e_1, alpha = -sign(â_1) ||â||, applied from the
+        // right: N <- N - beta (N v) v'.
+        let alpha = if v[0] >= T::zero() { -norm } else { norm };
+        v[0] -= alpha;
+        let vtv = -T::c(2.0) * alpha * v[0];
         if vtv > T::zero() {
             let beta = T::c(2.0) / vtv;
-            for i in 0..self.nx {
-                let mut t = T::zero();
-                for j in 0..r {
-                    t += self.n[(i, j)] * ahat[j];
-                }
-                t *= beta;
-                for j in 0..r {
-                    self.n[(i, j)] -= t * ahat[j];
-                }
+            let mut w = [T::zero(); NX];
+            for (c, &vj) in self.columns().iter().zip(v.iter()) {
+                axpy_fixed(&mut w, vj, c);
+            }
+            for (c, &vj) in self.columns_mut().iter_mut().zip(v.iter()) {
+                axpy_fixed(c, -beta * vj, &w);
             }
         }
         if let Some((e, x)) = target {
-            let step = e / alpha;
-            for i in 0..self.nx {
-                x[i] += self.n[(i, 0)] * step;
+            if let Some(c) = self.columns().first() {
+                axpy_fixed(&mut x.data.0[0], e / alpha, c);
             }
         }
         // Drop the first column: the rest span the new nullspace.
-        for j in 0..r - 1 {
-            for i in 0..self.nx {
-                self.n[(i, j)] = self.n[(i, j + 1)];
-            }
-        }
-        for i in 0..self.nx {
-            self.n[(i, r - 1)] = T::zero();
-        }
-        self.r = r - 1;
+        self.first += 1;
         true
+    }
+}
+
+/// `a . b` over the compile-time length `K`.
+#[inline(always)]
+fn dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
+    let mut s = T::zero();
+    for i in 0..K {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// `y += alpha x` over the compile-time length `K`.
+#[inline(always)]
+fn axpy_fixed<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K]) {
+    for i in 0..K {
+        y[i] += alpha * x[i];
     }
 }

@@ -1,6 +1,6 @@
 //! The scalar trait every kernel algorithm is written over.
 
-use nalgebra::RealField;
+use nalgebra::{ComplexField, RealField};
 
 /// A floating-point scalar the kernel can compute in: `f32` (the microcontroller path, hardware
 /// FPU on a Cortex-M4F) or `f64` (the host reference path).
@@ -23,6 +23,35 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
     fn finite(self) -> bool;
     /// `true` when the value is NaN.
     fn nan(self) -> bool;
+    /// Square root, correctly rounded (IEEE 754). For `f32` on an Arm core with a hardware
+    /// FPU (`eabihf`) it is the one-instruction `vsqrt.f32`, where nalgebra's `sqrt` would
+    /// call libm's software `sqrtf` (about 65 instructions); elsewhere it is libm's `sqrt`.
+    /// Both are correctly rounded, so the result is bit-identical on host and target.
+    fn root(self) -> Self;
+    /// The larger of `self` and `other`, inline (`f32::max` is a call to `fmaxf` on cores
+    /// without `vmaxnm`, i.e. before Armv8). Returns `self` when the two compare equal or
+    /// when `other` is NaN; a NaN `self` is returned as it is, so a NaN is never hidden.
+    #[inline(always)]
+    fn larger(self, other: Self) -> Self {
+        if other > self {
+            other
+        } else {
+            self
+        }
+    }
+    /// The smaller of `self` and `other`, inline; NaN handling as [`Real::larger`].
+    #[inline(always)]
+    fn smaller(self, other: Self) -> Self {
+        if other < self {
+            other
+        } else {
+            self
+        }
+    }
+    /// `(sin self, cos self)`. For `f32` with `|self| <= 8192` it is computed in `f32` (see
+    /// [`sin_cos_f32`]): libm's `sinf`/`cosf` evaluate in `f64`, which is soft-float on a
+    /// Cortex-M4F (about 2 000 instructions a pair). Elsewhere it is libm's.
+    fn sincos(self) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -45,6 +74,14 @@ impl Real for f64 {
     fn nan(self) -> bool {
         self.is_nan()
     }
+    #[inline(always)]
+    fn root(self) -> Self {
+        ComplexField::sqrt(self)
+    }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        ComplexField::sin_cos(self)
+    }
 }
 
 impl Real for f32 {
@@ -66,5 +103,79 @@ impl Real for f32 {
     #[inline(always)]
     fn nan(self) -> bool {
         self.is_nan()
+    }
+    #[inline(always)]
+    fn root(self) -> Self {
+        sqrt_f32(self)
+    }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        sin_cos_f32(self)
+    }
+}
+
+/// `f32` square root: `vsqrt.f32` on a hard-float Arm core.
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+#[inline(always)]
+#[allow(unsafe_code)]
+fn sqrt_f32(x: f32) -> f32 {
+    let mut bits = x.to_bits();
+    // SAFETY: the `eabihf` ABI guarantees a VFP unit, and every VFP version has `vsqrt.f32`.
+    // The block reads and writes only the named core register and `s15` (declared
+    // clobbered), touches no memory and no stack, and has no side effect: an IEEE square root
+    // (NaN for a negative input, as libm's `sqrtf`).
+    unsafe {
+        core::arch::asm!(
+            "vmov s15, {0}",
+            "vsqrt.f32 s15, s15",
+            "vmov {0}, s15",
+            inout(reg) bits,
+            out("s15") _,
+            options(pure, nomem, nostack, preserves_flags),
+        );
+    }
+    f32::from_bits(bits)
+}
+
+/// `f32` square root: libm's (correctly rounded) everywhere but hard-float Arm.
+#[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    ComplexField::sqrt(x)
+}
+
+/// `pi/2` split in three for the argument reduction: `C1` and `C2` have at most 11
+/// significant bits, so `k * C1` and `k * C2` are exact in `f32` for `|k| <= 2^13`, and
+/// `C1 + C2 + C3` is `pi/2` to about 2^-48.
+const PIO2_1: f32 = 1.570_312_5;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
+/// Largest `|x|` of the `f32` path (`|k| <= 2^13`); beyond it libm is used.
+const SINCOS_F32_MAX: f32 = 8192.0;
+
+/// `(sin x, cos x)` in `f32` arithmetic only: `x = k pi/2 + r`, `|r| <= pi/4` (Cody-Waite
+/// reduction with the three-part `pi/2` above), then the minimax polynomials of Cephes'
+/// `sinf`/`cosf` (S. Moshier) on `[-pi/4, pi/4]`, and the quadrant from `k mod 4`.
+///
+/// Error: within 2.4e-7 of the exact value for `|x| <= 8192` (measured 9.1e-8; asserted against `f64`
+/// `sin`/`cos` in the kernel's tests); NaN and infinities give NaN like libm. Larger `|x|`
+/// falls back to libm's `sinf`/`cosf`. The arm's joint angles are far inside the fast range.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    if !(x.abs() <= SINCOS_F32_MAX) {
+        return ComplexField::sin_cos(x);
+    }
+    // Nearest integer to x * 2/pi (the cast truncates toward zero; |.| <= 2^13 + 1).
+    let t = x * core::f32::consts::FRAC_2_PI;
+    let k = (if t >= 0.0 { t + 0.5 } else { t - 0.5 }) as i32;
+    let kf = k as f32;
+    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    let z = r * r;
+    let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    match k & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
     }
 }

@@ -11,6 +11,7 @@
 
 use nalgebra::{Dim, Matrix, SMatrix, SVector, Storage, U1};
 
+pub(crate) use crate::qp::factor::dot;
 use crate::qp::{InputError, InputErrorKind};
 use crate::Real;
 
@@ -381,14 +382,4 @@ fn check_interval<T: Real>(field: &'static str, i: usize, lo: T, hi: T) -> Resul
         return Err(InputError::new(field, i, InputErrorKind::EmptyInterval));
     }
     Ok(())
-}
-
-/// Dot product of two equally long slices (the shorter length counts).
-#[inline]
-pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    let mut s = T::zero();
-    for (x, y) in a.iter().zip(b) {
-        s += *x * *y;
-    }
-    s
 }

@@ -1,123 +1,98 @@
 //! Weighted QP (eq. 8): every task of every level in one QP, weighted.
 //!
-//! Over `z = [x; v]` (`v` one slack per soft row) the QP minimises
+//! Over `z = [x; v]` (`v` one slack per soft row) eq. 8 minimises
 //!
 //! ```text
 //! sum_eq-rows w (a'x - b)^2 + sum_soft-rows w v^2 + eps ||z||^2
 //! s.t.  lo <= c'x + v <= hi (soft rows),  hard rows,  lb <= x <= ub
 //! ```
 //!
-//! with the equality slacks eliminated (the paper's remark after eq. 9), written as
-//! `1/2 z'Hz + f'z` with `H = A'WA + eps I`, `f = -A'Wb` (the objective halved: same minimiser).
-//! Levels only group tasks for the diagnostics; priority is expressed by the weights alone.
-
-use nalgebra::SVector;
+//! with the equality slacks eliminated (the paper's remark after eq. 9). Levels only group
+//! tasks for the diagnostics; priority is expressed by the weights alone.
+//!
+//! # How it is solved
+//!
+//! The hard equalities are taken out first, exactly as HQP-nullspace's level 0 does:
+//! `x = x* + N u` with `x*` their minimum-norm solution and `N` an orthonormal basis of their
+//! nullspace (see `reduced.rs`). Because `x*` is orthogonal to `N`, the QP over `[u; v]`
+//!
+//! ```text
+//! min  sum_eq-rows w (a'(x* + N u) - b)^2 + sum_soft-rows w v^2 + eps ||[u; v]||^2
+//! s.t. soft rows, hard inequality rows and bounds, all on x* + N u
+//! ```
+//!
+//! has *the same minimiser* as eq. 8 (the objectives differ by the constant `eps ||x*||^2`):
+//! it is a reformulation, not an approximation, and the host's tests check it against eq. 8
+//! in its original form solved by Clarabel. It is what makes WQP cheap and well conditioned:
+//! for the arm, `[M, -I] [qdd; tau] = -c` leaves 4 of the 8 variables, and the torque
+//! directions, which eq. 8 only curves by `eps`, are gone (in `f32` that curvature is below the
+//! factorisation's resolution and would need the solver's slow proximal rounds).
 
 use crate::qp::{InputError, QpProblem, QpSolver, Status};
+use crate::reduced::{soft_distance, Carry, Reduced};
 use crate::report::{WbcReport, WbcSettings};
 use crate::tasks::{RowKind, TaskStack};
 use crate::Real;
 
-/// WQP workspace with QP capacity `NQ` variables (`>= nx + soft rows`) and `MQ` rows
-/// (`>= soft rows + hard rows`).
+/// WQP workspace for `NX` decision variables, with QP capacity `NQ` variables
+/// (`>= nx - rank of the hard equalities + soft rows`) and `MQ` rows (`>= soft rows + hard
+/// inequality rows + finite bounds`).
 #[derive(Clone, Debug)]
-pub struct Wqp<T: Real, const NQ: usize, const MQ: usize> {
-    qp: QpProblem<T, NQ, MQ>,
+pub struct Wqp<T: Real, const NX: usize, const NQ: usize, const MQ: usize> {
+    red: Reduced<T, NX, NQ, MQ>,
     solver: QpSolver<T, NQ, MQ>,
-    x: SVector<T, NQ>,
     nx: usize,
 }
 
-impl<T: Real, const NQ: usize, const MQ: usize> Default for Wqp<T, NQ, MQ> {
+impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Default for Wqp<T, NX, NQ, MQ> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<T: Real, const NQ: usize, const MQ: usize> Wqp<T, NQ, MQ> {
+impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, MQ> {
     /// An empty workspace.
     pub fn new() -> Self {
         Self {
-            qp: QpProblem::empty(),
+            red: Reduced::new(),
             solver: QpSolver::new(),
-            x: SVector::zeros(),
             nx: 0,
         }
     }
 
-    /// Writes the WQP of `ts` into the internal QP (done by [`Wqp::solve`]; public so that the
-    /// QP can be exported or inspected).
-    pub fn build<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    /// Takes the hard equalities of `ts` out and writes the reduced WQP into the internal QP
+    /// (done by [`Wqp::solve`]; public so that the QP can be exported or inspected). Its
+    /// variables are `[u; v]`: the coordinates in the hard equalities' nullspace, then the
+    /// slacks. `Ok(false)` when the hard equalities are inconsistent (the QP is still built,
+    /// over the nullspace of the independent ones).
+    pub fn build<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
-    ) -> Result<(), InputError> {
-        let nx = ts.nx();
-        let ns = ts.soft_rows();
-        let nh = ts.hard_rows();
-        self.qp.reset(nx + ns, ns + nh)?;
-        let qp = &mut self.qp;
-        let mut soft = 0;
-        for r in 0..ts.task_rows() {
-            let a = ts.task_row(r);
-            let (kind, w, lo, hi) = ts.task_row_info(r);
-            match kind {
-                RowKind::Equality => {
-                    let h = qp.hessian_mut();
-                    for i in 0..nx {
-                        let wa = w * a[i];
-                        if wa == T::zero() {
-                            continue;
-                        }
-                        for j in 0..=i {
-                            h[(i, j)] += wa * a[j];
-                        }
-                    }
-                    let f = qp.linear_mut();
-                    for i in 0..nx {
-                        f[i] -= w * lo * a[i];
-                    }
-                }
-                RowKind::SoftInequality => {
-                    let k = nx + soft;
-                    qp.hessian_mut()[(k, k)] += w;
-                    for j in 0..nx {
-                        qp.set_a(soft, j, a[j])?;
-                    }
-                    qp.set_a(soft, k, T::one())?;
-                    qp.set_row_bounds(soft, lo, hi)?;
-                    soft += 1;
-                }
-            }
+    ) -> Result<bool, InputError> {
+        self.nx = ts.nx();
+        let consistent = self.red.start(ts, s);
+        if self.red.basis.dim() + ts.soft_rows() == 0 {
+            // Nothing left to choose (x = x*): there is no QP to build.
+            return Ok(consistent);
         }
-        let h = qp.hessian_mut();
-        for i in 0..nx + ns {
-            h[(i, i)] += s.regularization;
-            for j in 0..i {
-                h[(j, i)] = h[(i, j)];
-            }
-        }
-        for r in 0..nh {
-            let c = ts.hard_row(r);
-            let (lo, hi) = ts.hard_bounds(r);
-            for j in 0..nx {
-                qp.set_a(ns + r, j, c[j])?;
-            }
-            qp.set_row_bounds(ns + r, lo, hi)?;
-        }
-        for j in 0..nx {
-            let (lo, hi) = ts.bounds(j);
-            qp.set_var_bounds(j, lo, hi)?;
-        }
-        self.nx = nx;
-        Ok(())
+        let carry = Carry {
+            rows: 0..ts.task_rows(),
+            frozen: 0..0,
+            clamp: false,
+            level: 0,
+        };
+        self.red.build(ts, s, &carry, T::zero())?;
+        Ok(consistent)
     }
 
     /// Builds and solves the WQP of `ts`; `warm` starts from the previous cycle's working set.
     ///
-    /// The solution (see [`Wqp::solution`]) is the QP's `x` with the guarantees of its
-    /// [`Status`]; after a refused build it is zero.
-    pub fn solve<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    /// The solution (see [`Wqp::solution`]) is `x* + N u` for the QP's `u`, with the
+    /// guarantees of the QP's [`Status`]; `Infeasible` also when the hard equalities are
+    /// inconsistent (then `x` is the solution over the independent ones). After a refused
+    /// build, and whenever the QP's status zeroes its output, it is zero.
+    pub fn solve<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
@@ -127,48 +102,90 @@ impl<T: Real, const NQ: usize, const MQ: usize> Wqp<T, NQ, MQ> {
             levels: ts.levels(),
             ..WbcReport::default()
         };
-        if let Err(e) = self.build(ts, s) {
-            self.x.fill(T::zero());
-            self.nx = ts.nx().min(NQ);
-            rep.status = Status::from(e);
-            return rep;
-        }
-        let info = if warm {
-            self.solver.solve_warm(&self.qp, &s.qp)
-        } else {
-            self.solver.solve(&self.qp, &s.qp)
+        let consistent = match self.build(ts, s) {
+            Ok(c) => c,
+            Err(e) => {
+                self.red.x.fill(T::zero());
+                rep.status = Status::from(e);
+                return rep;
+            }
         };
-        let z = self.solver.solution();
-        self.x.fill(T::zero());
-        self.x.as_mut_slice()[..z.len()].copy_from_slice(z);
-        rep.status = info.status;
-        rep.iterations = info.iterations;
-        rep.max_level_iterations = info.iterations;
+        let r = self.red.basis.dim();
+        let ns = ts.soft_rows();
+        let (status, iterations) = if r + ns == 0 {
+            // Nothing left to choose: x = x*, feasible or not.
+            let st = if self.red.hard_feasible(ts, s) {
+                Status::Optimal
+            } else {
+                Status::Infeasible
+            };
+            (st, 0)
+        } else {
+            let info = if warm {
+                self.solver.solve_warm(&self.red.qp, &s.qp)
+            } else {
+                self.solver.solve(&self.red.qp, &s.qp)
+            };
+            let z = self.solver.solution();
+            self.red.basis.add_image(&z[..r], &mut self.red.x);
+            (info.status, info.iterations)
+        };
+        let zeroed = matches!(
+            status,
+            Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
+        );
         let nx = self.nx;
+        if zeroed || !(0..nx).all(|i| self.red.x[i].finite()) {
+            self.red.x.fill(T::zero());
+        }
+        rep.status = if consistent || status != Status::Optimal {
+            status
+        } else {
+            Status::Infeasible
+        };
+        if rep.status == Status::Optimal && !(0..nx).all(|i| self.red.x[i].finite()) {
+            rep.status = Status::NumericalFailure;
+        }
+        rep.iterations = iterations;
+        rep.max_level_iterations = iterations;
+        let z = self.solver.solution();
+        let xs = &self.red.x.as_slice()[..nx];
         let mut soft = 0;
         for k in 0..ts.levels() {
             let l = &mut rep.level[k];
-            l.status = info.status;
-            l.residual = ts.level_residual(k, &self.x.as_slice()[..nx]);
+            l.status = rep.status;
+            l.residual = ts.level_residual(k, xs);
             let mut sl = T::zero();
-            for r in ts.level_rows(k) {
-                if ts.task_row_info(r).0 == RowKind::SoftInequality {
-                    sl += self.x[nx + soft] * self.x[nx + soft];
+            for row in ts.level_rows(k) {
+                if ts.task_row_info(row).0 == RowKind::SoftInequality {
+                    let v = if r + ns == 0 || zeroed {
+                        soft_distance(ts, row, xs)
+                    } else {
+                        z.get(r + soft).copied().unwrap_or(T::zero())
+                    };
+                    sl += v * v;
                     soft += 1;
                 }
             }
-            l.slack_norm = sl.sqrt();
+            l.slack_norm = sl.root();
         }
         rep
     }
 
     /// The decision variables `x` of the last solve (length `nx`; slacks excluded).
     pub fn solution(&self) -> &[T] {
-        &self.x.as_slice()[..self.nx]
+        &self.red.x.as_slice()[..self.nx]
     }
 
-    /// The QP of the last build (for export and replay).
+    /// The QP solver's solution `[u; v]` of the last solve (the solution of [`Wqp::qp`]; for
+    /// replaying the exported QP elsewhere and comparing).
+    pub fn qp_solution(&self) -> &[T] {
+        self.solver.solution()
+    }
+
+    /// The reduced QP of the last build (for export and replay): variables `[u; v]`, see
+    /// [`Wqp::build`].
     pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {
-        &self.qp
+        &self.red.qp
     }
 }

@@ -244,7 +244,7 @@ fn run(algo: Algo) -> (i32, u32) {
                 "sol {=str} cycle {=u32} level 0 x {}",
                 algo.name(),
                 k,
-                Numbers(ctrl.wqp().solution())
+                Numbers(ctrl.wqp().qp_solution())
             );
         }
         if !(0..4).all(|i| tau[i].is_finite()) {

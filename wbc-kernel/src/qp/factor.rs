@@ -54,7 +54,7 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
         if !(d > tiny) {
             return Factor::Singular;
         }
-        work[(i, i)] = d.sqrt();
+        work[(i, i)] = d.root();
     }
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
@@ -86,7 +86,7 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
 /// A Givens rotation `(c, s)` with `c a + s b = h >= 0` and `-s a + c b = 0`; returns `h`.
 #[inline]
 pub(crate) fn givens<T: Real>(a: T, b: T) -> (T, T, T) {
-    let h = (a * a + b * b).sqrt();
+    let h = (a * a + b * b).root();
     if h == T::zero() {
         (T::one(), T::zero(), T::zero())
     } else {

@@ -2,7 +2,7 @@
 //!
 //! See [`QpSolver`] for the method and [`Status`] for what each outcome guarantees.
 
-mod factor;
+pub(crate) mod factor;
 mod problem;
 mod settings;
 mod solver;

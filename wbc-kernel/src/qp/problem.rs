@@ -165,6 +165,15 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         &s[i * N..i * N + self.n]
     }
 
+    /// Row `i` of `A` for writing (length `n`; empty when `i >= m`).
+    pub fn row_mut(&mut self, i: usize) -> &mut [T] {
+        let n = self.n;
+        match self.at.as_mut_slice().chunks_exact_mut(N).nth(i) {
+            Some(r) if i < self.m => &mut r[..n.min(N)],
+            _ => &mut [],
+        }
+    }
+
     /// Sets the bounds of row `i`: `lo <= A_i x <= hi`.
     pub fn set_row_bounds(&mut self, i: usize, lo: T, hi: T) -> Result<(), InputError> {
         if i >= self.m {
@@ -218,14 +227,14 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         let n = self.n.min(x.len());
         let mut worst = T::zero();
         for j in 0..n {
-            worst = worst.max(self.lb[j] - x[j]).max(x[j] - self.ub[j]);
+            worst = worst.larger(self.lb[j] - x[j]).larger(x[j] - self.ub[j]);
         }
         for i in 0..self.m {
             let mut ax = T::zero();
             for j in 0..n {
                 ax += self.at[(j, i)] * x[j];
             }
-            worst = worst.max(self.bl[i] - ax).max(ax - self.bu[i]);
+            worst = worst.larger(self.bl[i] - ax).larger(ax - self.bu[i]);
         }
         worst
     }
@@ -253,7 +262,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         for j in 0..n {
             let c = &self.h.as_slice()[j * N..j * N + n];
             ok &= in_range(c);
-            hmax = c.iter().fold(hmax, |a, v| a.max(v.abs()));
+            hmax = c.iter().fold(hmax, |a, v| a.larger(v.abs()));
         }
         if !ok {
             for i in 0..n {

@@ -273,7 +273,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // Row norms; a zero row is either always satisfied or makes the problem infeasible.
         for i in 0..m {
             let a = &p.at.as_slice()[i * N..i * N + n];
-            let nrm = a.iter().fold(T::zero(), |acc, &v| acc + v * v).sqrt();
+            let nrm = a.iter().fold(T::zero(), |acc, &v| acc + v * v).root();
             self.row_norm[i] = nrm;
             self.skip_row[i] = nrm == T::zero();
             if self.skip_row[i] && (p.bl[i] > s.primal_tol || p.bu[i] < -s.primal_tol) {
@@ -286,10 +286,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // Factorise H; a singular H switches to proximal rounds with H + rho I.
         let mut hdiag = T::one();
         for i in 0..n {
-            hdiag = hdiag.max(p.h[(i, i)].abs());
+            hdiag = hdiag.larger(p.h[(i, i)].abs());
         }
         let tiny = s.singular_tol * hdiag;
-        let neg = s.singular_tol.sqrt() * hdiag;
+        let neg = s.singular_tol.root() * hdiag;
         let mut rho = T::zero();
         match cholesky_inverse(&p.h, rho, n, tiny, neg, &mut self.r, &mut self.j) {
             Factor::Ok => {}
@@ -350,8 +350,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (mut dmax, mut xmax) = (T::zero(), T::zero());
             for i in 0..n {
                 step[i] = self.x[i] - xk[i];
-                dmax = dmax.max(step[i].abs());
-                xmax = xmax.max(self.x[i].abs());
+                dmax = dmax.larger(step[i].abs());
+                xmax = xmax.larger(self.x[i].abs());
             }
             if dmax <= s.prox_tol * (T::one() + xmax) {
                 return (Status::Optimal, iterations, rounds);
@@ -393,7 +393,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let n = self.n;
         let mut dn = T::zero();
         for i in 0..n {
-            dn = dn.max(d[i].abs());
+            dn = dn.larger(d[i].abs());
         }
         if dn == T::zero() {
             return Some(T::zero());
@@ -401,9 +401,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut t = T::INFINITY;
         let mut consider = |val: T, slope: T, lo: T, hi: T| {
             if slope > T::zero() && hi.finite() {
-                t = t.min(((hi - val) / slope).max(T::zero()));
+                t = t.smaller(((hi - val) / slope).larger(T::zero()));
             } else if slope < T::zero() && lo.finite() {
-                t = t.min(((lo - val) / slope).max(T::zero()));
+                t = t.smaller(((lo - val) / slope).larger(T::zero()));
             }
         };
         for jx in 0..n {
@@ -436,12 +436,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             for k in 0..n {
                 v += p.h[(i, k)] * d[k];
             }
-            hd = hd.max(v.abs());
+            hd = hd.larger(v.abs());
             fd += p.f[i] * d[i];
         }
-        let hscale = s.singular_tol.sqrt()
+        let hscale = s.singular_tol.root()
             * dn
-            * (T::one() + p.h.iter().fold(T::zero(), |a, v| a.max(v.abs())));
+            * (T::one() + p.h.iter().fold(T::zero(), |a, v| a.larger(v.abs())));
         if hd <= hscale && fd < T::zero() {
             None
         } else {

@@ -1,0 +1,285 @@
+//! QPs in the nullspace of the hard equalities, shared by WQP and HQP-nullspace.
+//!
+//! Both formulations first take the hard equalities out (level 0 of eq. 13): `x*` is their
+//! minimum-norm solution and `N` an orthonormal basis of their nullspace, so every `x` that
+//! satisfies them is `x* + N u`. A QP over `u` (plus one slack per soft row) then carries the
+//! tasks of a range of rows, with every hard inequality and bound written on `x* + N u`.
+//!
+//! For WQP this is an exact reformulation of eq. 8, not an approximation: `x*` is orthogonal
+//! to the columns of `N`, so `eps ||x* + N u||^2 = eps ||x*||^2 + eps ||u||^2` and the reduced
+//! QP has the same minimiser. It is also smaller and better conditioned: the arm's dynamics
+//! rows `[M, -I] x = -c` fix `tau` given `qdd`, so the WQP over `[qdd; tau]` (8 variables,
+//! curvature `eps` along `tau`) becomes one over 4 variables whose curvature is that of the
+//! tasks.
+
+use nalgebra::SVector;
+
+use crate::nullspace::NullspaceBasis;
+use crate::qp::{InputError, InputErrorKind, QpProblem};
+use crate::report::WbcSettings;
+use crate::tasks::{dot, RowKind, TaskStack};
+use crate::Real;
+
+/// The hard equalities' solution and nullspace, and the QP built over it.
+#[derive(Clone, Debug)]
+pub(crate) struct Reduced<T: Real, const NX: usize, const NQ: usize, const MQ: usize> {
+    /// Orthonormal basis `N` of the freedom left.
+    pub basis: NullspaceBasis<T, NX>,
+    /// `x*`: the solution so far.
+    pub x: SVector<T, NX>,
+    /// Frozen slacks `v*` of the soft rows solved so far, in row order.
+    pub vstar: SVector<T, MQ>,
+    ahat: SVector<T, NX>,
+    /// The QP of the last build.
+    pub qp: QpProblem<T, NQ, MQ>,
+}
+
+/// Which rows a reduced QP carries and how its intervals are formed.
+#[derive(Clone, Debug)]
+pub(crate) struct Carry {
+    /// Task rows in the objective (equalities) and as soft rows with their own slack.
+    pub rows: core::ops::Range<usize>,
+    /// Task rows of higher levels whose soft rows are kept with their slack frozen (16d).
+    pub frozen: core::ops::Range<usize>,
+    /// Widen every inequality interval to contain the current `x*` (HQP from level 2 on).
+    pub clamp: bool,
+    /// The level reported in a capacity error.
+    pub level: usize,
+}
+
+impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, NQ, MQ> {
+    /// Empty state.
+    pub fn new() -> Self {
+        Self {
+            basis: NullspaceBasis::identity(0),
+            x: SVector::zeros(),
+            vstar: SVector::zeros(),
+            ahat: SVector::zeros(),
+            qp: QpProblem::empty(),
+        }
+    }
+
+    /// Level 0: `x*` the minimum-norm solution of the hard equalities of `ts`, `N` their
+    /// nullspace. Returns `false` when they are inconsistent: a row dependent on earlier ones
+    /// (within `rank_tol`) whose value at `x*` misses its right side by more than the QP's
+    /// `primal_tol * (|b| + ||c|| (1 + |x*|_inf))`.
+    pub fn start<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+    ) -> bool {
+        let nx = ts.nx();
+        self.x.fill(T::zero());
+        self.basis.reset(nx);
+        let mut dependent = false;
+        for r in 0..ts.hard_rows() {
+            let (lo, hi) = ts.hard_bounds(r);
+            if lo == hi {
+                let c = ts.hard_row(r);
+                let e = lo - dot(c, self.x.as_slice());
+                dependent |= !self.basis.eliminate(c, s.rank_tol, Some((e, &mut self.x)));
+            }
+        }
+        if !dependent {
+            return true;
+        }
+        let xmax = self.x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
+        (0..ts.hard_rows()).all(|r| {
+            let (lo, hi) = ts.hard_bounds(r);
+            let c = ts.hard_row(r);
+            let norm = dot(c, c).root();
+            lo != hi
+                || (dot(c, self.x.as_slice()) - lo).abs()
+                    <= s.qp.primal_tol * (lo.abs() + norm * (T::one() + xmax))
+        })
+    }
+
+    /// `true` when `x*` satisfies every hard inequality row and bound of `ts` within the QP's
+    /// `primal_tol` (relative to the row norm and the bound); used when no freedom is left
+    /// to build a QP over.
+    pub fn hard_feasible<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+    ) -> bool {
+        let tol = s.qp.primal_tol;
+        let inside = |v: T, lo: T, hi: T, scale: T| {
+            v >= lo - tol * (scale + lo.abs()) && v <= hi + tol * (scale + hi.abs())
+        };
+        let rows_ok = (0..ts.hard_rows()).all(|r| {
+            let (lo, hi) = ts.hard_bounds(r);
+            let c = ts.hard_row(r);
+            lo == hi || inside(dot(c, self.x.as_slice()), lo, hi, dot(c, c).root())
+        });
+        rows_ok
+            && (0..ts.nx()).all(|j| {
+                let (lo, hi) = ts.bounds(j);
+                inside(self.x[j], lo, hi, T::one())
+            })
+    }
+
+    /// Writes into `self.qp` the QP over `u` (dimension `basis.dim()`) and the slacks of the
+    /// soft rows in `carry.rows`:
+    ///
+    /// ```text
+    /// min  sum_eq rows w (a'(x* + N u) - b)^2 + sum_soft rows w v^2 + eps ||[u; v]||^2
+    /// s.t. lo <= c'(x* + N u) + v <= hi                 (soft rows of carry.rows)
+    ///      lo - v*_j <= c_j'(x* + N u) <= hi - v*_j     (soft rows of carry.frozen)
+    ///      hard inequality rows and bounds on x* + N u
+    /// ```
+    ///
+    /// (objective halved as `1/2 z'Hz + f'z`). With `carry.clamp` every interval except the
+    /// carried soft rows' is widened to contain `u = 0`; `relax` widens all of them.
+    pub fn build<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        relax: T,
+    ) -> Result<(), InputError> {
+        let nx = ts.nx();
+        let r = self.basis.dim();
+        let soft = |i: &usize| ts.task_row_info(*i).0 == RowKind::SoftInequality;
+        let soft_here = carry.rows.clone().filter(soft).count();
+        let soft_frozen = carry.frozen.clone().filter(soft).count();
+        let hard_ineq = (0..ts.hard_rows()).filter(|&i| {
+            let (lo, hi) = ts.hard_bounds(i);
+            lo != hi
+        });
+        let finite_bounds = (0..nx).filter(|&j| {
+            let (lo, hi) = ts.bounds(j);
+            lo.finite() || hi.finite()
+        });
+        let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.clone().count();
+        if r + soft_here > NQ || m > MQ {
+            return Err(InputError::new(
+                "levels",
+                carry.level,
+                InputErrorKind::Capacity,
+            ));
+        }
+        self.qp.reset(r + soft_here, m)?;
+        let xs = self.x;
+        let xsl = &xs.as_slice()[..nx];
+        let clamp = carry.clamp;
+        // Interval of a row whose current value is `v`, shifted to the step `N u`.
+        let interval = |lo: T, hi: T, v: T| -> (T, T) {
+            let (mut l, mut h) = (lo - v - relax, hi - v + relax);
+            if clamp {
+                l = l.smaller(T::zero());
+                h = h.larger(T::zero());
+            }
+            (l, h)
+        };
+        let mut row = 0;
+        let mut col = r;
+        for i in carry.rows.clone() {
+            let a = ts.task_row(i);
+            let (kind, w, lo, hi) = ts.task_row_info(i);
+            self.basis.project(a, &mut self.ahat);
+            let ax = dot(a, xsl);
+            match kind {
+                RowKind::Equality => {
+                    let e = ax - lo;
+                    let ahat = &self.ahat.as_slice()[..r];
+                    let h = self.qp.hessian_mut();
+                    for (p, &ap) in ahat.iter().enumerate() {
+                        let wa = w * ap;
+                        for (q, &aq) in ahat.iter().enumerate().take(p + 1) {
+                            h[(p, q)] += wa * aq;
+                        }
+                    }
+                    let f = self.qp.linear_mut();
+                    for (fp, &ap) in f.iter_mut().zip(ahat) {
+                        *fp += w * e * ap;
+                    }
+                }
+                RowKind::SoftInequality => {
+                    self.qp.hessian_mut()[(col, col)] += w;
+                    self.set_projected_row(row, r)?;
+                    self.qp.set_a(row, col, T::one())?;
+                    // The carried soft rows are not clamped: their slack absorbs violation.
+                    self.qp
+                        .set_row_bounds(row, lo - ax - relax, hi - ax + relax)?;
+                    row += 1;
+                    col += 1;
+                }
+            }
+        }
+        // Soft rows of higher levels, with their slacks frozen (16d).
+        let mut ordinal = 0;
+        for i in carry.frozen.clone() {
+            let (kind, _, lo, hi) = ts.task_row_info(i);
+            if kind != RowKind::SoftInequality {
+                continue;
+            }
+            let a = ts.task_row(i);
+            self.basis.project(a, &mut self.ahat);
+            let v = self.vstar[ordinal];
+            let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
+            self.set_projected_row(row, r)?;
+            self.qp.set_row_bounds(row, l, h)?;
+            row += 1;
+            ordinal += 1;
+        }
+        for i in hard_ineq {
+            let c = ts.hard_row(i);
+            let (lo, hi) = ts.hard_bounds(i);
+            self.basis.project(c, &mut self.ahat);
+            let (l, h) = interval(lo, hi, dot(c, xsl));
+            self.set_projected_row(row, r)?;
+            self.qp.set_row_bounds(row, l, h)?;
+            row += 1;
+        }
+        for j in finite_bounds {
+            let (lo, hi) = ts.bounds(j);
+            let (l, h) = interval(lo, hi, xs[j]);
+            self.basis.row(j, &mut self.ahat);
+            self.set_projected_row(row, r)?;
+            self.qp.set_row_bounds(row, l, h)?;
+            row += 1;
+        }
+        let h = self.qp.hessian_mut();
+        for p in 0..r + soft_here {
+            h[(p, p)] += s.regularization;
+            for q in 0..p {
+                h[(q, p)] = h[(p, q)];
+            }
+        }
+        Ok(())
+    }
+
+    /// Row `row` of the QP's `A`, columns `0..r`, from `ahat`.
+    fn set_projected_row(&mut self, row: usize, r: usize) -> Result<(), InputError> {
+        let dst = self.qp.row_mut(row);
+        if dst.len() < r {
+            return Err(InputError::new("A", row, InputErrorKind::Length));
+        }
+        dst[..r].copy_from_slice(&self.ahat.as_slice()[..r]);
+        Ok(())
+    }
+}
+
+/// Distance of soft row `r`'s value at `x` to its interval (`v` with `lo <= a'x + v <= hi`,
+/// smallest `|v|`).
+pub(crate) fn soft_distance<
+    T: Real,
+    const NX: usize,
+    const NR: usize,
+    const NH: usize,
+    const NL: usize,
+>(
+    ts: &TaskStack<T, NX, NR, NH, NL>,
+    r: usize,
+    x: &[T],
+) -> T {
+    let (_, _, lo, hi) = ts.task_row_info(r);
+    let ax = dot(ts.task_row(r), x);
+    if ax < lo {
+        lo - ax
+    } else if ax > hi {
+        hi - ax
+    } else {
+        T::zero()
+    }
+}

@@ -1,0 +1,97 @@
+//! The kernel's own scalar functions against independent references: `sin_cos_f32` against
+//! the host's `f64` `sin`/`cos` (correctly rounded to well under an f32 ulp), `Real::root`
+//! against `f64::sqrt` rounded to f32 (IEEE square root is correctly rounded, so they must be
+//! identical), `larger`/`smaller` against comparisons.
+
+use wbc_kernel::{sin_cos_f32, Real};
+
+/// Absolute error bound of `sin_cos_f32` for |x| <= 8192: the polynomial error (~1e-8 on
+/// [-pi/4, pi/4]) plus the f32 rounding of the evaluation (a few half-ulps of 1, ~6e-8 each)
+/// plus the reduction error (`k * (C1 + C2 + C3 - pi/2)` and the rounding of `r`, ~ulp(x)/2^24
+/// relative): 2 ulps of 1.0 (2.4e-7) covers all of it; the measured maximum is printed on
+/// failure.
+const TOL: f64 = 2.0 * f32::EPSILON as f64;
+
+fn check(x: f32, worst: &mut f64) {
+    let (s, c) = sin_cos_f32(x);
+    let xs = x as f64;
+    let (es, ec) = ((s as f64 - xs.sin()).abs(), (c as f64 - xs.cos()).abs());
+    *worst = worst.max(es).max(ec);
+    assert!(
+        es <= TOL && ec <= TOL,
+        "x = {x:e}: sin {s:e} vs {:e}, cos {c:e} vs {:e}",
+        xs.sin(),
+        xs.cos()
+    );
+}
+
+#[test]
+fn sin_cos_f32_within_two_ulps_on_a_dense_grid() {
+    let mut worst = 0.0f64;
+    // Every joint angle the arm can reach, densely (2^-12 rad spacing).
+    let mut i = -100_000i32;
+    while i <= 100_000 {
+        check(i as f32 / 4096.0, &mut worst);
+        i += 1;
+    }
+    // Quadrant boundaries, where the reduction matters most.
+    for k in -5215..=5215 {
+        let b = k as f32 * core::f32::consts::FRAC_PI_2;
+        for d in [-2i32, -1, 0, 1, 2] {
+            let x = f32::from_bits((b.to_bits() as i32 + d) as u32);
+            if x.abs() <= 8192.0 {
+                check(x, &mut worst);
+            }
+        }
+    }
+    // The whole fast range, coarsely.
+    let mut x = -8192.0f32;
+    while x <= 8192.0 {
+        check(x, &mut worst);
+        x += 0.377;
+    }
+    eprintln!("sin_cos_f32: largest error {worst:e} (bound {TOL:e})");
+    assert!(
+        worst > 0.0,
+        "the reference and the kernel cannot agree exactly everywhere"
+    );
+}
+
+#[test]
+fn sin_cos_f32_outside_the_fast_range_and_non_finite() {
+    for x in [8192.5f32, -1.0e6, 3.0e30] {
+        let (s, c) = sin_cos_f32(x);
+        assert!((s as f64 - (x as f64).sin()).abs() <= TOL, "{x}");
+        assert!((c as f64 - (x as f64).cos()).abs() <= TOL, "{x}");
+    }
+    for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let (s, c) = sin_cos_f32(x);
+        assert!(s.is_nan() && c.is_nan(), "{x}");
+    }
+    assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+}
+
+#[test]
+fn root_is_the_correctly_rounded_square_root() {
+    let mut v = 1.0e-30f32;
+    while v < 1.0e30 {
+        for x in [v, v * 1.37, v * 3.99] {
+            assert_eq!(x.root(), (x as f64).sqrt() as f32, "{x}");
+            assert_eq!((x as f64).root(), (x as f64).sqrt(), "{x}");
+        }
+        v *= 10.0;
+    }
+    assert_eq!(0.0f32.root(), 0.0);
+    assert!((-1.0f32).root().is_nan());
+}
+
+#[test]
+fn larger_and_smaller_are_max_and_min_without_hiding_nan() {
+    assert_eq!(2.0f32.larger(3.0), 3.0);
+    assert_eq!(3.0f32.larger(2.0), 3.0);
+    assert_eq!(2.0f64.smaller(3.0), 2.0);
+    assert_eq!(3.0f64.smaller(2.0), 2.0);
+    assert!(f32::NAN.larger(1.0).is_nan());
+    assert!(f64::NAN.smaller(1.0).is_nan());
+    assert_eq!(1.0f32.larger(f32::NAN), 1.0);
+}
