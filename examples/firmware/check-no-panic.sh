@@ -9,9 +9,24 @@
 #    and lists every call into core's panic machinery with its source location, inlined
 #    frames included (llvm-objdump and llvm-symbolizer, any version, are needed for this).
 #
+#   check-no-panic.sh [--report]
+#
 # Exit status: 0 no reachable panic; 1 panics remain (listed); 2 a build error of another
-# kind. Environment: WBC_FIRMWARE_PROFILE (default release), WBC_BUILD_TIMEOUT (3000 s).
+# kind; 3 panics remain but llvm-objdump/llvm-symbolizer are missing to list them.
+# --report (CI): the same checks and output, but remaining panics are not an error: exit 0
+# whether or not the link test passes (2 and 3 stay errors). The last line is always
+# `panic_sites N` (N = 0 when the link test passes, -1 when the sites could not be counted).
+# Environment: WBC_FIRMWARE_PROFILE (default release), WBC_BUILD_TIMEOUT (3000 s).
 set -euo pipefail
+
+report=0
+case "${1:-}" in
+    --report) report=1 ;;
+    "") ;;
+    *) echo "usage: check-no-panic.sh [--report]" >&2; exit 2 ;;
+esac
+# Exit status when panics remain reachable.
+remaining=$((report ? 0 : 1))
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$here"
@@ -27,6 +42,7 @@ rc=$?
 set -e
 if [ "$rc" -eq 0 ]; then
     echo "check-no-panic: OK ($profile): no panic is reachable from the control loop"
+    echo "panic_sites 0"
     exit 0
 fi
 if ! grep -q "wbc_firmware_panic_is_reachable" "$out"; then
@@ -47,7 +63,8 @@ objdump="$(find_tool llvm-objdump || true)"
 symbolizer="$(find_tool llvm-symbolizer || true)"
 if [ -z "$objdump" ] || [ -z "$symbolizer" ]; then
     echo "check-no-panic: install llvm (llvm-objdump, llvm-symbolizer) to list the sites" >&2
-    exit 1
+    echo "panic_sites -1"
+    exit 3
 fi
 
 timeout "$build_timeout" cargo build --locked --profile "$profile" --bin nopanic \
@@ -92,4 +109,5 @@ done <"$dis.sites" | sort | uniq -c | sort -k2 >"$report.summary"
 echo "check-no-panic: $n call sites into the panic machinery; innermost kernel location, kind, count:"
 awk '{ c = $1; k = $NF; $1 = ""; $NF = ""; sub(/^ +/, ""); sub(/ +$/, ""); printf "  %-52s %-20s x%d\n", $0, k, c }' "$report.summary"
 echo "check-no-panic: inlined frames of every site in $report"
-exit 1
+echo "panic_sites $n"
+exit "$remaining"
