@@ -22,12 +22,13 @@ use std::process::Command;
 use wbc_host::arm_sim::{run_kernel, Algo, SimOptions};
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
-/// Ceilings asserted on the exact instruction counts (largest measured step, model and
-/// tasks included). They guard against regressions of the kernel as it is today; the
-/// project's aims (10 000 for the WQP step, 40 000 for HQP-nullspace) are printed next to
-/// the measurements and are not met yet (see examples/firmware/README.md).
-const WQP_STEP_CEILING: u64 = 250_000;
-const HQP_STEP_CEILING: u64 = 120_000;
+/// Ceilings asserted on the exact instruction counts (largest measured step over the 200
+/// cycles, model and tasks included): the measured maxima (WQP-1 17 604, HQP-nullspace
+/// 37 889 at release) plus about 40 % for toolchain and code-layout changes, so a real
+/// regression fails. The aims are printed next to the measurements (HQP's is met, WQP's is
+/// not; see examples/firmware/README.md).
+const WQP_STEP_CEILING: u64 = 25_000;
+const HQP_STEP_CEILING: u64 = 53_000;
 /// The aims of the issue, reported (asserted only with `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;

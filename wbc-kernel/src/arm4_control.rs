@@ -247,8 +247,31 @@ impl<T: Real> ArmController<T> {
         qd: &Vector4<T>,
         reference: &TcpReference<T>,
         limit: Option<LimitTask<T>>,
-        mut on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
+        on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
     ) -> ArmCommand<T> {
+        let mut out = ArmCommand {
+            qdd: Vector4::zeros(),
+            tau: Vector4::zeros(),
+            report: ArmReport::default(),
+        };
+        self.step_into(priority, q, qd, reference, limit, on_qp, &mut out);
+        out
+    }
+
+    /// [`ArmController::step_with`], writing the command into `out` (every field is
+    /// overwritten). Firmware calls this one: the command and its report are a few hundred
+    /// bytes, which a by-value return copies on a small target.
+    #[allow(clippy::too_many_arguments)] // the inputs of step_with, plus the output
+    pub fn step_into(
+        &mut self,
+        priority: Priority<T>,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        reference: &TcpReference<T>,
+        limit: Option<LimitTask<T>>,
+        mut on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
+        out: &mut ArmCommand<T>,
+    ) {
         let model = self.arm.model(q, qd);
         let weights = match priority {
             Priority::Weighted(w) => {
@@ -261,11 +284,9 @@ impl<T: Real> ArmController<T> {
             Priority::Nullspace => [T::one(); ARM_LEVELS],
         };
         let warm = self.started;
-        let mut out = ArmCommand {
-            qdd: Vector4::zeros(),
-            tau: Vector4::zeros(),
-            report: ArmReport::default(),
-        };
+        out.qdd = Vector4::zeros();
+        out.tau = Vector4::zeros();
+        out.report.clear(0);
         if let Err(e) = build_tasks(
             &model,
             q,
@@ -278,22 +299,26 @@ impl<T: Real> ArmController<T> {
         ) {
             out.report.status = Status::from(e);
             self.started = false;
-            return out;
+            return;
         }
-        let (report, x) = match priority {
+        let x = match priority {
             Priority::Weighted(_) => {
-                let r = self.wqp.solve(&self.tasks, &self.settings, warm);
+                self.wqp
+                    .solve_into(&self.tasks, &self.settings, warm, &mut out.report);
                 on_qp(0, self.wqp.qp());
-                (r, self.wqp.solution())
+                self.wqp.solution()
             }
             Priority::Nullspace => {
-                let r = self
-                    .hqp
-                    .solve_with(&self.tasks, &self.settings, warm, &mut on_qp);
-                (r, self.hqp.solution())
+                self.hqp.solve_into(
+                    &self.tasks,
+                    &self.settings,
+                    warm,
+                    &mut on_qp,
+                    &mut out.report,
+                );
+                self.hqp.solution()
             }
         };
-        out.report = report;
         if x.len() >= 8 {
             for i in 0..4 {
                 out.qdd[i] = x[i];
@@ -306,6 +331,5 @@ impl<T: Real> ArmController<T> {
             out.qdd = Vector4::zeros();
         }
         self.started = true;
-        out
     }
 }

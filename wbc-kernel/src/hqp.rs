@@ -82,21 +82,35 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs).
     ///
-    /// Inconsistent hard equalities (a dependent row that `x*` misses), or hard equalities
-    /// that leave no freedom and put `x*` outside a hard inequality or bound, make the status
-    /// `Infeasible`; the levels are still solved in the nullspace of the independent rows.
+    /// A level whose QP is refused (`InvalidInput`, `CapacityExceeded`) or fails numerically
+    /// makes that (the first such) the status and the solution zero. Inconsistent hard
+    /// equalities (a dependent row that `x*` misses), or hard equalities that leave no freedom
+    /// and put `x*` outside a hard inequality or bound, make the status `Infeasible`; the
+    /// levels are still solved in the nullspace of the independent rows.
     pub fn solve_with<const NR: usize, const NH: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
         warm: bool,
-        mut on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
+        on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
     ) -> WbcReport<T, NL> {
+        let mut rep = WbcReport::default();
+        self.solve_into(ts, s, warm, on_qp, &mut rep);
+        rep
+    }
+
+    /// [`HqpNullspace::solve_with`], writing the report into `rep` (no copy of the report on
+    /// a small target).
+    pub fn solve_into<const NR: usize, const NH: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        warm: bool,
+        mut on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
+        rep: &mut WbcReport<T, NL>,
+    ) {
         let nx = ts.nx();
-        let mut rep = WbcReport::<T, NL> {
-            levels: ts.levels(),
-            ..WbcReport::default()
-        };
+        rep.clear(ts.levels());
         self.nx = nx;
         // Level 0: minimum-norm solution of the hard equalities and their nullspace.
         let consistent = self.red.start(ts, s);
@@ -108,6 +122,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             Status::Infeasible
         };
         let mut soft_before = 0usize;
+        let mut refused: Option<Status> = None;
         for k in 0..ts.levels() {
             let rows = ts.level_rows(k);
             let soft_rows = || {
@@ -178,6 +193,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             if lev_status != Status::Optimal && status == Status::Optimal {
                 status = lev_status;
             }
+            if (lev_status.is_refused() || lev_status == Status::NumericalFailure)
+                && refused.is_none()
+            {
+                refused = Some(lev_status);
+            }
             soft_before += soft_here;
             // N <- N null(A_k N) over the level's equality rows.
             let mut rank = 0u8;
@@ -195,11 +215,17 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             rep.level[k].residual = ts.level_residual(k, &self.red.x.as_slice()[..nx]);
         }
         if !(0..nx).all(|i| self.red.x[i].finite()) {
-            self.red.x.fill(T::zero());
             status = Status::NumericalFailure;
         }
+        // A level QP the solver refused (its data out of range, e.g. from a runaway state) or
+        // could not solve: no level result can be trusted, so none is returned.
+        if let Some(st) = refused {
+            status = st;
+        }
+        if status.is_refused() || status == Status::NumericalFailure {
+            self.red.x.fill(T::zero());
+        }
         rep.status = status;
-        rep
     }
 
     fn solve_level(&mut self, k: usize, s: &WbcSettings<T>, warm: bool) -> Status {

@@ -87,18 +87,34 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     }
 
     /// `out[..r] = N' a` for a row `a` of length `nx`.
+    /// Entries `r..` of `out` are set to zero.
     pub fn project(&self, a: &[T], out: &mut SVector<T, NX>) {
-        let a = self.pad(a);
-        for (o, c) in out.iter_mut().zip(self.columns()) {
-            *o = dot_fixed(c, &a);
+        let padded;
+        let a: &[T; NX] = match <&[T; NX]>::try_from(a) {
+            Ok(full) => full,
+            Err(_) => {
+                padded = self.pad(a);
+                &padded
+            }
+        };
+        let mut cols = self.columns().iter();
+        for o in out.iter_mut() {
+            *o = match cols.next() {
+                Some(c) => dot_fixed(c, a),
+                None => T::zero(),
+            };
         }
     }
 
     /// `a` (its first `nx` entries) zero-padded to `NX`.
     fn pad(&self, a: &[T]) -> [T; NX] {
+        // A fixed-length loop, not a copy of `a`'s runtime length (which would be a call to
+        // a byte-wise memcpy on the target).
         let mut p = [T::zero(); NX];
-        for (pi, ai) in p.iter_mut().zip(a).take(self.nx) {
-            *pi = *ai;
+        for (i, pi) in p.iter_mut().enumerate() {
+            if i < self.nx {
+                *pi = a.get(i).copied().unwrap_or(T::zero());
+            }
         }
         p
     }
@@ -117,7 +133,10 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         if self.dim() == 0 {
             return false;
         }
-        let ap = self.pad(a);
+        let ap = match <&[T; NX]>::try_from(a) {
+            Ok(full) => *full,
+            Err(_) => self.pad(a),
+        };
         let an = dot_fixed(&ap, &ap);
         let mut v = [T::zero(); NX];
         for (vj, c) in v.iter_mut().zip(self.columns()) {

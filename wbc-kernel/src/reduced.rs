@@ -181,17 +181,21 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             match kind {
                 RowKind::Equality => {
                     let e = ax - lo;
-                    let ahat = &self.ahat.as_slice()[..r];
-                    let h = self.qp.hessian_mut();
-                    for (p, &ap) in ahat.iter().enumerate() {
-                        let wa = w * ap;
-                        for (q, &aq) in ahat.iter().enumerate().take(p + 1) {
-                            h[(p, q)] += wa * aq;
+                    // H += w â â', f += w e â. `project` zeroes â beyond `r`, so whole columns
+                    // of the compile-time length are updated (unrolled; the extra entries add
+                    // zero, and the upper triangle is rewritten from the lower one below).
+                    let ahat = &self.ahat.data.0[0];
+                    let h = &mut self.qp.hessian_mut().data.0;
+                    for (hc, &aq) in h.iter_mut().zip(ahat.iter()).take(r) {
+                        let wa = w * aq;
+                        for (hp, &ap) in hc.iter_mut().zip(ahat.iter()) {
+                            *hp += wa * ap;
                         }
                     }
-                    let f = self.qp.linear_mut();
-                    for (fp, &ap) in f.iter_mut().zip(ahat) {
-                        *fp += w * e * ap;
+                    let we = w * e;
+                    let f = &mut self.qp.linear_mut().data.0[0];
+                    for (fp, &ap) in f.iter_mut().zip(ahat.iter()) {
+                        *fp += we * ap;
                     }
                 }
                 RowKind::SoftInequality => {
@@ -239,11 +243,19 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        let h = self.qp.hessian_mut();
-        for p in 0..r + soft_here {
-            h[(p, p)] += s.regularization;
-            for q in 0..p {
-                h[(q, p)] = h[(p, q)];
+        // Regularise the diagonal and mirror the lower triangle into the upper one.
+        let h = &mut self.qp.hessian_mut().data.0;
+        for p in 0..(r + soft_here).min(NQ) {
+            let (left, right) = h.split_at_mut(p);
+            if let Some(cp) = right.first_mut() {
+                for (q, cq) in left.iter().enumerate() {
+                    if let (Some(up), Some(&low)) = (cp.get_mut(q), cq.get(p)) {
+                        *up = low;
+                    }
+                }
+                if let Some(d) = cp.get_mut(p) {
+                    *d += s.regularization;
+                }
             }
         }
         Ok(())

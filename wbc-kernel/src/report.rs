@@ -71,6 +71,26 @@ pub struct WbcReport<T, const NL: usize> {
     pub levels: usize,
 }
 
+impl<T: Real, const NL: usize> WbcReport<T, NL> {
+    /// Resets every field in place (no temporary: a report is a few hundred bytes), with
+    /// `levels` levels reported.
+    pub fn clear(&mut self, levels: usize) {
+        self.status = Status::Unsolved;
+        self.iterations = 0;
+        self.max_level_iterations = 0;
+        for l in self.level.iter_mut() {
+            l.status = Status::Unsolved;
+            l.rank = 0;
+            l.nullspace_dim = 0;
+            l.residual = T::zero();
+            l.slack_norm = T::zero();
+            l.iterations = 0;
+            l.fallback = false;
+        }
+        self.levels = levels.min(NL);
+    }
+}
+
 impl<T: Real, const NL: usize> Default for WbcReport<T, NL> {
     fn default() -> Self {
         Self {

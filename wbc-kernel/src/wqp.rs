@@ -98,16 +98,27 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         s: &WbcSettings<T>,
         warm: bool,
     ) -> WbcReport<T, NL> {
-        let mut rep = WbcReport {
-            levels: ts.levels(),
-            ..WbcReport::default()
-        };
+        let mut rep = WbcReport::default();
+        self.solve_into(ts, s, warm, &mut rep);
+        rep
+    }
+
+    /// [`Wqp::solve`], writing the report into `rep` (no copy of the report on a small
+    /// target).
+    pub fn solve_into<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        warm: bool,
+        rep: &mut WbcReport<T, NL>,
+    ) {
+        rep.clear(ts.levels());
         let consistent = match self.build(ts, s) {
             Ok(c) => c,
             Err(e) => {
                 self.red.x.fill(T::zero());
                 rep.status = Status::from(e);
-                return rep;
+                return;
             }
         };
         let r = self.red.basis.dim();
@@ -169,7 +180,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             }
             l.slack_norm = sl.root();
         }
-        rep
     }
 
     /// The decision variables `x` of the last solve (length `nx`; slacks excluded).

@@ -82,7 +82,7 @@ fn control_step(
     reference: &TcpReference<f32>,
     out: &mut ArmCommand<f32>,
 ) {
-    *out = ctrl.step(priority, q, qd, reference, None);
+    ctrl.step_into(priority, q, qd, reference, None, |_, _| {}, out);
 }
 
 /// Ticks of an empty measured region (the two SysTick reads and the fences).

@@ -739,7 +739,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut refined = false;
         loop {
             let Some((c, mut slack)) = self.most_violated(p, s, bland) else {
-                if refined {
+                // With an empty working set there is nothing to refine: x is x0 itself.
+                if refined || self.q == 0 {
                     return Inner::Optimal;
                 }
                 // Before accepting, restore the working set to round-off of `x` itself (the
