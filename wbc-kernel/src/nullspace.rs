@@ -138,9 +138,15 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
             Err(_) => self.pad(a),
         };
         let an = dot_fixed(&ap, &ap);
+        // Nothing eliminated yet: N = I_nx, so N'a is `a` itself (and N v is v below).
+        let identity = self.first == 0;
         let mut v = [T::zero(); NX];
-        for (vj, c) in v.iter_mut().zip(self.columns()) {
-            *vj = dot_fixed(c, &ap);
+        if identity {
+            v = self.pad(a);
+        } else {
+            for (vj, c) in v.iter_mut().zip(self.columns()) {
+                *vj = dot_fixed(c, &ap);
+            }
         }
         let norm = dot_fixed(&v, &v).root();
         if !(norm > tol * an.root().larger(T::one())) {
@@ -154,8 +160,12 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         if vtv > T::zero() {
             let beta = T::c(2.0) / vtv;
             let mut w = [T::zero(); NX];
-            for (c, &vj) in self.columns().iter().zip(v.iter()) {
-                axpy_fixed(&mut w, vj, c);
+            if identity {
+                w = v;
+            } else {
+                for (c, &vj) in self.columns().iter().zip(v.iter()) {
+                    axpy_fixed(&mut w, vj, c);
+                }
             }
             for (c, &vj) in self.columns_mut().iter_mut().zip(v.iter()) {
                 axpy_fixed(c, -beta * vj, &w);

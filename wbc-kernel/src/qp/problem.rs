@@ -2,6 +2,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::factor::dot;
 use super::status::{InputError, InputErrorKind};
 use super::Settings;
 use crate::Real;
@@ -71,17 +72,38 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         }
         self.n = n;
         self.m = m;
-        for j in 0..n {
-            self.h.as_mut_slice()[j * N..j * N + n].fill(T::zero());
+        if N <= 16 {
+            // Small capacity (a controller's QP): clear whole columns of the compile-time
+            // length, unrolled, instead of runtime-length fills (a memset call each).
+            for c in self.h.data.0.iter_mut().take(n) {
+                *c = [T::zero(); N];
+            }
+            for c in self.at.data.0.iter_mut().take(m) {
+                *c = [T::zero(); N];
+            }
+        } else {
+            for j in 0..n {
+                self.h.as_mut_slice()[j * N..j * N + n].fill(T::zero());
+            }
+            for i in 0..m {
+                self.at.as_mut_slice()[i * N..i * N + n].fill(T::zero());
+            }
         }
-        for i in 0..m {
-            self.at.as_mut_slice()[i * N..i * N + n].fill(T::zero());
+        for v in self.f.data.0[0].iter_mut().take(n) {
+            *v = T::zero();
         }
-        self.f.as_mut_slice()[..n].fill(T::zero());
-        self.bl.as_mut_slice()[..m].fill(-T::INFINITY);
-        self.bu.as_mut_slice()[..m].fill(T::INFINITY);
-        self.lb.as_mut_slice()[..n].fill(-T::INFINITY);
-        self.ub.as_mut_slice()[..n].fill(T::INFINITY);
+        for v in self.lb.data.0[0].iter_mut().take(n) {
+            *v = -T::INFINITY;
+        }
+        for v in self.ub.data.0[0].iter_mut().take(n) {
+            *v = T::INFINITY;
+        }
+        for v in self.bl.data.0[0].iter_mut().take(m) {
+            *v = -T::INFINITY;
+        }
+        for v in self.bu.data.0[0].iter_mut().take(m) {
+            *v = T::INFINITY;
+        }
         Ok(())
     }
 
@@ -209,14 +231,12 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
 
     /// `1/2 x'Hx + f'x` over the leading `n` entries of `x` (missing entries count as zero).
     pub fn objective(&self, x: &[T]) -> T {
-        let n = self.n.min(x.len());
+        // x'Hx = sum_j x_j (H' x)_j: columns of H (contiguous) give the same value.
+        let n = self.n.min(x.len()).min(N);
+        let x = &x[..n];
         let mut v = T::zero();
-        for i in 0..n {
-            let mut hx = T::zero();
-            for j in 0..n {
-                hx += self.h[(i, j)] * x[j];
-            }
-            v += x[i] * (T::c(0.5) * hx + self.f[i]);
+        for ((c, &xj), &fj) in self.h.data.0.iter().zip(x).zip(self.f.iter()) {
+            v += xj * (T::c(0.5) * dot(&c[..n], x) + fj);
         }
         v
     }
@@ -229,12 +249,11 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         for j in 0..n {
             worst = worst.larger(self.lb[j] - x[j]).larger(x[j] - self.ub[j]);
         }
-        for i in 0..self.m {
-            let mut ax = T::zero();
-            for j in 0..n {
-                ax += self.at[(j, i)] * x[j];
-            }
-            worst = worst.larger(self.bl[i] - ax).larger(ax - self.bu[i]);
+        let x = &x[..n.min(N)];
+        let rows = self.at.data.0.iter().take(self.m.min(M));
+        for ((c, &lo), &hi) in rows.zip(self.bl.iter()).zip(self.bu.iter()) {
+            let ax = dot(c, x);
+            worst = worst.larger(lo - ax).larger(ax - hi);
         }
         worst
     }
@@ -243,6 +262,69 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     /// `settings.symmetry_tol`, `lb <= ub`, `bl <= bu`, magnitudes below
     /// `settings.max_abs_input`. Convexity is checked by the solver's factorisation.
     pub fn validate(&self, settings: &Settings<T>) -> Result<(), InputError> {
+        if self.quick_check(settings) {
+            Ok(())
+        } else {
+            self.validate_named(settings)
+        }
+    }
+
+    /// `true` exactly when [`QpProblem::validate`] accepts: the same conditions in one pass
+    /// over whole fixed-length columns, without naming an offender (`|v| <= big` is false
+    /// for NaN and infinities; `lo <= hi` is false for NaN).
+    fn quick_check(&self, settings: &Settings<T>) -> bool {
+        let (n, m) = (self.n.min(N), self.m.min(M));
+        let big = settings.max_abs_input;
+        let mut ok = true;
+        let mut hmax = T::zero();
+        for c in self.h.data.0.iter().take(n) {
+            for v in c.iter().take(n) {
+                let a = v.abs();
+                ok &= a <= big;
+                hmax = hmax.larger(a);
+            }
+        }
+        for v in self.f.data.0[0].iter().take(n) {
+            ok &= v.abs() <= big;
+        }
+        for c in self.at.data.0.iter().take(m) {
+            for v in c.iter().take(n) {
+                ok &= v.abs() <= big;
+            }
+        }
+        if !ok {
+            return false;
+        }
+        let stol = settings.symmetry_tol * (T::one() + hmax);
+        let cols = &self.h.data.0;
+        for (j, cj) in cols.iter().enumerate().take(n) {
+            for (i, ci) in cols.iter().enumerate().take(j) {
+                // H[i][j] (column j, row i) against H[j][i] (column i, row j).
+                if let (Some(&a), Some(&b)) = (cj.get(i), ci.get(j)) {
+                    ok &= (a - b).abs() <= stol;
+                }
+            }
+        }
+        let interval = |lo: T, hi: T| {
+            lo <= hi
+                && lo != T::INFINITY
+                && hi != -T::INFINITY
+                && !(lo.finite() && lo.abs() > big)
+                && !(hi.finite() && hi.abs() > big)
+        };
+        let lb = self.lb.data.0[0].iter().take(n);
+        for (&lo, &hi) in lb.zip(self.ub.data.0[0].iter()) {
+            ok &= interval(lo, hi);
+        }
+        let bl = self.bl.data.0[0].iter().take(m);
+        for (&lo, &hi) in bl.zip(self.bu.data.0[0].iter()) {
+            ok &= interval(lo, hi);
+        }
+        ok
+    }
+
+    /// The entry-by-entry checks of [`QpProblem::validate`], naming the first offender.
+    fn validate_named(&self, settings: &Settings<T>) -> Result<(), InputError> {
         let (n, m) = (self.n, self.m);
         let big = settings.max_abs_input;
         let check = |field: &'static str, idx: usize, v: T| -> Result<(), InputError> {
