@@ -59,7 +59,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 
     /// The solution `x*` of the last solve (length `nx`).
     pub fn solution(&self) -> &[T] {
-        &self.red.x.as_slice()[..self.nx]
+        &self.red.x.as_slice()[..self.nx.min(NX)]
     }
 
     /// The QP of the level solved last (after [`HqpNullspace::solve_with`], the QP of every
@@ -109,7 +109,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         mut on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
         rep: &mut WbcReport<T, NL>,
     ) {
-        let nx = ts.nx();
+        // `nx <= NX`, `levels <= NL` (TaskStack); clamped so that the compiler sees it.
+        let nx = ts.nx().min(NX);
+        let levels = ts.levels().min(NL);
         rep.clear(ts.levels());
         self.nx = nx;
         // Level 0: minimum-norm solution of the hard equalities and their nullspace.
@@ -123,7 +125,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         };
         let mut soft_before = 0usize;
         let mut refused: Option<Status> = None;
-        for k in 0..ts.levels() {
+        for k in 0..levels {
             let rows = ts.level_rows(k);
             let soft_rows = || {
                 rows.clone()
@@ -134,9 +136,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             if r_dim == 0 {
                 // No freedom left: the level cannot change x*.
                 rep.level[k].nullspace_dim = 0;
-                for (j, r) in soft_rows().enumerate() {
-                    self.red.vstar[soft_before + j] =
-                        soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
+                let vstar = self.red.vstar.iter_mut().skip(soft_before);
+                for (vs, r) in vstar.zip(soft_rows()) {
+                    *vs = soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
                 }
                 soft_before += soft_here;
                 continue;
@@ -170,20 +172,23 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             rep.iterations += info.iterations;
             rep.max_level_iterations = rep.max_level_iterations.max(info.iterations);
             if accept {
+                // The level QP's variables are `[u; v]`: `r_dim` coordinates, then the
+                // level's `soft_here` slacks (add_image reads the first `r_dim`).
                 let z = self.solvers[k].solution();
-                self.red.basis.add_image(&z[..r_dim], &mut self.red.x);
+                self.red.basis.add_image(z, &mut self.red.x);
                 let mut sl = T::zero();
-                for j in 0..soft_here {
-                    let v = z[r_dim + j];
-                    self.red.vstar[soft_before + j] = v;
+                let vstar = self.red.vstar.iter_mut().skip(soft_before);
+                for (vs, &v) in vstar.zip(z.iter().skip(r_dim)).take(soft_here) {
+                    *vs = v;
                     sl += v * v;
                 }
                 l.slack_norm = sl.root();
             } else {
                 fallback = true;
-                for (j, r) in soft_rows().enumerate() {
+                let vstar = self.red.vstar.iter_mut().skip(soft_before);
+                for (vs, r) in vstar.zip(soft_rows()) {
                     let v = soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
-                    self.red.vstar[soft_before + j] = v;
+                    *vs = v;
                     l.slack_norm += v * v;
                 }
                 l.slack_norm = l.slack_norm.root();
@@ -211,7 +216,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             l.rank = rank;
             l.nullspace_dim = self.red.basis.dim() as u8;
         }
-        for k in 0..ts.levels() {
+        for k in 0..levels {
             rep.level[k].residual = ts.level_residual(k, &self.red.x.as_slice()[..nx]);
         }
         if !(0..nx).all(|i| self.red.x[i].finite()) {

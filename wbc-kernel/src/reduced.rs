@@ -112,7 +112,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             lo == hi || inside(dot(c, self.x.as_slice()), lo, hi, dot(c, c).root())
         });
         rows_ok
-            && (0..ts.nx()).all(|j| {
+            && (0..ts.nx().min(NX)).all(|j| {
                 let (lo, hi) = ts.bounds(j);
                 inside(self.x[j], lo, hi, T::one())
             })
@@ -137,7 +137,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         carry: &Carry,
         relax: T,
     ) -> Result<(), InputError> {
-        let nx = ts.nx();
+        // `nx <= NX` (TaskStack); clamped so that the compiler sees it.
+        let nx = ts.nx().min(NX);
         let r = self.basis.dim();
         let soft = |i: &usize| ts.task_row_info(*i).0 == RowKind::SoftInequality;
         let soft_here = carry.rows.clone().filter(soft).count();

@@ -120,8 +120,9 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Number of soft-inequality rows over all levels.
     pub fn soft_rows(&self) -> usize {
-        self.kind[..self.rows]
+        self.kind
             .iter()
+            .take(self.rows)
             .filter(|k| **k == RowKind::SoftInequality)
             .count()
     }
@@ -133,7 +134,8 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Rows `start..end` of level `k` (empty when `k` is not a level).
     pub fn level_rows(&self, k: usize) -> core::ops::Range<usize> {
-        if k >= self.levels {
+        // `levels <= NL` (begin_level): the clamp only lets the compiler see it.
+        if k >= self.levels.min(NL) {
             return 0..0;
         }
         let start = if k == 0 { 0 } else { self.level_end[k - 1] };
@@ -239,8 +241,12 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
         for i in 0..a.nrows() {
             let r = self.rows;
-            for j in 0..self.nx {
-                self.a[(j, r)] = if j < a.ncols() { a[(i, j)] } else { T::zero() };
+            // `r < NR` by the capacity check above.
+            let Some(dst) = self.a.data.0.get_mut(r) else {
+                break;
+            };
+            for (j, d) in dst.iter_mut().enumerate().take(self.nx) {
+                *d = if j < a.ncols() { a[(i, j)] } else { T::zero() };
             }
             let (lo, hi) = bounds(i);
             self.lo[r] = lo;
@@ -249,7 +255,10 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             self.kind[r] = kind;
             self.rows += 1;
         }
-        self.level_end[self.levels - 1] = self.rows;
+        // `1 <= levels <= NL` (checked above, begin_level).
+        if let Some(end) = self.level_end.get_mut(self.levels - 1) {
+            *end = self.rows;
+        }
         Ok(())
     }
 
@@ -295,8 +304,12 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
         for i in 0..c.nrows() {
             let r = self.hard;
-            for j in 0..self.nx {
-                self.c[(j, r)] = if j < c.ncols() { c[(i, j)] } else { T::zero() };
+            // `r < NH` by the capacity check above.
+            let Some(dst) = self.c.data.0.get_mut(r) else {
+                break;
+            };
+            for (j, d) in dst.iter_mut().enumerate().take(self.nx) {
+                *d = if j < c.ncols() { c[(i, j)] } else { T::zero() };
             }
             self.hl[r] = lo[i];
             self.hu[r] = hi[i];
@@ -318,10 +331,10 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Row `r` of the stacked task matrix (length `nx`).
     pub fn task_row(&self, r: usize) -> &[T] {
-        if r >= self.rows {
-            return &[];
+        match self.a.data.0.get(r) {
+            Some(row) if r < self.rows => &row[..self.nx.min(NX)],
+            _ => &[],
         }
-        &self.a.as_slice()[r * NX..r * NX + self.nx]
     }
 
     /// Kind, weight and `(lo, hi)` of task row `r` (`lo == hi == b` for an equality row).
@@ -332,10 +345,10 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Hard row `r` (length `nx`).
     pub fn hard_row(&self, r: usize) -> &[T] {
-        if r >= self.hard {
-            return &[];
+        match self.c.data.0.get(r) {
+            Some(row) if r < self.hard => &row[..self.nx.min(NX)],
+            _ => &[],
         }
-        &self.c.as_slice()[r * NX..r * NX + self.nx]
     }
 
     /// Bounds `(lo, hi)` of hard row `r`.
@@ -355,8 +368,12 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
     pub fn level_residual(&self, k: usize, x: &[T]) -> T {
         let mut acc = T::zero();
         for r in self.level_rows(k) {
+            // Level rows are below `rows <= NR`.
+            let Some(&kind) = self.kind.get(r) else {
+                break;
+            };
             let ax = dot(self.task_row(r), x);
-            let e = match self.kind[r] {
+            let e = match kind {
                 RowKind::Equality => ax - self.lo[r],
                 RowKind::SoftInequality => {
                     if ax < self.lo[r] {

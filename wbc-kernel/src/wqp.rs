@@ -137,15 +137,16 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             } else {
                 self.solver.solve(&self.red.qp, &s.qp)
             };
+            // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();
-            self.red.basis.add_image(&z[..r], &mut self.red.x);
+            self.red.basis.add_image(z, &mut self.red.x);
             (info.status, info.iterations)
         };
         let zeroed = matches!(
             status,
             Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
         );
-        let nx = self.nx;
+        let nx = self.nx.min(NX);
         if zeroed || !(0..nx).all(|i| self.red.x[i].finite()) {
             self.red.x.fill(T::zero());
         }
@@ -162,7 +163,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         let z = self.solver.solution();
         let xs = &self.red.x.as_slice()[..nx];
         let mut soft = 0;
-        for k in 0..ts.levels() {
+        // `levels <= NL` (TaskStack); clamped so that the compiler sees it.
+        for k in 0..ts.levels().min(NL) {
             let l = &mut rep.level[k];
             l.status = rep.status;
             l.residual = ts.level_residual(k, xs);
@@ -184,7 +186,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
 
     /// The decision variables `x` of the last solve (length `nx`; slacks excluded).
     pub fn solution(&self) -> &[T] {
-        &self.red.x.as_slice()[..self.nx]
+        &self.red.x.as_slice()[..self.nx.min(NX)]
     }
 
     /// The QP solver's solution `[u; v]` of the last solve (the solution of [`Wqp::qp`]; for

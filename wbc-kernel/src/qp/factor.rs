@@ -32,6 +32,9 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     work: &mut SMatrix<T, N, N>,
     j: &mut SMatrix<T, N, N>,
 ) -> Factor {
+    // Only the leading block of the compile-time storage exists: `n <= N` (clamped once, so
+    // that every index below is provably in range).
+    let n = n.min(N);
     // U = L' in `work`: column i of U is row i of L, so every inner product below runs over
     // contiguous memory. Row-oriented: row i of L from rows 0..i.
     for i in 0..n {
@@ -59,14 +62,14 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
     // Only the leading n x n block is ever read: clear just that (N can be far larger).
-    for c in 0..n {
-        j.as_mut_slice()[c * N..c * N + n].fill(T::zero());
+    for c in j.data.0.iter_mut().take(n) {
+        c[..n].fill(T::zero());
     }
     for c in 0..n {
         for i in c..n {
             let s = {
-                let ui = &col(work, i, i)[c..];
-                let v = &col(j, c, i)[c..];
+                let ui = col(work, i, i).get(c..).unwrap_or(&[]);
+                let v = col(j, c, i).get(c..).unwrap_or(&[]);
                 let rhs = if i == c { T::one() } else { T::zero() };
                 rhs - dot(ui, v)
             };
@@ -104,13 +107,14 @@ pub(crate) fn rotate_columns<T: Real, const N: usize>(
     c: T,
     s: T,
 ) {
-    let (left, right) = m.as_mut_slice().split_at_mut((p + 1) * N);
-    let a = &mut left[p * N..p * N + n];
-    let b = &mut right[..n];
-    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
-        let (u, v) = (*x, *y);
-        *x = c * u + s * v;
-        *y = c * v - s * u;
+    // Columns `p` and `p + 1` of the column arrays; nothing to rotate when `p + 1` is not a
+    // column (callers rotate neighbouring columns of the leading block only).
+    if let Some([a, b, ..]) = m.data.0.get_mut(p..) {
+        for (x, y) in a.iter_mut().zip(b.iter_mut()).take(n) {
+            let (u, v) = (*x, *y);
+            *x = c * u + s * v;
+            *y = c * v - s * u;
+        }
     }
 }
 
@@ -150,5 +154,9 @@ pub(crate) fn col<T: Real, const N: usize, const C: usize>(
     k: usize,
     n: usize,
 ) -> &[T] {
-    &m.as_slice()[k * N..k * N + n]
+    // Empty when `k` is not a column (callers pass `k < C`, `n <= N`).
+    match m.data.0.get(k) {
+        Some(c) => &c[..n.min(N)],
+        None => &[],
+    }
 }

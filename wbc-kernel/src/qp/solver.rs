@@ -159,19 +159,19 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
     pub fn solution(&self) -> &[T] {
-        &self.x.as_slice()[..self.n]
+        &self.x.as_slice()[..self.n.min(N)]
     }
 
     /// Multipliers of the simple bounds (length `n`): with these `y_b` and the `y_r` of
     /// [`QpSolver::row_multipliers`], `H x + f + A' y_r + y_b = 0` at an optimum; positive at
     /// an active upper side, negative at an active lower side, zero when inactive.
     pub fn bound_multipliers(&self) -> &[T] {
-        &self.y_bounds.as_slice()[..self.n]
+        &self.y_bounds.as_slice()[..self.n.min(N)]
     }
 
     /// Multipliers of the general rows (length `m`), same sign convention.
     pub fn row_multipliers(&self) -> &[T] {
-        &self.y_rows.as_slice()[..self.m]
+        &self.y_rows.as_slice()[..self.m.min(M)]
     }
 
     /// Summary of the last solve.
@@ -181,7 +181,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The working set the last solve ended with (the warm start of the next `solve_warm`).
     pub fn working_set(&self) -> &[ActiveConstraint] {
-        &self.act[..self.q]
+        &self.act[..self.q.min(N)]
     }
 
     /// Empties the stored working set, so the next `solve_warm` is a cold solve.
@@ -190,6 +190,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     // ----------------------------------------------------------------------------------------
+
+    /// `(n, m, q)`, clamped to the capacities they never exceed (`n <= N`, `m <= M`,
+    /// `q <= n`), so that indices bounded by them are provably in range.
+    #[inline(always)]
+    fn sizes(&self) -> (usize, usize, usize) {
+        (self.n.min(N), self.m.min(M), self.q.min(N))
+    }
 
     fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         let (status, iterations, rounds) = self.run_inner(p, s);
@@ -204,13 +211,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         iterations: u32,
         prox_rounds: u32,
     ) -> SolveInfo<T> {
-        let n = self.n;
-        let finite = (0..n).all(|i| self.x[i].finite()) && (0..self.q).all(|k| self.u[k].finite());
+        let (n, m, q) = self.sizes();
+        let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
         if !finite && !matches!(status, Status::InvalidInput(_) | Status::CapacityExceeded) {
             status = Status::NumericalFailure;
         }
         self.y_bounds.as_mut_slice()[..n].fill(T::zero());
-        self.y_rows.as_mut_slice()[..self.m].fill(T::zero());
+        self.y_rows.as_mut_slice()[..m].fill(T::zero());
         let zeroed = matches!(
             status,
             Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
@@ -219,14 +226,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.x.fill(T::zero());
             self.q = 0;
         } else {
-            for k in 0..self.q {
+            for k in 0..q {
                 let a = self.act[k];
                 let y = if a.upper { self.u[k] } else { -self.u[k] };
                 let id = a.id as usize;
                 if id < n {
                     self.y_bounds[id] = y;
-                } else {
-                    self.y_rows[id - n] = y;
+                } else if let Some(yr) = self.y_rows.get_mut(id - n) {
+                    *yr = y;
                 }
             }
         }
@@ -256,12 +263,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     fn run_inner(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> (Status, u32, u32) {
-        let (n, m) = (p.n(), p.m());
+        // `n <= N`, `m <= M` (QpProblem::reset); clamped so that the compiler sees it.
+        let (n, m) = (p.n().min(N), p.m().min(M));
         // Keep the previous working set for a warm start only if it was for the same sizes.
         if n != self.n || m != self.m {
             self.q = 0;
         }
-        let warm_len = self.q;
+        let warm_len = self.q.min(N);
         let prev_x = self.x;
         self.n = n;
         self.m = m;
@@ -272,7 +280,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
         // Row norms; a zero row is either always satisfied or makes the problem infeasible.
         for i in 0..m {
-            let a = &p.at.as_slice()[i * N..i * N + n];
+            let a = col(&p.at, i, n);
             let nrm = a.iter().fold(T::zero(), |acc, &v| acc + v * v).root();
             self.row_norm[i] = nrm;
             self.skip_row[i] = nrm == T::zero();
@@ -390,7 +398,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// constraint blocks the ray, the objective decreases along it and `H d = 0`, i.e. the
     /// problem is unbounded below.
     fn ray_length(&self, p: &QpProblem<T, N, M>, s: &Settings<T>, d: &SVector<T, N>) -> Option<T> {
-        let n = self.n;
+        let (n, m, _) = self.sizes();
         let mut dn = T::zero();
         for i in 0..n {
             dn = dn.larger(d[i].abs());
@@ -411,15 +419,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
-        for i in 0..self.m {
+        for i in 0..m {
             if self.in_ws_row[i] || self.skip_row[i] {
                 continue;
             }
-            let a = &p.at.as_slice()[i * N..i * N + n];
+            let a = col(&p.at, i, n);
             let (mut ad, mut ax) = (T::zero(), T::zero());
-            for k in 0..n {
-                ad += a[k] * d[k];
-                ax += a[k] * self.x[k];
+            for ((&ak, &dk), &xk) in a.iter().zip(d.iter()).zip(self.x.iter()) {
+                ad += ak * dk;
+                ax += ak * xk;
             }
             if ad.abs() > T::c(1e-9) * dn * self.row_norm[i] {
                 consider(ax, ad, p.bl[i], p.bu[i]);
@@ -458,7 +466,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         loop {
             let mut worst = T::zero();
             let mut l = usize::MAX;
-            for k in 0..self.q {
+            let (_, _, q) = self.sizes();
+            for k in 0..q {
                 if !self.act_eq[k] && self.u[k] < worst {
                     worst = self.u[k];
                     l = k;
@@ -483,7 +492,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// `x0 = -J J' feff`.
     fn unconstrained_min(&mut self) {
-        let n = self.n;
+        let (n, _, _) = self.sizes();
         let f = &self.feff.as_slice()[..n];
         self.x0.copy_from(&self.base);
         for k in 0..n {
@@ -496,7 +505,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// From `x0` and the working set: `x = x0 + J_1 w`, `u = R^{-1} w` with
     /// `R' w = b_A - N_A' x0` (the minimiser with the working set held as equalities).
     fn equality_point(&mut self, p: &QpProblem<T, N, M>) {
-        let (n, q) = (self.n, self.q);
+        let (n, _, q) = self.sizes();
         for k in 0..q {
             let c = self.act[k];
             let (_, b) = side(p, n, c);
@@ -526,7 +535,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// (`eps |H^-1 f|`, huge for a large `f` over a small curvature or `1 / rho`); the
     /// residual is small, so its correction is accurate.
     fn refine(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) {
-        let (n, q) = (self.n, self.q);
+        let (n, _, q) = self.sizes();
         // Each pass shrinks the error by about eps |x0| / |x|; a few passes reach round-off
         // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
         // removes noise below the tolerance, which the proximal rounds' stopping test needs);
@@ -537,12 +546,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let c = self.act[k];
                 let (_, b) = side(p, n, c);
                 let e = b - ndot(p, n, c, &self.x);
-                let id = c.id as usize;
-                let scale = if id < n {
-                    T::one()
-                } else {
-                    self.row_norm[id - n]
-                };
+                let scale = self.scale(n, c);
                 holds &= e.abs() <= s.primal_tol * (scale + b.abs());
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / self.r[(k, k)];
@@ -562,7 +566,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// `d = J' n_c`.
     fn compute_d(&mut self, p: &QpProblem<T, N, M>, c: ActiveConstraint) {
-        let n = self.n;
+        let (n, _, _) = self.sizes();
         let id = c.id as usize;
         let sg = if c.upper { -T::one() } else { T::one() };
         if id < n {
@@ -579,9 +583,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// Squared norms of `d` outside and over the working set part: `(||d_2||^2, ||d||^2)`.
     fn d_norms(&self) -> (T, T) {
+        let (n, _, q) = self.sizes();
         let d = self.d.as_slice();
-        let d1 = &d[..self.q];
-        let d2 = &d[self.q..self.n];
+        let d1 = &d[..q];
+        let d2 = d.get(q..n).unwrap_or(&[]);
         let s2 = dot(d2, d2);
         (s2, dot(d1, d1) + s2)
     }
@@ -589,7 +594,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Appends constraint `c` (with `d = J'n_c` computed) to the working set: rotates
     /// `d_2` onto its first entry and makes `R`'s new column `d_1..d_q`.
     fn add_constraint(&mut self, c: ActiveConstraint, eq: bool, mult: T) {
-        let (n, q) = (self.n, self.q);
+        let (n, _, q) = self.sizes();
+        // Only called with `q < n` (`d_2` is not empty); a full set has no room.
+        if q >= n {
+            return;
+        }
         for i in (q + 1..n).rev() {
             let b = self.d[i];
             if b == T::zero() {
@@ -612,7 +621,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// Removes working-set entry `l` and restores the triangle of `R` by Givens rotations.
     fn drop_constraint(&mut self, l: usize) {
-        let (n, q) = (self.n, self.q);
+        let (n, _, q) = self.sizes();
+        // Only called with a member `l < q`.
+        if l >= q {
+            return;
+        }
         let c = self.act[l];
         self.set_member(c, false);
         for k in l..q - 1 {
@@ -639,28 +652,46 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     fn set_member(&mut self, c: ActiveConstraint, v: bool) {
+        let (n, _, _) = self.sizes();
         let id = c.id as usize;
-        if id < self.n {
+        if id < n {
             self.in_ws_bound[id] = v;
-        } else {
-            self.in_ws_row[id - self.n] = v;
+        } else if let Some(w) = self.in_ws_row.get_mut(id - n) {
+            *w = v;
         }
     }
 
     fn is_member(&self, c: ActiveConstraint) -> bool {
+        let (n, _, _) = self.sizes();
         let id = c.id as usize;
-        if id < self.n {
+        if id < n {
             self.in_ws_bound[id]
         } else {
-            self.in_ws_row[id - self.n]
+            self.in_ws_row.get(id - n).copied().unwrap_or(false)
+        }
+    }
+
+    /// The unit a violation of `c` is measured in: 1 for a bound, the row norm for a row.
+    #[inline]
+    fn scale(&self, n: usize, c: ActiveConstraint) -> T {
+        let id = c.id as usize;
+        if id < n {
+            T::one()
+        } else {
+            // Rows have ids `n..n + m`, `m <= M`.
+            self.row_norm.get(id - n).copied().unwrap_or(T::one())
         }
     }
 
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
     fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
-        let (n, m) = (self.n, self.m);
+        let (n, m, _) = self.sizes();
         let id = c.id as usize;
-        if id >= n + m || self.q >= n || self.is_member(c) || (id >= n && self.skip_row[id - n]) {
+        if id >= n + m
+            || self.q >= n
+            || self.is_member(c)
+            || (id >= n && self.skip_row.get(id - n).copied().unwrap_or(true))
+        {
             return;
         }
         let (_, b) = side(p, n, c);
@@ -683,7 +714,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         s: &Settings<T>,
         bland: bool,
     ) -> Option<(ActiveConstraint, T)> {
-        let (n, m) = (self.n, self.m);
+        let (n, m, _) = self.sizes();
         let mut best: Option<(ActiveConstraint, T)> = None;
         let mut best_v = T::zero();
         let mut take = |c: ActiveConstraint, viol: T, scale: T, b: T| -> bool {
@@ -733,7 +764,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The Goldfarb-Idnani iteration from a dual-feasible start.
     fn dual_loop(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> Inner {
-        let n = self.n;
+        let (n, _, _) = self.sizes();
         let mut zero_steps = 0u32;
         let mut bland = false;
         let mut refined = false;
@@ -759,7 +790,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     return Inner::IterationLimit;
                 }
                 self.compute_d(p, c);
-                let q = self.q;
+                let (_, _, q) = self.sizes();
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
                 let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
@@ -788,11 +819,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 for k in 0..q {
                     if !self.act_eq[k] && self.rv[k] > T::zero() {
                         let t = self.u[k] / self.rv[k];
+                        // `l` is `usize::MAX` (no candidate yet) or an earlier `k`.
                         if t < partial
                             || (bland
-                                && l != usize::MAX
                                 && t == partial
-                                && self.act[k].id < self.act[l].id)
+                                && self.act.get(l).is_some_and(|al| self.act[k].id < al.id))
                         {
                             partial = t;
                             l = k;
@@ -806,11 +837,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     // working set.
                     let id = c.id as usize;
                     let (_, b) = side(p, n, c);
-                    let scale = if id < n {
-                        T::one()
-                    } else {
-                        self.row_norm[id - n]
-                    };
+                    let scale = self.scale(n, c);
                     if up == T::zero() {
                         // First make sure the violation is not the round-off of a large
                         // unconstrained minimiser: refine the working set and re-measure.
@@ -825,8 +852,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     if up == T::zero() && -slack <= s.redundancy_tol * (scale + b.abs()) {
                         if id < n {
                             self.skip_bound[id] = true;
-                        } else {
-                            self.skip_row[id - n] = true;
+                        } else if let Some(sk) = self.skip_row.get_mut(id - n) {
+                            *sk = true;
                         }
                         *it += 1;
                         break;
@@ -856,7 +883,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     self.add_constraint(c, eq, up);
                     break;
                 }
-                self.u[l] = T::zero();
+                // `partial` is finite here, so `l` is the blocking member.
+                if let Some(ul) = self.u.get_mut(l) {
+                    *ul = T::zero();
+                }
                 self.drop_constraint(l);
             }
         }
@@ -874,7 +904,11 @@ fn side<T: Real, const N: usize, const M: usize>(
     let (lo, hi) = if id < n {
         (p.lb[id], p.ub[id])
     } else {
-        (p.bl[id - n], p.bu[id - n])
+        // Rows have ids `n..n + m`; anything else is unbounded (never active).
+        match (p.bl.get(id - n), p.bu.get(id - n)) {
+            (Some(&lo), Some(&hi)) => (lo, hi),
+            _ => (-T::INFINITY, T::INFINITY),
+        }
     };
     if c.upper {
         (-T::one(), -hi)
@@ -909,7 +943,7 @@ fn is_equality<T: Real, const N: usize, const M: usize>(
     if id < n {
         p.lb[id] == p.ub[id]
     } else {
-        p.bl[id - n] == p.bu[id - n]
+        matches!((p.bl.get(id - n), p.bu.get(id - n)), (Some(lo), Some(hi)) if lo == hi)
     }
 }
 
