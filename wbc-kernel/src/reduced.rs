@@ -151,7 +151,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let (lo, hi) = ts.bounds(j);
             lo.finite() || hi.finite()
         });
-        let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.clone().count();
+        let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.count();
         if r + soft_here > NQ || m > MQ {
             return Err(InputError::new(
                 "levels",
@@ -200,7 +200,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     }
                 }
                 RowKind::SoftInequality => {
-                    self.qp.hessian_mut()[(col, col)] += w;
+                    // `col < r + soft_here <= NQ` (checked above); set_a refuses it otherwise.
+                    let h = &mut self.qp.hessian_mut().data.0;
+                    if let Some(d) = h.get_mut(col).and_then(|c| c.get_mut(col)) {
+                        *d += w;
+                    }
                     self.set_projected_row(row, r)?;
                     self.qp.set_a(row, col, T::one())?;
                     // The carried soft rows are not clamped: their slack absorbs violation.
@@ -220,7 +224,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
             let a = ts.task_row(i);
             self.basis.project(a, &mut self.ahat);
-            let v = self.vstar[ordinal];
+            // `ordinal < soft_frozen <= m <= MQ` (checked above).
+            let Some(&v) = self.vstar.get(ordinal) else {
+                return Err(InputError::new(
+                    "levels",
+                    carry.level,
+                    InputErrorKind::Capacity,
+                ));
+            };
             let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;
@@ -236,9 +247,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        for j in finite_bounds {
+        for (j, &xj) in xs.iter().enumerate().take(nx) {
             let (lo, hi) = ts.bounds(j);
-            let (l, h) = interval(lo, hi, xs[j]);
+            if !(lo.finite() || hi.finite()) {
+                continue;
+            }
+            let (l, h) = interval(lo, hi, xj);
             self.basis.row(j, &mut self.ahat);
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;

@@ -42,12 +42,12 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
             let s = {
                 let ui = col(work, i, k);
                 let uk = col(work, k, k);
-                h[(i, k)] - dot(ui, uk)
+                at(h, i, k) - dot(ui, uk)
             };
-            let lkk = work[(k, k)];
-            work[(k, i)] = s / lkk;
+            let lkk = at(work, k, k);
+            *at_mut(work, k, i) = s / lkk;
         }
-        let d = h[(i, i)] + shift - {
+        let d = at(h, i, i) + shift - {
             let ui = col(work, i, i);
             dot(ui, ui)
         };
@@ -57,7 +57,7 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
         if !(d > tiny) {
             return Factor::Singular;
         }
-        work[(i, i)] = d.root();
+        *at_mut(work, i, i) = d.root();
     }
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
@@ -73,14 +73,14 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
                 let rhs = if i == c { T::one() } else { T::zero() };
                 rhs - dot(ui, v)
             };
-            j[(i, c)] = s / work[(i, i)];
+            *at_mut(j, i, c) = s / at(work, i, i);
         }
     }
     // `j` now holds X = L^{-1} (lower); J = X' (upper).
     for c in 0..n {
         for i in c + 1..n {
-            j[(c, i)] = j[(i, c)];
-            j[(i, c)] = T::zero();
+            *at_mut(j, c, i) = at(j, i, c);
+            *at_mut(j, i, c) = T::zero();
         }
     }
     Factor::Ok
@@ -145,6 +145,29 @@ pub(crate) fn axpy<T: Real>(y: &mut [T], alpha: T, x: &[T]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * *xi;
     }
+}
+
+/// Entry `(i, j)` of a column-major matrix, read through its column arrays. The column and
+/// the row are checked separately, so that the optimiser drops each check it can prove
+/// (nalgebra's `m[(i, j)]` tests `i < R && j < C` as one, often merged into `(i | j) < R`,
+/// which it cannot relate to the loop bounds).
+#[inline(always)]
+pub(crate) fn at<T: Real, const R: usize, const C: usize>(
+    m: &SMatrix<T, R, C>,
+    i: usize,
+    j: usize,
+) -> T {
+    m.data.0[j][i]
+}
+
+/// Mutable entry `(i, j)`, as [`at`].
+#[inline(always)]
+pub(crate) fn at_mut<T: Real, const R: usize, const C: usize>(
+    m: &mut SMatrix<T, R, C>,
+    i: usize,
+    j: usize,
+) -> &mut T {
+    &mut m.data.0[j][i]
 }
 
 /// Column `k` (leading `n` entries) of a column-major `N x C` matrix.

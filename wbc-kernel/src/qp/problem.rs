@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::factor::dot;
+use super::factor::{at, at_mut, col, dot};
 use super::status::{InputError, InputErrorKind};
 use super::Settings;
 use crate::Real;
@@ -162,10 +162,11 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
 
     /// Sets entry `A[i][j]`.
     pub fn set_a(&mut self, i: usize, j: usize, v: T) -> Result<(), InputError> {
-        if i >= self.m || j >= self.n {
+        // `n <= N`, `m <= M` (reset); clamped so that the compiler sees it.
+        if i >= self.m.min(M) || j >= self.n.min(N) {
             return Err(InputError::new("A", i * self.n + j, InputErrorKind::Length));
         }
-        self.at[(j, i)] = v;
+        *at_mut(&mut self.at, j, i) = v;
         Ok(())
     }
 
@@ -198,7 +199,8 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
 
     /// Sets the bounds of row `i`: `lo <= A_i x <= hi`.
     pub fn set_row_bounds(&mut self, i: usize, lo: T, hi: T) -> Result<(), InputError> {
-        if i >= self.m {
+        // `m <= M` (reset); clamped so that the compiler sees it.
+        if i >= self.m.min(M) {
             return Err(InputError::new("bl", i, InputErrorKind::Length));
         }
         self.bl[i] = lo;
@@ -325,7 +327,8 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
 
     /// The entry-by-entry checks of [`QpProblem::validate`], naming the first offender.
     fn validate_named(&self, settings: &Settings<T>) -> Result<(), InputError> {
-        let (n, m) = (self.n, self.m);
+        // `n <= N`, `m <= M` (reset); clamped so that the compiler sees it.
+        let (n, m) = (self.n.min(N), self.m.min(M));
         let big = settings.max_abs_input;
         let check = |field: &'static str, idx: usize, v: T| -> Result<(), InputError> {
             if !v.finite() {
@@ -342,21 +345,21 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         let mut hmax = T::zero();
         let mut ok = true;
         for j in 0..n {
-            let c = &self.h.as_slice()[j * N..j * N + n];
+            let c = col(&self.h, j, n);
             ok &= in_range(c);
             hmax = c.iter().fold(hmax, |a, v| a.larger(v.abs()));
         }
         if !ok {
             for i in 0..n {
                 for j in 0..n {
-                    check("H", i * n + j, self.h[(i, j)])?;
+                    check("H", i * n + j, at(&self.h, i, j))?;
                 }
             }
         }
         let stol = settings.symmetry_tol * (T::one() + hmax);
         for i in 0..n {
             for j in 0..i {
-                if (self.h[(i, j)] - self.h[(j, i)]).abs() > stol {
+                if (at(&self.h, i, j) - at(&self.h, j, i)).abs() > stol {
                     return Err(InputError::new(
                         "H",
                         i * n + j,
@@ -371,9 +374,9 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
             }
         }
         for i in 0..m {
-            if !in_range(&self.at.as_slice()[i * N..i * N + n]) {
+            if !in_range(col(&self.at, i, n)) {
                 for j in 0..n {
-                    check("A", i * n + j, self.at[(j, i)])?;
+                    check("A", i * n + j, at(&self.at, j, i))?;
                 }
             }
         }

@@ -20,7 +20,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::factor::{axpy, cholesky_inverse, col, dot, givens, rotate_columns, Factor};
+use super::factor::{at, at_mut, axpy, cholesky_inverse, col, dot, givens, rotate_columns, Factor};
 use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
 use crate::Real;
@@ -294,7 +294,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // Factorise H; a singular H switches to proximal rounds with H + rho I.
         let mut hdiag = T::one();
         for i in 0..n {
-            hdiag = hdiag.larger(p.h[(i, i)].abs());
+            hdiag = hdiag.larger(at(&p.h, i, i).abs());
         }
         let tiny = s.singular_tol * hdiag;
         let neg = s.singular_tol.root() * hdiag;
@@ -442,7 +442,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         for i in 0..n {
             let mut v = T::zero();
             for k in 0..n {
-                v += p.h[(i, k)] * d[k];
+                v += at(&p.h, i, k) * d[k];
             }
             hd = hd.larger(v.abs());
             fd += p.f[i] * d[i];
@@ -511,7 +511,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (_, b) = side(p, n, c);
             let e = b - ndot(p, n, c, &self.x0);
             let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
-            self.z[k] = v / self.r[(k, k)];
+            self.z[k] = v / at(&self.r, k, k);
         }
         self.x.copy_from(&self.x0);
         for k in 0..q {
@@ -524,9 +524,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         for k in (0..q).rev() {
             let mut v = self.z[k];
             for i in k + 1..q {
-                v -= self.r[(k, i)] * self.u[i];
+                v -= at(&self.r, k, i) * self.u[i];
             }
-            self.u[k] = v / self.r[(k, k)];
+            self.u[k] = v / at(&self.r, k, k);
         }
     }
 
@@ -549,7 +549,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let scale = self.scale(n, c);
                 holds &= e.abs() <= s.primal_tol * (scale + b.abs());
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
-                self.z[k] = v / self.r[(k, k)];
+                self.z[k] = v / at(&self.r, k, k);
             }
             if holds && pass > 0 {
                 break;
@@ -571,7 +571,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let sg = if c.upper { -T::one() } else { T::one() };
         if id < n {
             for k in 0..n {
-                self.d[k] = sg * self.j[(id, k)];
+                self.d[k] = sg * at(&self.j, id, k);
             }
         } else {
             let a = col(&p.at, id - n, n);
@@ -610,7 +610,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             rotate_columns(&mut self.j, i - 1, n, cs, sn);
         }
         for k in 0..=q {
-            self.r[(k, q)] = self.d[k];
+            *at_mut(&mut self.r, k, q) = self.d[k];
         }
         self.u[q] = mult;
         self.act[q] = c;
@@ -633,18 +633,18 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.act_eq[k] = self.act_eq[k + 1];
             self.u[k] = self.u[k + 1];
             for i in 0..=k + 1 {
-                self.r[(i, k)] = self.r[(i, k + 1)];
+                *at_mut(&mut self.r, i, k) = at(&self.r, i, k + 1);
             }
         }
         for k in l..q - 1 {
-            let (cs, sn, h) = givens(self.r[(k, k)], self.r[(k + 1, k)]);
-            self.r[(k, k)] = h;
-            self.r[(k + 1, k)] = T::zero();
+            let (cs, sn, h) = givens(at(&self.r, k, k), at(&self.r, k + 1, k));
+            *at_mut(&mut self.r, k, k) = h;
+            *at_mut(&mut self.r, k + 1, k) = T::zero();
             for col in k + 1..q - 1 {
-                let a = self.r[(k, col)];
-                let b = self.r[(k + 1, col)];
-                self.r[(k, col)] = cs * a + sn * b;
-                self.r[(k + 1, col)] = cs * b - sn * a;
+                let a = at(&self.r, k, col);
+                let b = at(&self.r, k + 1, col);
+                *at_mut(&mut self.r, k, col) = cs * a + sn * b;
+                *at_mut(&mut self.r, k + 1, col) = cs * b - sn * a;
             }
             rotate_columns(&mut self.j, k, n, cs, sn);
         }
@@ -810,9 +810,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 for k in (0..q).rev() {
                     let mut v = self.d[k];
                     for i in k + 1..q {
-                        v -= self.r[(k, i)] * self.rv[i];
+                        v -= at(&self.r, k, i) * self.rv[i];
                     }
-                    self.rv[k] = v / self.r[(k, k)];
+                    self.rv[k] = v / at(&self.r, k, k);
                 }
                 let mut partial = T::INFINITY;
                 let mut l = usize::MAX;
