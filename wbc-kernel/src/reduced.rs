@@ -247,7 +247,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        for (j, &xj) in xs.iter().enumerate().take(nx) {
+        for (j, &xj) in xsl.iter().enumerate() {
             let (lo, hi) = ts.bounds(j);
             if !(lo.finite() || hi.finite()) {
                 continue;

@@ -425,7 +425,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let a = col(&p.at, i, n);
             let (mut ad, mut ax) = (T::zero(), T::zero());
-            for ((&ak, &dk), &xk) in a.iter().zip(d.iter()).zip(self.x.iter()) {
+            for ((&ak, &dk), &xk) in a.iter().zip(d.as_slice()).zip(self.x.as_slice()) {
                 ad += ak * dk;
                 ax += ak * xk;
             }
