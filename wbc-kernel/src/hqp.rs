@@ -234,7 +234,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     }
 
     fn solve_level(&mut self, k: usize, s: &WbcSettings<T>, warm: bool) -> Status {
-        let solver = &mut self.solvers[k];
+        // `k < levels <= NL`.
+        let Some(solver) = self.solvers.get_mut(k) else {
+            return Status::CapacityExceeded;
+        };
         let info = if warm {
             solver.solve_warm(&self.red.qp, &s.qp)
         } else {

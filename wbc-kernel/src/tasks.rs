@@ -226,7 +226,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
         for i in 0..a.nrows() {
             for j in 0..a.ncols() {
-                if !a[(i, j)].finite() {
+                if !a.get((i, j)).is_some_and(|v| v.finite()) {
                     return Err(InputError::new(
                         field,
                         i * a.ncols() + j,
@@ -246,7 +246,8 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
                 break;
             };
             for (j, d) in dst.iter_mut().enumerate().take(self.nx) {
-                *d = if j < a.ncols() { a[(i, j)] } else { T::zero() };
+                // Every entry was read above: `get` only spares the index check.
+                *d = a.get((i, j)).copied().unwrap_or(T::zero());
             }
             let (lo, hi) = bounds(i);
             self.lo[r] = lo;

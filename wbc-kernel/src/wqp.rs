@@ -155,13 +155,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         } else {
             Status::Infeasible
         };
-        if rep.status == Status::Optimal && !(0..nx).all(|i| self.red.x[i].finite()) {
+        let xs = &self.red.x.as_slice()[..nx];
+        if rep.status == Status::Optimal && !xs.iter().all(|v| v.finite()) {
             rep.status = Status::NumericalFailure;
         }
         rep.iterations = iterations;
         rep.max_level_iterations = iterations;
         let z = self.solver.solution();
-        let xs = &self.red.x.as_slice()[..nx];
         let mut soft = 0;
         // `levels <= NL` (TaskStack); clamped so that the compiler sees it.
         for k in 0..ts.levels().min(NL) {

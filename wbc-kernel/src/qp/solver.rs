@@ -192,7 +192,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     // ----------------------------------------------------------------------------------------
 
     /// `(n, m, q)`, clamped to the capacities they never exceed (`n <= N`, `m <= M`,
-    /// `q <= n`), so that indices bounded by them are provably in range.
+    /// `q <= n <= N`): the clamps change nothing, they let the optimiser prove that indices
+    /// bounded by these sizes are in range (no bounds-check panics on the solve path).
     #[inline(always)]
     fn sizes(&self) -> (usize, usize, usize) {
         (self.n.min(N), self.m.min(M), self.q.min(N))
