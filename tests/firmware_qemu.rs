@@ -32,9 +32,12 @@ const HQP_STEP_CEILING: u64 = 53_000;
 /// The aims of the issue, reported (asserted only with `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;
-/// Flash and RAM (static + peak stack) ceilings in bytes, and the aims.
-const FLASH_CEILING: u64 = 160 * 1024;
-const RAM_CEILING: u64 = 32 * 1024;
+/// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
+/// (measured 10 208 B static, the controller in `.bss`, + 2 104 B peak stack), so the aim
+/// is the ceiling; flash does not at `opt-level 3` (measured 90 600 B), the ceiling is that
+/// plus ~20 %.
+const FLASH_CEILING: u64 = 108 * 1024;
+const RAM_CEILING: u64 = 16 * 1024;
 const FLASH_AIM: u64 = 64 * 1024;
 const RAM_AIM: u64 = 16 * 1024;
 

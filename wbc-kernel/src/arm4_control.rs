@@ -13,6 +13,7 @@ use crate::arm4::{Arm4, ArmModel};
 use crate::hqp::HqpNullspace;
 use crate::qp::Status;
 use crate::report::{WbcReport, WbcSettings};
+use crate::scalar::zero_matrix;
 use crate::tasks::TaskStack;
 use crate::wqp::Wqp;
 use crate::Real;
@@ -205,15 +206,50 @@ impl<T: Real> ArmController<T> {
 
     /// A controller with the given model and parameters and default settings.
     pub fn new(arm: Arm4<T>, params: ArmParams<T>) -> Self {
+        let mut c = Self::zeroed();
+        c.configure(arm, params);
+        c
+    }
+
+    /// An all-zero, unconfigured controller, as a `const` value: it can sit in a `static`,
+    /// which the linker places in `.bss` (no flash image, no construction on the stack; a
+    /// by-value [`ArmController::new`] builds its ~10 KB in temporaries and copies them, so
+    /// two copies are live at once). Call [`ArmController::configure`] before stepping; a step
+    /// of an unconfigured controller is refused (`InvalidInput`, zero torques).
+    pub const fn zeroed() -> Self {
+        let z = T::ZERO;
+        let gains = Gains { kp: z, kd: z };
         Self {
-            arm,
-            params,
-            settings: WbcSettings::default(),
-            tasks: ArmTasks::with_full_width(),
+            arm: Arm4 {
+                l: [z; 4],
+                m: [z; 4],
+                izz: [z; 4],
+                g: z,
+            },
+            params: ArmParams {
+                xy: gains,
+                theta: gains,
+                posture: gains,
+                tau_max: zero_matrix(),
+                q_ref: zero_matrix(),
+            },
+            settings: WbcSettings::zeroed(),
+            tasks: ArmTasks::zeroed(),
             wqp: ArmWqp::new(),
             hqp: ArmHqp::new(),
             started: false,
         }
+    }
+
+    /// In place, the controller of [`ArmController::new`]: sets the model, the parameters
+    /// and default settings, and forgets the warm start (the next step solves cold). Also the
+    /// way to reuse one controller for another run.
+    pub fn configure(&mut self, arm: Arm4<T>, params: ArmParams<T>) {
+        self.arm = arm;
+        self.params = params;
+        self.settings = WbcSettings::default();
+        self.tasks.reset_full_width();
+        self.started = false;
     }
 
     /// The WQP workspace (its last QP, for export).

@@ -48,11 +48,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize>
     HqpNullspace<T, NX, NQ, MQ, NL>
 {
-    /// An empty workspace.
-    pub fn new() -> Self {
+    /// An empty workspace (`const`, all zero: fit for a `static` in `.bss`).
+    pub const fn new() -> Self {
         Self {
             red: Reduced::new(),
-            solvers: core::array::from_fn(|_| QpSolver::new()),
+            solvers: [QpSolver::<T, NQ, MQ>::BLANK; NL],
             nx: 0,
         }
     }

@@ -13,6 +13,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::scalar::zero_matrix;
 use crate::Real;
 
 /// An orthonormal basis of the freedom left, with its dimension.
@@ -30,13 +31,19 @@ pub struct NullspaceBasis<T: Real, const NX: usize> {
 impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// The full space: `N = I_nx` (`nx` is clamped to `NX`).
     pub fn identity(nx: usize) -> Self {
-        let mut b = Self {
-            n: SMatrix::zeros(),
-            nx: 0,
-            first: 0,
-        };
+        let mut b = Self::zeroed();
         b.reset(nx);
         b
+    }
+
+    /// The basis of a zero-dimensional space (`nx = 0`), all zero: `const` storage for a
+    /// later [`NullspaceBasis::reset`].
+    pub const fn zeroed() -> Self {
+        Self {
+            n: zero_matrix(),
+            nx: 0,
+            first: 0,
+        }
     }
 
     /// Resets to `N = I_nx` (`nx` is clamped to `NX`).

@@ -17,6 +17,7 @@ use nalgebra::SVector;
 use crate::nullspace::NullspaceBasis;
 use crate::qp::{InputError, InputErrorKind, QpProblem};
 use crate::report::WbcSettings;
+use crate::scalar::zero_matrix;
 use crate::tasks::{dot, RowKind, TaskStack};
 use crate::Real;
 
@@ -48,13 +49,13 @@ pub(crate) struct Carry {
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, NQ, MQ> {
-    /// Empty state.
-    pub fn new() -> Self {
+    /// Empty state (`const`, all zero).
+    pub const fn new() -> Self {
         Self {
-            basis: NullspaceBasis::identity(0),
-            x: SVector::zeros(),
-            vstar: SVector::zeros(),
-            ahat: SVector::zeros(),
+            basis: NullspaceBasis::zeroed(),
+            x: zero_matrix(),
+            vstar: zero_matrix(),
+            ahat: zero_matrix(),
             qp: QpProblem::empty(),
         }
     }

@@ -21,6 +21,18 @@ pub struct WbcSettings<T> {
     pub infeasible_relax: T,
 }
 
+impl<T: Real> WbcSettings<T> {
+    /// Every field zero: `const` storage only; overwrite with [`WbcSettings::default`].
+    pub(crate) const fn zeroed() -> Self {
+        Self {
+            qp: Settings::zeroed(),
+            regularization: T::ZERO,
+            rank_tol: T::ZERO,
+            infeasible_relax: T::ZERO,
+        }
+    }
+}
+
 impl<T: Real> Default for WbcSettings<T> {
     fn default() -> Self {
         let single = T::EPSILON > T::c(1e-10);

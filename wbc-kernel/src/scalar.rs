@@ -1,6 +1,6 @@
 //! The scalar trait every kernel algorithm is written over.
 
-use nalgebra::{ComplexField, RealField};
+use nalgebra::{ArrayStorage, ComplexField, RealField, SMatrix};
 
 /// A floating-point scalar the kernel can compute in: `f32` (the microcontroller path, hardware
 /// FPU on a Cortex-M4F) or `f64` (the host reference path).
@@ -8,6 +8,8 @@ use nalgebra::{ComplexField, RealField};
 /// It is nalgebra's [`RealField`] plus `Copy`, and a few constants the solver's default
 /// tolerances are derived from.
 pub trait Real: RealField + Copy + core::fmt::Debug + Default {
+    /// Zero (for `const` initial values: a zero-initialised controller can sit in `.bss`).
+    const ZERO: Self;
     /// Machine epsilon of the type.
     const EPSILON: Self;
     /// Largest finite value of the type.
@@ -55,6 +57,7 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
 }
 
 impl Real for f64 {
+    const ZERO: Self = 0.0;
     const EPSILON: Self = f64::EPSILON;
     const MAX: Self = f64::MAX;
     const INFINITY: Self = f64::INFINITY;
@@ -85,6 +88,7 @@ impl Real for f64 {
 }
 
 impl Real for f32 {
+    const ZERO: Self = 0.0;
     const EPSILON: Self = f32::EPSILON;
     const MAX: Self = f32::MAX;
     const INFINITY: Self = f32::INFINITY;
@@ -178,4 +182,9 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// An all-zero `R x C` matrix in a `const` context (nalgebra's `zeros()` is not `const`).
+pub(crate) const fn zero_matrix<T: Real, const R: usize, const C: usize>() -> SMatrix<T, R, C> {
+    SMatrix::from_array_storage(ArrayStorage([[T::ZERO; R]; C]))
 }

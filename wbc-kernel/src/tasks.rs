@@ -13,6 +13,7 @@ use nalgebra::{Dim, Matrix, SMatrix, SVector, Storage, U1};
 
 pub(crate) use crate::qp::factor::dot;
 use crate::qp::{InputError, InputErrorKind};
+use crate::scalar::zero_matrix;
 use crate::Real;
 
 /// What a stored task row is.
@@ -92,6 +93,34 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             lb: SVector::repeat(-T::INFINITY),
             ub: SVector::repeat(T::INFINITY),
         }
+    }
+
+    /// An all-zero stack over no variables (`const`: storage for a `static` in `.bss`); make
+    /// it usable with [`TaskStack::reset_full_width`].
+    pub const fn zeroed() -> Self {
+        Self {
+            nx: 0,
+            a: zero_matrix(),
+            lo: zero_matrix(),
+            hi: zero_matrix(),
+            w: zero_matrix(),
+            kind: [RowKind::Equality; NR],
+            rows: 0,
+            level_end: [0; NL],
+            levels: 0,
+            c: zero_matrix(),
+            hl: zero_matrix(),
+            hu: zero_matrix(),
+            hard: 0,
+            lb: zero_matrix(),
+            ub: zero_matrix(),
+        }
+    }
+
+    /// In place, the state of [`TaskStack::with_full_width`]: all `NX` variables, empty.
+    pub fn reset_full_width(&mut self) {
+        self.nx = NX;
+        self.clear();
     }
 
     /// Removes every level, task and constraint (keeps `nx`), for the next control cycle.

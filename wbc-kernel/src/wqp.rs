@@ -51,8 +51,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Default for Wqp
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, MQ> {
-    /// An empty workspace.
-    pub fn new() -> Self {
+    /// An empty workspace (`const`, all zero: fit for a `static` in `.bss`).
+    pub const fn new() -> Self {
         Self {
             red: Reduced::new(),
             solver: QpSolver::new(),

@@ -15,8 +15,9 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use nalgebra::{Vector3, Vector4};
+use static_cell::ConstStaticCell;
 use wbc_kernel::arm4::{deg2rad, Arm4};
-use wbc_kernel::arm4_control::{ArmCommand, ArmController, Priority, TcpReference};
+use wbc_kernel::arm4_control::{ArmCommand, ArmController, ArmParams, Priority, TcpReference};
 use wbc_kernel::qp::{QpProblem, Status};
 
 use defmt_semihosting as _;
@@ -35,6 +36,13 @@ const EXIT_PLANT: i32 = 3;
 const EXIT_HARDFAULT: i32 = 4;
 const EXIT_NO_PERIPHERALS: i32 = 5;
 const EXIT_PANIC: i32 = 101;
+
+/// The controller (about 10 KB): a `const` all-zero value, so the linker puts it in `.bss`
+/// (no flash image) and nothing is built on the stack; each run configures it in place.
+/// Built by value instead (`ArmController::scenario_a()`), its temporaries and the
+/// destination are live together: twice its size on the stack.
+static CONTROLLER: ConstStaticCell<ArmController<f32>> =
+    ConstStaticCell::new(ArmController::zeroed());
 
 /// RAM origin on mps2-an386 (memory.x).
 const RAM_ORIGIN: usize = 0x2000_0000;
@@ -186,9 +194,10 @@ fn scenario_q0() -> Vector4<f32> {
 /// f32 exactly as the host's `arm_sim::run_kernel` does. Returns the worst exit code and the
 /// stack peak (bytes) seen so far.
 #[inline(never)]
-fn run(algo: Algo) -> (i32, u32) {
-    let mut ctrl = ArmController::<f32>::scenario_a();
-    // The peak so far includes the construction of the controller; repaint the free stack
+fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
+    // A fresh controller for this run, in place.
+    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
+    // The peak so far includes the configuration of the controller; repaint the free stack
     // to see the peak of the control loop alone.
     let (construction_peak, _) = stack_peak();
     // Stack in use while the loop runs, before any step: main's and this function's frames
@@ -214,7 +223,7 @@ fn run(algo: Algo) -> (i32, u32) {
     for k in 0..CYCLES {
         let t0 = now();
         compiler_fence(Ordering::SeqCst);
-        control_step(&mut ctrl, priority, &q, &qd, &reference, &mut cmd);
+        control_step(ctrl, priority, &q, &qd, &reference, &mut cmd);
         compiler_fence(Ordering::SeqCst);
         let t1 = now();
         let ticks = elapsed(t0, t1);
@@ -295,10 +304,11 @@ fn algo_is_wqp(a: Algo) -> bool {
 }
 
 /// Logs every level QP of the first (cold) HQP-nullspace cycle, for replay on the host. Not
-/// measured; the same QPs as the measured cycle 0 (a fresh controller, cold start).
+/// measured; the same QPs as the measured cycle 0 (the controller configured afresh, cold
+/// start).
 #[inline(never)]
-fn replay_hqp_cycle0() {
-    let mut ctrl = ArmController::<f32>::scenario_a();
+fn replay_hqp_cycle0(ctrl: &mut ArmController<f32>) {
+    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
     let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
     let q = scenario_q0();
     let qd = Vector4::<f32>::zeros();
@@ -408,10 +418,11 @@ fn main() -> ! {
     let nops = measure_nops();
     defmt::println!("calib empty {=u32} nop1000 {=u32}", empty, nops);
 
-    let (code_wqp, peak_wqp) = run(Algo::Wqp);
-    let (code_hqp, peak_hqp) = run(Algo::HqpNullspace);
+    let ctrl = CONTROLLER.take();
+    let (code_wqp, peak_wqp) = run(Algo::Wqp, ctrl);
+    let (code_hqp, peak_hqp) = run(Algo::HqpNullspace, ctrl);
     let code = code_wqp.max(code_hqp);
-    replay_hqp_cycle0();
+    replay_hqp_cycle0(ctrl);
     let (peak_end, size) = stack_peak();
     // The whole run's peak: every measured cycle and every construction (the control loops'
     // own peaks are logged per algorithm above).

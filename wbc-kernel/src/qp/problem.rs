@@ -5,6 +5,7 @@ use nalgebra::{SMatrix, SVector};
 use super::factor::{at, at_mut, col, dot};
 use super::status::{InputError, InputErrorKind};
 use super::Settings;
+use crate::scalar::zero_matrix;
 use crate::Real;
 
 /// A dense convex QP with compile-time capacity `N` variables and `M` general rows and runtime
@@ -42,18 +43,19 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         Ok(p)
     }
 
-    /// A problem of size `0 x 0` (storage for a later [`QpProblem::reset`]); infallible.
-    pub fn empty() -> Self {
+    /// A problem of size `0 x 0` (storage for a later [`QpProblem::reset`], which sets every
+    /// entry it uses); infallible and `const`: all zero, fit for a `static` in `.bss`.
+    pub const fn empty() -> Self {
         Self {
             n: 0,
             m: 0,
-            h: SMatrix::zeros(),
-            f: SVector::zeros(),
-            at: SMatrix::zeros(),
-            bl: SVector::repeat(-T::INFINITY),
-            bu: SVector::repeat(T::INFINITY),
-            lb: SVector::repeat(-T::INFINITY),
-            ub: SVector::repeat(T::INFINITY),
+            h: zero_matrix(),
+            f: zero_matrix(),
+            at: zero_matrix(),
+            bl: zero_matrix(),
+            bu: zero_matrix(),
+            lb: zero_matrix(),
+            ub: zero_matrix(),
         }
     }
 

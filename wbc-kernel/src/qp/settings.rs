@@ -52,6 +52,27 @@ pub struct Settings<T> {
     pub max_abs_input: T,
 }
 
+impl<T: Real> Settings<T> {
+    /// Every field zero: `const` storage only (a solve with it stops at once with
+    /// `IterationLimit`); overwrite with [`Settings::default`] before use.
+    pub(crate) const fn zeroed() -> Self {
+        Self {
+            max_iterations: 0,
+            primal_tol: T::ZERO,
+            dependency_tol: T::ZERO,
+            redundancy_tol: T::ZERO,
+            symmetry_tol: T::ZERO,
+            singular_tol: T::ZERO,
+            prox_rho: T::ZERO,
+            prox_tol: T::ZERO,
+            max_prox_rounds: 0,
+            divergence_limit: T::ZERO,
+            cycling_guard: 0,
+            max_abs_input: T::ZERO,
+        }
+    }
+}
+
 impl<T: Real> Default for Settings<T> {
     fn default() -> Self {
         let single = T::EPSILON > T::c(1e-10);

@@ -23,6 +23,7 @@ use nalgebra::{SMatrix, SVector};
 use super::factor::{at, at_mut, axpy, cholesky_inverse, col, dot, givens, rotate_columns, Factor};
 use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
+use crate::scalar::zero_matrix;
 use crate::Real;
 
 /// One member of the working set.
@@ -114,34 +115,47 @@ impl<T: Real, const N: usize, const M: usize> Default for QpSolver<T, N, M> {
 }
 
 impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
-    /// A solver with an empty working set.
-    pub fn new() -> Self {
+    /// A solver with an empty working set (`const`: all zero, fit for a `static` in `.bss`).
+    pub const fn new() -> Self {
         Self {
             n: 0,
             m: 0,
-            x: SVector::zeros(),
-            x0: SVector::zeros(),
-            feff: SVector::zeros(),
-            base: SVector::zeros(),
-            y_bounds: SVector::zeros(),
-            y_rows: SVector::zeros(),
-            j: SMatrix::zeros(),
-            r: SMatrix::zeros(),
-            u: SVector::zeros(),
-            d: SVector::zeros(),
-            z: SVector::zeros(),
-            rv: SVector::zeros(),
-            row_norm: SVector::zeros(),
-            act: [ActiveConstraint::default(); N],
+            x: zero_matrix(),
+            x0: zero_matrix(),
+            feff: zero_matrix(),
+            base: zero_matrix(),
+            y_bounds: zero_matrix(),
+            y_rows: zero_matrix(),
+            j: zero_matrix(),
+            r: zero_matrix(),
+            u: zero_matrix(),
+            d: zero_matrix(),
+            z: zero_matrix(),
+            rv: zero_matrix(),
+            row_norm: zero_matrix(),
+            act: [ActiveConstraint {
+                id: 0,
+                upper: false,
+            }; N],
             act_eq: [false; N],
             q: 0,
             in_ws_bound: [false; N],
             in_ws_row: [false; M],
             skip_row: [false; M],
             skip_bound: [false; N],
-            info: SolveInfo::default(),
+            info: SolveInfo {
+                status: Status::Unsolved,
+                iterations: 0,
+                prox_rounds: 0,
+                objective: T::ZERO,
+                max_violation: T::ZERO,
+                active: 0,
+            },
         }
     }
+
+    /// [`QpSolver::new`] as a constant (for arrays of solvers in `const` initialisers).
+    pub const BLANK: Self = Self::new();
 
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
