@@ -33,9 +33,9 @@ const HQP_STEP_CEILING: u64 = 53_000;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 208 B static, the controller in `.bss`, + 2 104 B peak stack), so the aim
-/// is the ceiling; flash does not at `opt-level 3` (measured 90 600 B), the ceiling is that
-/// plus ~20 %.
+/// (measured 10 184 B static, the controller in `.data`, + 2 020 B peak stack), so the aim
+/// is the ceiling; flash does not at `opt-level 3` (measured 98 920 B), the ceiling is that
+/// plus ~10 %.
 const FLASH_CEILING: u64 = 108 * 1024;
 const RAM_CEILING: u64 = 16 * 1024;
 const FLASH_AIM: u64 = 64 * 1024;

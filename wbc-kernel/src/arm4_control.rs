@@ -211,11 +211,15 @@ impl<T: Real> ArmController<T> {
         c
     }
 
-    /// An all-zero, unconfigured controller, as a `const` value: it can sit in a `static`,
-    /// which the linker places in `.bss` (no flash image, no construction on the stack; a
-    /// by-value [`ArmController::new`] builds its ~10 KB in temporaries and copies them, so
-    /// two copies are live at once). Call [`ArmController::configure`] before stepping; a step
-    /// of an unconfigured controller is refused (`InvalidInput`, zero torques).
+    /// An unconfigured controller (numbers zero, workspaces empty) as a `const` value: it can
+    /// sit in a `static`, so nothing is built on the stack (a by-value [`ArmController::new`]
+    /// builds its ~10 KB in temporaries and copies them, so two copies are live at once).
+    /// The static lands in `.data`, not `.bss` (its image, ~10 KB, is in flash): the unit
+    /// variants of [`Status`] live in the niche of `InputError`, so `Unsolved` is not the
+    /// all-zero bit pattern; an explicit `u8` tag would fix that but makes every copy of a
+    /// status a `memcpy` call on the M4F (+7 % instructions per WQP step, measured).
+    /// Call [`ArmController::configure`] before stepping; a step of an unconfigured
+    /// controller is refused (`InvalidInput`, zero torques).
     pub const fn zeroed() -> Self {
         let z = T::ZERO;
         let gains = Gains { kp: z, kd: z };

@@ -48,7 +48,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize>
     HqpNullspace<T, NX, NQ, MQ, NL>
 {
-    /// An empty workspace (`const`, all zero: fit for a `static` in `.bss`).
+    /// An empty workspace (`const`: fit for a `static`, nothing built on the stack).
     pub const fn new() -> Self {
         Self {
             red: Reduced::new(),

@@ -8,7 +8,7 @@ use nalgebra::{ArrayStorage, ComplexField, RealField, SMatrix};
 /// It is nalgebra's [`RealField`] plus `Copy`, and a few constants the solver's default
 /// tolerances are derived from.
 pub trait Real: RealField + Copy + core::fmt::Debug + Default {
-    /// Zero (for `const` initial values: a zero-initialised controller can sit in `.bss`).
+    /// Zero (for `const` initial values, e.g. a controller in a `static`).
     const ZERO: Self;
     /// Machine epsilon of the type.
     const EPSILON: Self;

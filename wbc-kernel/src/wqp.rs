@@ -51,7 +51,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Default for Wqp
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, MQ> {
-    /// An empty workspace (`const`, all zero: fit for a `static` in `.bss`).
+    /// An empty workspace (`const`: fit for a `static`, nothing built on the stack).
     pub const fn new() -> Self {
         Self {
             red: Reduced::new(),

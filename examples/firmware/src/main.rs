@@ -37,9 +37,9 @@ const EXIT_HARDFAULT: i32 = 4;
 const EXIT_NO_PERIPHERALS: i32 = 5;
 const EXIT_PANIC: i32 = 101;
 
-/// The controller (about 10 KB): a `const` all-zero value, so the linker puts it in `.bss`
-/// (no flash image) and nothing is built on the stack; each run configures it in place.
-/// Built by value instead (`ArmController::scenario_a()`), its temporaries and the
+/// The controller (about 10 KB), a `const` initial value in a static (`.data`: see
+/// `ArmController::zeroed`), so nothing is built on the stack; each run configures it in
+/// place. Built by value instead (`ArmController::scenario_a()`), its temporaries and the
 /// destination are live together: twice its size on the stack.
 static CONTROLLER: ConstStaticCell<ArmController<f32>> =
     ConstStaticCell::new(ArmController::zeroed());

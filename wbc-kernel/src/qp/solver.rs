@@ -115,7 +115,7 @@ impl<T: Real, const N: usize, const M: usize> Default for QpSolver<T, N, M> {
 }
 
 impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
-    /// A solver with an empty working set (`const`: all zero, fit for a `static` in `.bss`).
+    /// A solver with an empty working set (`const`: fit for a `static`).
     pub const fn new() -> Self {
         Self {
             n: 0,

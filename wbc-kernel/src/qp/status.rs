@@ -74,9 +74,6 @@ impl core::error::Error for InputError {}
 /// In no case does `x` contain NaN or infinity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-// An explicit tag with `Unsolved = 0`: a zero-initialised report (a controller in `.bss`) is
-// a valid `Unsolved` one.
-#[repr(u8)]
 pub enum Status {
     /// No solve has run yet.
     #[default]
