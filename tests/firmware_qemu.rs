@@ -41,19 +41,16 @@ const RAM_CEILING: u64 = 16 * 1024;
 const FLASH_AIM: u64 = 64 * 1024;
 const RAM_AIM: u64 = 16 * 1024;
 
-/// Torque agreement, per cycle and joint: `|tau_fw - tau_host| <= TAU_ATOL + TAU_RTOL |tau|`.
+/// Torque agreement, per cycle and joint: the firmware's torques are **bit-identical** to the
+/// host's, and the assertion is exact.
 ///
-/// Same source, same f32 arithmetic (IEEE-754 single on both sides, no fused multiply-add on
-/// either, correctly rounded sqrt on both), so most builds agree bit for bit. They need not:
-/// the dual active-set solver stops at any point within its f32 KKT tolerances
-/// (`primal_tol = 1e-5`), and which point it reaches depends on comparisons that the
-/// compiler may resolve differently between builds (e.g. `max`/`min` of `+0.0` and `-0.0`,
-/// which IEEE leaves open). Measured: cycle-0 WQP torques of an `opt-level = 2` build differ
-/// from the host by 4e-5 N m (4e-7 relative) and its qdd by 3e-4 rad/s^2. The arm model's
-/// `sin`/`cos` (libm's sincosf, computed in f64 on both sides) are identical. The closed loop
-/// carries such differences forward through the plant, but the step response is strongly
-/// damped: the tolerance below is 25 times the largest difference measured over 200 cycles
-/// of any build tried.
+/// Same source, same f32 arithmetic on both sides: IEEE-754 single, no fused multiply-add on
+/// either (Rust does not contract), correctly rounded square roots on both (`vsqrt.f32` on the
+/// M4F, libm's on the host), the kernel's own `sin_cos_f32` and inline `larger`/`smaller`
+/// (before the kernel had them, libm's `sincosf` evaluated in f64 and `fmaxf`/`fminf`, whose
+/// result for `+0.0`/`-0.0` IEEE leaves open, made builds differ by up to 1.1e-4 N m). Any
+/// difference now is a portability bug of the kernel. `TAU_ATOL + TAU_RTOL |tau|` is a coarse
+/// per-cycle bound checked first, so that a gross difference is reported at its cycle.
 const TAU_ATOL: f64 = 1e-3;
 const TAU_RTOL: f64 = 1e-4;
 
@@ -308,6 +305,13 @@ fn firmware_matches_host_kernel_under_qemu() {
             }
             identical += same as usize;
         }
+        assert_eq!(
+            identical,
+            fw.len(),
+            "{name}: firmware and host torques must be bit-identical (largest |dtau| {worst:e} N m at cycle {}, joint {})",
+            worst_at.0,
+            worst_at.1
+        );
         eprintln!(
             "firmware_qemu: {name}: {} cycles, {identical} bit-identical to the host, largest |dtau| {worst:e} N m (cycle {}, joint {})",
             fw.len(),
@@ -391,10 +395,16 @@ fn firmware_matches_host_kernel_under_qemu() {
     let mut solver = QpSolver::<f32, 8, 16>::new();
     let info = solver.solve(&p, &Settings::default());
     assert_eq!(info.status, Status::Optimal);
+    // The same QP bits through the same code: the same solution bits.
+    assert_eq!(
+        solver.solution().len(),
+        sol.len(),
+        "replay: solution length"
+    );
     for (j, (&a, &b)) in solver.solution().iter().zip(&sol).enumerate() {
-        let d = (a as f64 - b as f64).abs();
-        assert!(
-            d <= TAU_ATOL + TAU_RTOL * (b as f64).abs() * 10.0,
+        assert_eq!(
+            a.to_bits(),
+            b.to_bits(),
             "replay x[{j}]: host {a} firmware {b}"
         );
     }
