@@ -192,7 +192,8 @@ fn scenario_q0() -> Vector4<f32> {
 
 /// Runs `CYCLES` measured cycles of scenario A with `algo`, the plant integrated on board in
 /// f32 exactly as the host's `arm_sim::run_kernel` does. Returns the worst exit code and the
-/// stack peak (bytes) seen so far.
+/// stack peak (bytes) of this run (configuration and control loop; the free stack is
+/// repainted at its end).
 #[inline(never)]
 fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     // A fresh controller for this run, in place.
@@ -201,7 +202,7 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     // to see the peak of the control loop alone.
     let (construction_peak, _) = stack_peak();
     // Stack in use while the loop runs, before any step: main's and this function's frames
-    // (this one holds the controller).
+    // (the controller is a static).
     let top = core::ptr::addr_of!(_stack_start) as u32;
     defmt::println!(
         "stack {=str} frame_bytes {=u32}",
@@ -296,6 +297,9 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
         construction_peak,
         loop_peak
     );
+    // Repaint, so that the next run's construction_peak_bytes (and the replay's peak) is its
+    // own and not this loop's peak carried over.
+    repaint_free_stack();
     (code, construction_peak.max(loop_peak))
 }
 
