@@ -13,7 +13,7 @@ use wbc_kernel::arm4::{deg2rad, Arm4};
 use wbc_kernel::arm4_control::{
     build_tasks, ArmController, ArmParams, ArmTasks, Priority, TcpReference, ARM_LEVELS,
 };
-use wbc_kernel::qp::{QpProblem, Status};
+use wbc_kernel::qp::{InputError, QpProblem, Status};
 use wbc_kernel::report::WbcSettings;
 use wbc_kernel::Real;
 
@@ -97,6 +97,27 @@ impl ScenarioA {
     /// The constant TCP set point `(0.6, 0.9, 0)`.
     pub fn reference<T: Real>() -> TcpReference<T> {
         TcpReference::fixed(Vector3::new(T::c(0.6), T::c(0.9), T::zero()))
+    }
+    /// Fills `ts` with scenario A's hierarchy at the state `(q, qd)`: the paper's arm,
+    /// [`ArmParams::scenario_a`], the fixed target, per-level `weights` (all 1 for the
+    /// hierarchical methods), no joint-limit task.
+    pub fn tasks(
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+        weights: &[f64; ARM_LEVELS],
+        ts: &mut ArmTasks<f64>,
+    ) -> Result<(), InputError> {
+        let arm = Arm4::<f64>::paper();
+        build_tasks(
+            &arm.model(q, qd),
+            q,
+            qd,
+            &Self::reference(),
+            &ArmParams::scenario_a(),
+            None,
+            weights,
+            ts,
+        )
     }
     /// WQP-1 weights (task 5 unused).
     pub fn wqp1<T: Real>() -> [T; ARM_LEVELS] {
@@ -227,9 +248,7 @@ pub fn run_hqp_original(
     opts: &SimOptions,
     mut on_qp: impl FnMut(usize, usize, &DenseQp),
 ) -> SimResult {
-    let arm = Arm4::<f64>::paper();
     let params = ArmParams::<f64>::scenario_a();
-    let reference = ScenarioA::reference::<f64>();
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut hqp = HqpOriginal::new(backend);
@@ -239,17 +258,7 @@ pub fn run_hqp_original(
         Backend::Clarabel => Algo::HqpOriginalClarabel,
     };
     run_loop::<f64>(algo, opts, |k, q, qd| {
-        let model = arm.model(q, qd);
-        if let Err(e) = build_tasks(
-            &model,
-            q,
-            qd,
-            &reference,
-            &params,
-            None,
-            &[1.0; ARM_LEVELS],
-            &mut ts,
-        ) {
+        if let Err(e) = ScenarioA::tasks(q, qd, &[1.0; ARM_LEVELS], &mut ts) {
             return (Vector4::zeros(), Vector4::zeros(), 0, Status::from(e));
         }
         let (x, levels) = hqp.solve(&ts, &settings, |lev, qp| on_qp(k, lev, qp));

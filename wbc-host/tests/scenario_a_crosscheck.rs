@@ -36,8 +36,7 @@ use nalgebra::Vector4;
 use wbc_host::arm_sim::{run_kernel, Algo, Sample, ScenarioA, SimOptions};
 use wbc_host::clarabel_qp;
 use wbc_host::hqp_original::{wqp_qp, Backend, HqpOriginal};
-use wbc_kernel::arm4::Arm4;
-use wbc_kernel::arm4_control::{build_tasks, ArmParams, ArmTasks, ARM_LEVELS};
+use wbc_kernel::arm4_control::{ArmParams, ArmTasks, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
 
 /// Kernel solver vs Clarabel on the same QP. Clarabel stops at relative gap and feasibility
@@ -87,25 +86,12 @@ fn wqp1_matches_clarabel_every_cycle() {
     });
     assert_eq!(exported, opts.steps);
     assert_eq!(r.summary.non_optimal_cycles, 0);
-    let arm = Arm4::<f64>::paper();
-    let params = ArmParams::<f64>::scenario_a();
-    let reference = ScenarioA::reference::<f64>();
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut worst = (0.0, 0);
     for (k, s) in r.trajectory[..opts.steps].iter().enumerate() {
         let (q, qd) = (Vector4::from(s.q), Vector4::from(s.qd));
-        build_tasks(
-            &arm.model(&q, &qd),
-            &q,
-            &qd,
-            &reference,
-            &params,
-            None,
-            &ScenarioA::wqp1(),
-            &mut ts,
-        )
-        .unwrap();
+        ScenarioA::tasks(&q, &qd, &ScenarioA::wqp1(), &mut ts).unwrap();
         // Eq. 8 as the paper writes it, over [qdd; tau] with the dynamics as constraints:
         // the kernel solves it in the dynamics' nullspace, Clarabel in this form.
         let qp = wqp_qp(&ts, &settings);
@@ -132,9 +118,7 @@ fn hqp_nullspace_matches_hqp_original_every_cycle() {
     let opts = SimOptions::default();
     let r = run_kernel::<f64>(Algo::HqpNullspace, &opts, |_, _, _| {});
     assert_eq!(r.summary.non_optimal_cycles, 0);
-    let arm = Arm4::<f64>::paper();
     let params = ArmParams::<f64>::scenario_a();
-    let reference = ScenarioA::reference::<f64>();
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut on_kernel = HqpOriginal::new(Backend::Kernel);
@@ -145,17 +129,7 @@ fn hqp_nullspace_matches_hqp_original_every_cycle() {
     let mut bound_cycles = Vec::new();
     for (k, s) in r.trajectory[..opts.steps].iter().enumerate() {
         let (q, qd) = (Vector4::from(s.q), Vector4::from(s.qd));
-        build_tasks(
-            &arm.model(&q, &qd),
-            &q,
-            &qd,
-            &reference,
-            &params,
-            None,
-            &[1.0; ARM_LEVELS],
-            &mut ts,
-        )
-        .unwrap();
+        ScenarioA::tasks(&q, &qd, &[1.0; ARM_LEVELS], &mut ts).unwrap();
         let (xk, lk) = on_kernel.solve(&ts, &settings, |_, _| {});
         let (xc, lc) = on_clarabel.solve(&ts, &settings, |_, _| {});
         assert!(

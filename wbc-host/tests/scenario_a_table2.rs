@@ -28,9 +28,7 @@ use nalgebra::Vector4;
 use wbc_host::arm_sim::{run, Algo, ScenarioA, SimOptions, SimResult};
 use wbc_host::hqp_original::{Backend, HqpOriginal};
 use wbc_kernel::arm4::Arm4;
-use wbc_kernel::arm4_control::{
-    build_tasks, ArmController, ArmParams, ArmTasks, Priority, ARM_LEVELS,
-};
+use wbc_kernel::arm4_control::{ArmController, ArmParams, ArmTasks, Priority, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
 
 /// The spec's final HQP pose, given to 3 decimals (so it carries up to 5e-4 rounding).
@@ -74,26 +72,13 @@ fn replay_kernel(algo: Algo, r: &SimResult) -> Vec<u32> {
 
 /// Per-level maxima of HQP-original (kernel backend) over the states of its own run.
 fn replay_original(r: &SimResult) -> Vec<u32> {
-    let arm = Arm4::<f64>::paper();
-    let params = ArmParams::<f64>::scenario_a();
-    let reference = ScenarioA::reference::<f64>();
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut h = HqpOriginal::new(Backend::Kernel);
     let mut max = vec![0u32; 4];
     for (k, s) in r.trajectory[..r.summary.cycles].iter().enumerate() {
         let (q, qd) = (Vector4::from(s.q), Vector4::from(s.qd));
-        build_tasks(
-            &arm.model(&q, &qd),
-            &q,
-            &qd,
-            &reference,
-            &params,
-            None,
-            &[1.0; ARM_LEVELS],
-            &mut ts,
-        )
-        .unwrap();
+        ScenarioA::tasks(&q, &qd, &[1.0; ARM_LEVELS], &mut ts).unwrap();
         let (x, levels) = h.solve(&ts, &settings, |_, _| {});
         assert_eq!(levels.len(), 4);
         assert_eq!(&x[..4], &s.qdd, "cycle {k}: replay differs");
