@@ -118,6 +118,61 @@ pub struct LimitTask<T> {
     pub alpha: T,
 }
 
+/// A joint-position limit with a buffer zone (Sect. 4.2, eqs. 31-35): `lo <= q <= hi`, the
+/// task becomes active inside the buffer of width `beta` at either end and pushes the joint
+/// back to the buffer's inner edge with a PD law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct JointLimit<T> {
+    /// Lower limit (rad).
+    pub lo: T,
+    /// Upper limit (rad).
+    pub hi: T,
+    /// Buffer width `beta` (rad), `0 < beta <= (hi - lo) / 2`.
+    pub beta: T,
+    /// Proportional gain `k_p` of eq. 32 (1/s^2).
+    pub kp: T,
+    /// Velocity gain `k_v` of eq. 32 (1/s).
+    pub kv: T,
+}
+
+impl<T: Real> JointLimit<T> {
+    /// Target acceleration of eq. 32 at joint angle `q` and velocity `qd`: `kp (lo + beta - q)
+    /// - kv qd` below `lo + beta`, `kp (hi - beta - q) - kv qd` above `hi - beta`, else 0.
+    pub fn target(&self, q: T, qd: T) -> T {
+        if q < self.lo + self.beta {
+            self.kp * (self.lo + self.beta - q) - self.kv * qd
+        } else if q > self.hi - self.beta {
+            self.kp * (self.hi - self.beta - q) - self.kv * qd
+        } else {
+            T::zero()
+        }
+    }
+
+    /// Activation `alpha` of eq. 35: 0 between the buffers, 1 outside `[lo, hi]`, linear in
+    /// between (`(lo + beta - q) / beta` in the lower buffer, `(q - hi + beta) / beta` in the
+    /// upper one). Continuous in `q`; a NaN `q` gives 1 (the limit fully active).
+    pub fn activation(&self, q: T) -> T {
+        if q >= self.lo + self.beta && q < self.hi - self.beta {
+            T::zero()
+        } else if q >= self.lo && q < self.lo + self.beta {
+            (self.lo + self.beta - q) / self.beta
+        } else if q >= self.hi - self.beta && q <= self.hi {
+            (q - self.hi + self.beta) / self.beta
+        } else {
+            T::one()
+        }
+    }
+
+    /// The joint-limit task of [`build_tasks`] at `(q, qd)`: target and activation.
+    pub fn task(&self, q: T, qd: T) -> LimitTask<T> {
+        LimitTask {
+            b: self.target(q, qd),
+            alpha: self.activation(q),
+        }
+    }
+}
+
 /// The output of one control step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmCommand<T> {
@@ -309,7 +364,25 @@ impl<T: Real> ArmController<T> {
         qd: &Vector4<T>,
         reference: &TcpReference<T>,
         limit: Option<LimitTask<T>>,
+        on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
+        out: &mut ArmCommand<T>,
+    ) {
+        self.step_clocked(priority, q, qd, reference, limit, on_qp, || 0, out);
+    }
+
+    /// [`ArmController::step_into`], reading `clock` (any monotonic tick counter) around every
+    /// QP solve: `out.report.solve_ticks` is the time spent solving QPs, the rest of the step
+    /// is building them (model, task stack, nullspace bases, QP assembly).
+    #[allow(clippy::too_many_arguments)] // the inputs of step_into, plus the clock
+    pub fn step_clocked(
+        &mut self,
+        priority: Priority<T>,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        reference: &TcpReference<T>,
+        limit: Option<LimitTask<T>>,
         mut on_qp: impl FnMut(usize, &crate::qp::QpProblem<T, 8, 16>),
+        clock: impl FnMut() -> u64,
         out: &mut ArmCommand<T>,
     ) {
         let model = self.arm.model(q, qd);
@@ -344,16 +417,17 @@ impl<T: Real> ArmController<T> {
         let x = match priority {
             Priority::Weighted(_) => {
                 self.wqp
-                    .solve_into(&self.tasks, &self.settings, warm, &mut out.report);
+                    .solve_clocked(&self.tasks, &self.settings, warm, clock, &mut out.report);
                 on_qp(0, self.wqp.qp());
                 self.wqp.solution()
             }
             Priority::Nullspace => {
-                self.hqp.solve_into(
+                self.hqp.solve_clocked(
                     &self.tasks,
                     &self.settings,
                     warm,
                     &mut on_qp,
+                    clock,
                     &mut out.report,
                 );
                 self.hqp.solution()

@@ -106,7 +106,22 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
         warm: bool,
+        on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
+        rep: &mut WbcReport<T, NL>,
+    ) {
+        self.solve_clocked(ts, s, warm, on_qp, || 0, rep);
+    }
+
+    /// [`HqpNullspace::solve_into`], reading `clock` (any monotonic tick counter: a cycle
+    /// counter on a target, nanoseconds on a host) just before and after every QP solve and
+    /// adding the difference to [`WbcReport::solve_ticks`].
+    pub fn solve_clocked<const NR: usize, const NH: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        warm: bool,
         mut on_qp: impl FnMut(usize, &QpProblem<T, NQ, MQ>),
+        mut clock: impl FnMut() -> u64,
         rep: &mut WbcReport<T, NL>,
     ) {
         // `nx <= NX`, `levels <= NL` (TaskStack); clamped so that the compiler sees it.
@@ -152,7 +167,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             let mut lev_status = match self.red.build(ts, s, &carry, T::zero()) {
                 Ok(()) => {
                     on_qp(k, &self.red.qp);
-                    self.solve_level(k, s, warm)
+                    self.solve_level(k, s, warm, &mut clock, rep)
                 }
                 Err(e) => Status::from(e),
             };
@@ -161,7 +176,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 fallback = true;
                 if self.red.build(ts, s, &carry, s.infeasible_relax).is_ok() {
                     on_qp(k, &self.red.qp);
-                    lev_status = self.solve_level(k, s, warm);
+                    lev_status = self.solve_level(k, s, warm, &mut clock, rep);
                 }
             }
             let info = self.solvers[k].info();
@@ -233,16 +248,25 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         rep.status = status;
     }
 
-    fn solve_level(&mut self, k: usize, s: &WbcSettings<T>, warm: bool) -> Status {
+    fn solve_level(
+        &mut self,
+        k: usize,
+        s: &WbcSettings<T>,
+        warm: bool,
+        clock: &mut impl FnMut() -> u64,
+        rep: &mut WbcReport<T, NL>,
+    ) -> Status {
         // `k < levels <= NL`.
         let Some(solver) = self.solvers.get_mut(k) else {
             return Status::CapacityExceeded;
         };
+        let t0 = clock();
         let info = if warm {
             solver.solve_warm(&self.red.qp, &s.qp)
         } else {
             solver.solve(&self.red.qp, &s.qp)
         };
+        rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
         info.status
     }
 }

@@ -19,6 +19,11 @@ pub struct WbcSettings<T> {
     /// its inequality bounds widened by this amount; if still infeasible the level keeps the
     /// previous solution. Default `1e-9` (f64), `1e-5` (f32).
     pub infeasible_relax: T,
+    /// Tolerance on priority-matrix entries (the host's GHC and RHP): two entries closer than
+    /// this are equal (RHP: a task enters a level only when its entry changes by more), and
+    /// GHC's `alpha_ij + alpha_ji` may miss 1 by this much. Default `1e-9` (the spec's
+    /// threshold; f64), `1e-6` (f32, a few units in the last place of an entry near 1).
+    pub priority_tol: T,
 }
 
 impl<T: Real> WbcSettings<T> {
@@ -29,6 +34,7 @@ impl<T: Real> WbcSettings<T> {
             regularization: T::ZERO,
             rank_tol: T::ZERO,
             infeasible_relax: T::ZERO,
+            priority_tol: T::ZERO,
         }
     }
 }
@@ -41,6 +47,7 @@ impl<T: Real> Default for WbcSettings<T> {
             regularization: T::c(1e-6),
             rank_tol: T::c(if single { 1e-5 } else { 1e-9 }),
             infeasible_relax: T::c(if single { 1e-5 } else { 1e-9 }),
+            priority_tol: T::c(if single { 1e-6 } else { 1e-9 }),
         }
     }
 }
@@ -77,6 +84,10 @@ pub struct WbcReport<T, const NL: usize> {
     pub iterations: u32,
     /// Largest working-set changes of any one QP.
     pub max_level_iterations: u32,
+    /// Time spent inside the QP solver, summed over the QPs, in ticks of the clock given to a
+    /// `*_clocked` solve (0 with the plain solves). The rest of a control step is building
+    /// the problem: the split of the paper's Fig. 9.
+    pub solve_ticks: u64,
     /// Per-level diagnostics (`levels` entries are used).
     pub level: [LevelReport<T>; NL],
     /// Number of levels reported.
@@ -90,6 +101,7 @@ impl<T: Real, const NL: usize> WbcReport<T, NL> {
         self.status = Status::Unsolved;
         self.iterations = 0;
         self.max_level_iterations = 0;
+        self.solve_ticks = 0;
         for l in self.level.iter_mut() {
             l.status = Status::Unsolved;
             l.rank = 0;
@@ -109,6 +121,7 @@ impl<T: Real, const NL: usize> Default for WbcReport<T, NL> {
             status: Status::Unsolved,
             iterations: 0,
             max_level_iterations: 0,
+            solve_ticks: 0,
             level: [LevelReport::default(); NL],
             levels: 0,
         }

@@ -112,6 +112,19 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         warm: bool,
         rep: &mut WbcReport<T, NL>,
     ) {
+        self.solve_clocked(ts, s, warm, || 0, rep);
+    }
+
+    /// [`Wqp::solve_into`], reading `clock` (any monotonic tick counter) just before and after
+    /// the QP solve and storing the difference in [`WbcReport::solve_ticks`].
+    pub fn solve_clocked<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        warm: bool,
+        mut clock: impl FnMut() -> u64,
+        rep: &mut WbcReport<T, NL>,
+    ) {
         rep.clear(ts.levels());
         let consistent = match self.build(ts, s) {
             Ok(c) => c,
@@ -132,11 +145,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             };
             (st, 0)
         } else {
+            let t0 = clock();
             let info = if warm {
                 self.solver.solve_warm(&self.red.qp, &s.qp)
             } else {
                 self.solver.solve(&self.red.qp, &s.qp)
             };
+            rep.solve_ticks = clock().wrapping_sub(t0);
             // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();
             self.red.basis.add_image(z, &mut self.red.x);

@@ -20,6 +20,10 @@ pub enum InputErrorKind {
     Length,
     /// A value is finite but so large that squaring it would overflow the scalar type.
     OutOfRange,
+    /// A set of rows lacks the rank a formulation needs (e.g. hard equalities that do not
+    /// determine the variables GHC eliminates); `index` names the first variable or row left
+    /// undetermined.
+    RankDeficient,
 }
 
 /// An input refused before any computation: names the field and the index of the entry.
@@ -52,6 +56,7 @@ impl fmt::Display for InputError {
             InputErrorKind::Capacity => "exceeds the compile-time capacity",
             InputErrorKind::Length => "has the wrong length or index",
             InputErrorKind::OutOfRange => "is too large in magnitude for the scalar type",
+            InputErrorKind::RankDeficient => "is not determined: the rows lack the rank needed",
         };
         write!(f, "{}[{}] {}", self.field, self.index, what)
     }
