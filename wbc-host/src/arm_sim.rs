@@ -18,7 +18,7 @@ use wbc_kernel::report::WbcSettings;
 use wbc_kernel::Real;
 
 use crate::dense::DenseQp;
-use crate::hqp_original::{Backend, HqpOriginal};
+use crate::formulation::hqp_original::{Backend, HqpOriginal};
 
 /// The fixed-priority algorithms of scenario A.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -17,7 +17,7 @@ use clap::Args;
 
 use crate::arm_sim::{self, Algo, SimOptions, SimResult};
 use crate::dense::DenseQp;
-use crate::hqp_original::Backend;
+use crate::formulation::hqp_original::Backend;
 use crate::qpjson;
 
 /// Arguments of `wbc sim`.

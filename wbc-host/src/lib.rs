@@ -9,6 +9,6 @@ pub mod clarabel_qp;
 pub mod cli;
 pub mod cli_sim;
 pub mod dense;
+pub mod formulation;
 pub mod gen;
-pub mod hqp_original;
 pub mod qpjson;

@@ -35,7 +35,7 @@
 use nalgebra::Vector4;
 use wbc_host::arm_sim::{run_kernel, Algo, Sample, ScenarioA, SimOptions};
 use wbc_host::clarabel_qp;
-use wbc_host::hqp_original::{wqp_qp, Backend, HqpOriginal};
+use wbc_host::formulation::hqp_original::{wqp_qp, Backend, HqpOriginal};
 use wbc_kernel::arm4_control::{ArmParams, ArmTasks, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
 

@@ -26,7 +26,7 @@
 
 use nalgebra::Vector4;
 use wbc_host::arm_sim::{run, Algo, ScenarioA, SimOptions, SimResult};
-use wbc_host::hqp_original::{Backend, HqpOriginal};
+use wbc_host::formulation::hqp_original::{Backend, HqpOriginal};
 use wbc_kernel::arm4::Arm4;
 use wbc_kernel::arm4_control::{ArmController, ArmParams, ArmTasks, Priority, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
