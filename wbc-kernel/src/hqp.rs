@@ -62,6 +62,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         &self.red.x.as_slice()[..self.nx.min(NX)]
     }
 
+    /// The QP solver's solution `[u; v]` of level `k` in the last solve (empty for a level
+    /// that was not solved in it); pairs with the QP passed to the solve's callback.
+    pub fn level_solution(&self, k: usize) -> &[T] {
+        self.solvers.get(k).map(|s| s.solution()).unwrap_or(&[])
+    }
+
     /// The QP of the level solved last (after [`HqpNullspace::solve_with`], the QP of every
     /// level is passed to its callback).
     pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {

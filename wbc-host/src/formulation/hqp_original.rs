@@ -47,6 +47,10 @@ pub struct LevelOutcome {
     pub iterations: u32,
     /// `true` when the relaxed retry was needed or the level kept `x*_{k-1}`.
     pub fallback: bool,
+    /// The solution `[x; v]` of the level's last QP (the one `on_qp` saw last).
+    pub solution: Vec<f64>,
+    /// Wall time inside the QP solver for this level (retry included).
+    pub solve_time: std::time::Duration,
 }
 
 /// HQP-original solver state (heap-allocated kernel workspace).
@@ -82,13 +86,17 @@ impl HqpOriginal {
             let widen = k > 0;
             let qp = level_qp(ts, s, k, &xs, &vstar, widen, 0.0);
             on_qp(k, &qp);
+            let t0 = std::time::Instant::now();
             let (mut status, mut z, mut it) = self.solve_qp(&qp, s);
+            let mut solve_time = t0.elapsed();
             let mut fallback = false;
             if status == Status::Infeasible && k > 0 {
                 fallback = true;
                 let qp = level_qp(ts, s, k, &xs, &vstar, widen, s.infeasible_relax);
                 on_qp(k, &qp);
+                let t0 = std::time::Instant::now();
                 (status, z, it) = self.solve_qp(&qp, s);
+                solve_time += t0.elapsed();
             }
             let soft_rows: Vec<usize> = ts
                 .level_rows(k)
@@ -117,6 +125,8 @@ impl HqpOriginal {
                 status,
                 iterations: it,
                 fallback,
+                solution: z,
+                solve_time,
             });
         }
         (xs, out)
