@@ -3,7 +3,7 @@
 //!
 //! # States
 //!
-//! Scenario A is run once per algorithm and scalar with `arm_sim::run_kernel` (10 000 cycles
+//! Scenario A is run once per algorithm and scalar with `sim::arm::run_kernel` (10 000 cycles
 //! of 1 ms, plant integrated in the controller's scalar), recording every cycle's state
 //! `(q, qd)` and every QP the controller solved (`step_with`'s callback). The **pool** is
 //! cycles `0..30` (the torque bounds bind there) and every 10th cycle from 30 to 9990:
@@ -60,9 +60,11 @@ use std::time::Instant;
 
 use criterion::{criterion_group, BatchSize, Criterion};
 use nalgebra::Vector4;
-use wbc_host::arm_sim::{run_kernel, Algo, ScenarioA, SimOptions, Summary};
 use wbc_host::clarabel_qp;
 use wbc_host::dense::DenseQp;
+use wbc_host::sim::arm::{run_kernel, SimOptions};
+use wbc_host::sim::output::Summary;
+use wbc_host::sim::scenario::{Algo, ScenarioA, ScenarioId};
 use wbc_kernel::arm4_control::{
     ArmCommand, ArmController, ArmParams, Priority, TcpReference, ARM_LEVELS,
 };
@@ -183,7 +185,10 @@ impl<T: Real> Bench<T> {
             steps: STEPS,
             ..SimOptions::default()
         };
-        let r = run_kernel::<T>(algo, &opts, |k, lev, qp| qps[k].push((lev, qp.clone())));
+        let r = run_kernel::<T>(ScenarioId::Fixed, algo, &opts, |k, lev, qp| {
+            qps[k].push((lev, qp.clone()))
+        })
+        .expect("a kernel algorithm");
         let v4 = |a: &[f64; 4]| Vector4::new(T::c(a[0]), T::c(a[1]), T::c(a[2]), T::c(a[3]));
         let rows = &r.trajectory[..STEPS];
         let pool = pool();

@@ -4,7 +4,7 @@
 //! defmt decoding), then checks
 //!
 //! * every firmware cycle's torques against the host's `ArmController<f32>` on the same
-//!   scenario-A cycles with the same f32 plant integration (`wbc_host::arm_sim::run_kernel`);
+//!   scenario-A cycles with the same f32 plant integration (`wbc_host::sim::arm::run_kernel`);
 //! * the exact (icount) instruction counts of the control steps against the ceilings below;
 //! * the replay path: the first WQP cycle's QP as logged by the firmware, turned back into the
 //!   exchange format by `examples/firmware/qp-line-to-json.sh`, solved on the host by
@@ -19,7 +19,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wbc_host::arm_sim::{run_kernel, Algo, SimOptions};
+use wbc_host::sim::arm::{run_kernel, SimOptions};
+use wbc_host::sim::scenario::{Algo, ScenarioId};
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
@@ -276,7 +277,8 @@ fn firmware_matches_host_kernel_under_qemu() {
             steps: fw.len(),
             dt: 1e-3,
         };
-        let host = run_kernel::<f32>(algo, &opts, |_, _, _| {});
+        let host = run_kernel::<f32>(ScenarioId::Fixed, algo, &opts, |_, _, _| {})
+            .expect("a kernel algorithm");
         let (mut worst, mut worst_at, mut identical) = (0.0f64, (0, 0), 0usize);
         for c in fw {
             assert_eq!(c.status, "optimal", "{name} cycle {}: firmware status", c.k);

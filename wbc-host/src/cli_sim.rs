@@ -1,88 +1,116 @@
-//! `wbc sim`: the closed-loop simulations of Sect. 4.
+//! `wbc sim`: the closed-loop arm simulations of Sect. 4.
 //!
 //! ```text
-//! wbc sim --scenario fixed --algo NAME --out DIR [--export-qps FILE.jsonl] [--steps N] [--f32]
-//! wbc sim --scenario fixed --all --out DIR
+//! wbc sim --scenario fixed|transition|both (--algo NAME | --all) --out DIR
+//!         [--plot] [--export-qps FILE.jsonl] [--steps N] [--f32]
 //! ```
 //!
-//! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json`; `--all` runs every
-//! algorithm of scenario A into `DIR/NAME/` and prints the paper's Table 2 layout, with the
-//! paper's values in brackets. `--export-qps` writes every QP the controller solved (every
-//! level of every cycle) in the exchange format, one per line, for `wbc qp solve`.
+//! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json` and prints the summary;
+//! `--all` runs every algorithm of the scenario into `DIR/NAME/` and prints the comparison
+//! table (scenario A: the paper's Table 2 layout with its values in brackets; scenario B:
+//! the joint limit's activation, the range of `q1` and the final errors). `--scenario both`
+//! does this for both scenarios, into `DIR/fixed/` and `DIR/transition/`. `--plot` draws the
+//! paper's figures of the runs into `DIR/figures/` (scenario A: Fig. 6-9; scenario B:
+//! Fig. 10, 11 and its own Fig. 8-9). `--export-qps` writes every QP the controller solved
+//! (every level of every cycle) in the exchange format, one per line, for `wbc qp solve`.
+//!
+//! Exit status: 0 when every run finished (non-optimal cycles are reported in the summary
+//! and in the trajectory's `status` column, not in the exit status); 2 for a usage error
+//! (an algorithm the scenario does not run, `--steps` out of range) or an output that
+//! cannot be written.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 
-use crate::arm_sim::{self, Algo, SimOptions, SimResult};
 use crate::dense::DenseQp;
-use crate::formulation::hqp_original::Backend;
 use crate::qpjson;
+use crate::sim::arm::{self, SimOptions, SimResult};
+use crate::sim::output::{self, Summary};
+use crate::sim::scenario::{Algo, ScenarioId};
+
+/// Which scenarios `wbc sim` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SimScenario {
+    /// Scenario A: fixed priorities, step response (Table 2, Fig. 6-9).
+    Fixed,
+    /// Scenario B: joint-1 limit with a continuous priority transition (Fig. 10-11).
+    Transition,
+    /// Both, into `OUT/fixed/` and `OUT/transition/`.
+    Both,
+}
 
 /// Arguments of `wbc sim`.
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// Scenario: `fixed` (scenario A, fixed priorities).
-    #[arg(long, default_value = "fixed")]
-    pub scenario: String,
-    /// Algorithm: wqp1, wqp2, hqp-original, hqp-original-clarabel, hqp-nullspace.
-    #[arg(long, conflicts_with = "all")]
-    pub algo: Option<String>,
-    /// Run every algorithm of the scenario and print Table 2.
+    /// Scenario to run.
+    #[arg(long, value_enum, default_value_t = SimScenario::Fixed)]
+    pub scenario: SimScenario,
+    /// Algorithm (scenario A: wqp1, wqp2, hqp-original, hqp-original-clarabel,
+    /// hqp-nullspace, ghc, rhp, no-priority; scenario B: wqp1, ghc, rhp1, rhp2).
+    #[arg(long, value_enum, conflicts_with = "all")]
+    pub algo: Option<Algo>,
+    /// Run every algorithm of the scenario and print the comparison table.
     #[arg(long)]
     pub all: bool,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Write every QP solved to this `.jsonl` file (one algorithm only).
+    /// Draw the paper's figures of the runs into OUT/figures/ (PNG and SVG).
+    #[arg(long)]
+    pub plot: bool,
+    /// Write every QP solved to this `.jsonl` file (one algorithm, one scenario).
     #[arg(long, conflicts_with = "all")]
     pub export_qps: Option<PathBuf>,
     /// Control cycles (default 10 000 = 10 s).
     #[arg(long, default_value_t = 10_000)]
     pub steps: usize,
-    /// Run the kernel algorithms in `f32` (the microcontroller path).
+    /// Run the controllers in `f32` (the microcontroller path; HQP-original stays `f64`).
     #[arg(long)]
     pub f32: bool,
 }
 
-/// Runs `wbc sim`; returns the exit code (0 ok, 2 usage or I/O error, 1 a run with
-/// non-optimal cycles is still 0: the summary reports them).
+/// Runs `wbc sim`; returns the exit code (module docs).
 pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    if args.scenario != "fixed" {
-        let _ = writeln!(
-            err,
-            "wbc sim: unknown scenario '{}' (available: fixed)",
-            args.scenario
-        );
-        return 2;
-    }
     if args.steps == 0 || args.steps > 1_000_000 {
         let _ = writeln!(err, "wbc sim: --steps must be in 1..=1000000");
         return 2;
     }
-    let opts = SimOptions {
-        steps: args.steps,
-        ..SimOptions::default()
+    let scenarios: &[ScenarioId] = match args.scenario {
+        SimScenario::Fixed => &[ScenarioId::Fixed],
+        SimScenario::Transition => &[ScenarioId::Transition],
+        SimScenario::Both => &[ScenarioId::Fixed, ScenarioId::Transition],
     };
-    let algos: Vec<Algo> = if args.all {
-        Algo::TABLE.to_vec()
-    } else {
-        match args.algo.as_deref().map(Algo::parse) {
-            Some(Some(a)) => vec![a],
-            Some(None) => {
+    if args.export_qps.is_some() && scenarios.len() > 1 {
+        let _ = writeln!(err, "wbc sim: --export-qps needs one scenario");
+        return 2;
+    }
+    let mut plan: Vec<(ScenarioId, Vec<Algo>)> = Vec::new();
+    for &sc in scenarios {
+        let algos = match (args.all, args.algo) {
+            (true, _) => sc.algorithms().to_vec(),
+            (false, Some(a)) if sc.supports(a) => vec![a],
+            (false, Some(a)) => {
                 let _ = writeln!(
                     err,
-                    "wbc sim: unknown algorithm '{}' (available: wqp1, wqp2, hqp-original, hqp-original-clarabel, hqp-nullspace)",
-                    args.algo.as_deref().unwrap_or_default()
+                    "wbc sim: algorithm '{}' does not run in scenario '{}' (available: {})",
+                    a.name(),
+                    sc.name(),
+                    sc.algorithm_names()
                 );
                 return 2;
             }
-            None => {
+            (false, None) => {
                 let _ = writeln!(err, "wbc sim: give --algo NAME or --all");
                 return 2;
             }
-        }
+        };
+        plan.push((sc, algos));
+    }
+    let opts = SimOptions {
+        steps: args.steps,
+        ..SimOptions::default()
     };
     let mut export = match &args.export_qps {
         Some(p) => match std::fs::File::create(p) {
@@ -94,49 +122,90 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         },
         None => None,
     };
-    let mut summaries = Vec::new();
-    for algo in algos {
-        let mut write_qp = |k: usize, lev: usize, qp: DenseQp| {
-            if let Some(w) = export.as_mut() {
-                let mut qp = qp;
-                qp.name = Some(format!("{} cycle {k} level {}", algo.name(), lev + 1));
-                let _ = writeln!(w, "{}", qpjson::to_json(&qp));
-            }
-        };
-        let result: SimResult = match algo {
-            Algo::HqpOriginal => arm_sim::run_hqp_original(Backend::Kernel, &opts, |k, l, qp| {
-                write_qp(k, l, qp.clone())
-            }),
-            #[cfg(feature = "clarabel")]
-            Algo::HqpOriginalClarabel => {
-                arm_sim::run_hqp_original(Backend::Clarabel, &opts, |k, l, qp| {
-                    write_qp(k, l, qp.clone())
-                })
-            }
-            _ if args.f32 => arm_sim::run_kernel::<f32>(algo, &opts, |k, l, qp| {
-                write_qp(k, l, DenseQp::from_kernel(qp, None))
-            }),
-            _ => arm_sim::run_kernel::<f64>(algo, &opts, |k, l, qp| {
-                write_qp(k, l, DenseQp::from_kernel(qp, None))
-            }),
-        };
-        let dir = if args.all {
-            args.out.join(algo.name())
+    let nested = scenarios.len() > 1;
+    for (sc, algos) in &plan {
+        let base = if nested {
+            args.out.join(sc.name())
         } else {
             args.out.clone()
         };
-        if let Err(e) = arm_sim::write_outputs(&dir, &result) {
-            let _ = writeln!(err, "wbc sim: cannot write {}: {e}", dir.display());
-            return 2;
+        let mut results: Vec<SimResult> = Vec::new();
+        for &algo in algos {
+            let name = algo.name();
+            let mut write_qp = |k: usize, lev: usize, qp: &DenseQp, _x: &[f64]| {
+                if let Some(w) = export.as_mut() {
+                    let mut qp = qp.clone();
+                    qp.name = Some(format!("{name} cycle {k} level {}", lev + 1));
+                    let _ = writeln!(w, "{}", qpjson::to_json(&qp));
+                }
+            };
+            let obs: Option<&mut arm::QpObserver> = if args.export_qps.is_some() {
+                Some(&mut write_qp)
+            } else {
+                None
+            };
+            let result = if args.f32 {
+                arm::run_arm::<f32>(*sc, algo, &opts, obs)
+            } else {
+                arm::run_arm::<f64>(*sc, algo, &opts, obs)
+            };
+            let result = match result {
+                Ok(r) => r,
+                Err(e) => {
+                    let _ = writeln!(err, "wbc sim: {e}");
+                    return 2;
+                }
+            };
+            let dir = if args.all {
+                base.join(name)
+            } else {
+                base.clone()
+            };
+            if let Err(e) = output::write_outputs(&dir, &result) {
+                let _ = writeln!(err, "wbc sim: cannot write {}: {e}", dir.display());
+                return 2;
+            }
+            if !args.all {
+                let _ = writeln!(
+                    out,
+                    "{}",
+                    serde_json::to_string(&result.summary).unwrap_or_default()
+                );
+            }
+            results.push(result);
         }
-        if !args.all {
+        if args.all {
+            let summaries: Vec<Summary> = results.iter().map(|r| r.summary.clone()).collect();
+            let table = match sc {
+                ScenarioId::Fixed => output::table2(&summaries),
+                ScenarioId::Transition => output::table_transition(&summaries),
+            };
+            let _ = write!(out, "{table}");
             let _ = writeln!(
                 out,
-                "{}",
-                serde_json::to_string(&result.summary).unwrap_or_default()
+                "trajectories and summaries in {}/<algo>/",
+                base.display()
             );
         }
-        summaries.push(result.summary);
+        if args.plot {
+            match plot(*sc, &results, &args.out.join("figures")) {
+                Ok(files) => {
+                    let _ = writeln!(
+                        out,
+                        "figures: {}",
+                        files
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(err, "wbc sim: cannot draw the figures: {e}");
+                    return 2;
+                }
+            }
+        }
     }
     if let Some(mut w) = export {
         if let Err(e) = w.flush() {
@@ -144,13 +213,14 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
             return 2;
         }
     }
-    if args.all {
-        let _ = write!(out, "{}", arm_sim::table2(&summaries));
-        let _ = writeln!(
-            out,
-            "trajectories and summaries in {}/<algo>/",
-            args.out.display()
-        );
-    }
     0
+}
+
+/// The figures of one scenario's runs.
+fn plot(
+    _sc: ScenarioId,
+    _runs: &[SimResult],
+    _dir: &Path,
+) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
+    Err("plots are not built into this wbc yet".into())
 }

@@ -3,7 +3,6 @@
 //! The std side of the wbc toolkit: the dense QP exchange format, the Clarabel cross-check
 //! backend, and (in later modules) HQP-original, GHC, RHP and the closed-loop simulations.
 
-pub mod arm_sim;
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
 pub mod cli;
@@ -12,3 +11,4 @@ pub mod dense;
 pub mod formulation;
 pub mod gen;
 pub mod qpjson;
+pub mod sim;

@@ -33,9 +33,10 @@
 //! measured bound with a 2.5x margin, 5e-6, on the 21 cycles where one is.
 
 use nalgebra::Vector4;
-use wbc_host::arm_sim::{run_kernel, Algo, Sample, ScenarioA, SimOptions};
 use wbc_host::clarabel_qp;
 use wbc_host::formulation::hqp_original::{wqp_qp, Backend, HqpOriginal};
+use wbc_host::sim::arm::{run_kernel, Sample, SimOptions};
+use wbc_host::sim::scenario::{Algo, ScenarioA, ScenarioId};
 use wbc_kernel::arm4_control::{ArmParams, ArmTasks, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
 
@@ -80,10 +81,11 @@ fn bound_active(x: &[f64], tau_max: &Vector4<f64>) -> bool {
 fn wqp1_matches_clarabel_every_cycle() {
     let opts = SimOptions::default();
     let mut exported = 0;
-    let r = run_kernel::<f64>(Algo::Wqp1, &opts, |k, level, _| {
+    let r = run_kernel::<f64>(ScenarioId::Fixed, Algo::Wqp1, &opts, |k, level, _| {
         assert_eq!((k, level), (exported, 0), "one WQP per cycle");
         exported += 1;
-    });
+    })
+    .unwrap();
     assert_eq!(exported, opts.steps);
     assert_eq!(r.summary.non_optimal_cycles, 0);
     let settings = WbcSettings::<f64>::default();
@@ -116,7 +118,7 @@ fn wqp1_matches_clarabel_every_cycle() {
 #[test]
 fn hqp_nullspace_matches_hqp_original_every_cycle() {
     let opts = SimOptions::default();
-    let r = run_kernel::<f64>(Algo::HqpNullspace, &opts, |_, _, _| {});
+    let r = run_kernel::<f64>(ScenarioId::Fixed, Algo::HqpNullspace, &opts, |_, _, _| {}).unwrap();
     assert_eq!(r.summary.non_optimal_cycles, 0);
     let params = ArmParams::<f64>::scenario_a();
     let settings = WbcSettings::<f64>::default();
@@ -194,8 +196,8 @@ fn hqp_nullspace_matches_hqp_original_every_cycle() {
 fn f32_tracks_f64() {
     let opts = SimOptions::default();
     for algo in [Algo::Wqp1, Algo::HqpNullspace] {
-        let a = run_kernel::<f64>(algo, &opts, |_, _, _| {});
-        let b = run_kernel::<f32>(algo, &opts, |_, _, _| {});
+        let a = run_kernel::<f64>(ScenarioId::Fixed, algo, &opts, |_, _, _| {}).unwrap();
+        let b = run_kernel::<f32>(ScenarioId::Fixed, algo, &opts, |_, _, _| {}).unwrap();
         assert_eq!(b.summary.scalar, "f32");
         assert_eq!(b.summary.non_optimal_cycles, 0, "{algo:?}");
         assert_eq!(a.trajectory.len(), b.trajectory.len());

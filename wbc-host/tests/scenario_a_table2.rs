@@ -25,8 +25,9 @@
 //! 1..4 (measured 4, 6, 7, 8).
 
 use nalgebra::Vector4;
-use wbc_host::arm_sim::{run, Algo, ScenarioA, SimOptions, SimResult};
 use wbc_host::formulation::hqp_original::{Backend, HqpOriginal};
+use wbc_host::sim::arm::{run, SimOptions, SimResult};
+use wbc_host::sim::scenario::{Algo, ScenarioA, ScenarioId};
 use wbc_kernel::arm4::Arm4;
 use wbc_kernel::arm4_control::{ArmController, ArmParams, ArmTasks, Priority, ARM_LEVELS};
 use wbc_kernel::report::WbcSettings;
@@ -142,7 +143,16 @@ fn check_summary(algo: Algo, r: &SimResult) {
 #[test]
 fn table2_qualitative_results() {
     let opts = SimOptions::default();
-    let runs: Vec<(Algo, SimResult)> = Algo::TABLE.iter().map(|&a| (a, run(a, &opts))).collect();
+    let table = [
+        Algo::Wqp1,
+        Algo::Wqp2,
+        Algo::HqpOriginal,
+        Algo::HqpNullspace,
+    ];
+    let runs: Vec<(Algo, SimResult)> = table
+        .iter()
+        .map(|&a| (a, run(ScenarioId::Fixed, a, &opts).unwrap()))
+        .collect();
     for (algo, r) in &runs {
         check_summary(*algo, r);
     }
@@ -230,7 +240,7 @@ fn table2_qualitative_results() {
     assert_eq!(*m.iter().max().unwrap(), ho.summary.max_iterations);
     eprintln!(
         "{}",
-        wbc_host::arm_sim::table2(
+        wbc_host::sim::output::table2(
             &runs
                 .iter()
                 .map(|(_, r)| r.summary.clone())

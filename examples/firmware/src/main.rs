@@ -191,7 +191,7 @@ fn scenario_q0() -> Vector4<f32> {
 }
 
 /// Runs `CYCLES` measured cycles of scenario A with `algo`, the plant integrated on board in
-/// f32 exactly as the host's `arm_sim::run_kernel` does. Returns the worst exit code and the
+/// f32 exactly as the host's `sim::arm::run_kernel` does. Returns the worst exit code and the
 /// stack peak (bytes) of this run (configuration and control loop; the free stack is
 /// repainted at its end).
 #[inline(never)]

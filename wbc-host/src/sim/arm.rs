@@ -1,0 +1,760 @@
+//! The closed loop of the arm simulations (spec "Simulation"): one controller per algorithm,
+//! the plant, and what every cycle records.
+//!
+//! Each cycle `k = 0..steps`: the scenario's reference at `t = k dt` (and in scenario B the
+//! joint-limit task and its activation at `q_k`), the controller's solve, then the plant
+//! `qdd_sim = M^-1 (tau - c)`, `qd += dt qdd_sim`, `q += dt qd` (semi-implicit Euler).
+//! The step is timed (wall clock, for the paper's Fig. 8-9; never asserted on), with the part
+//! spent inside QP solves read from the formulation's clock hook.
+
+use std::time::Instant;
+
+use nalgebra::Vector4;
+use wbc_kernel::arm4::Arm4;
+use wbc_kernel::arm4_control::{
+    build_tasks, ArmController, ArmParams, ArmTasks, LimitTask, Priority, TcpReference, ARM_LEVELS,
+};
+use wbc_kernel::qp::{QpProblem, Status};
+use wbc_kernel::report::{WbcReport, WbcSettings};
+use wbc_kernel::tasks::RowKind;
+use wbc_kernel::Real;
+
+use super::output::Summary;
+use super::scenario::{Algo, ScenarioA, ScenarioB, ScenarioId};
+use crate::dense::DenseQp;
+use crate::formulation::ghc::Ghc;
+use crate::formulation::hqp_original::{Backend, HqpOriginal};
+use crate::formulation::no_priority::NoPriority;
+use crate::formulation::priority::{GhcPriority, Psi, RhpPriority};
+use crate::formulation::rhp::Rhp;
+
+/// GHC at the arm's capacity: 8 variables, 4 hard rows, 5 task copies of 4, 16 QP rows.
+pub type ArmGhc<T> = Ghc<T, 8, 4, 20, 16, ARM_LEVELS>;
+/// RHP at the arm's capacity: 8 variables, 16 QP rows, 5 tasks on at most 5 levels.
+pub type ArmRhp<T> = Rhp<T, 8, 8, 16, ARM_LEVELS, ARM_LEVELS>;
+/// The "no priority" baseline at the arm's capacity.
+pub type ArmNoPriority<T> = NoPriority<T, 8, 4, 8, 8, ARM_LEVELS>;
+/// The arm's joint accelerations: the variables GHC projects (`x = [qdd; tau]`).
+pub const ARM_JOINTS: usize = 4;
+
+/// Options of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct SimOptions {
+    /// Cycles (10 000 = 10 s).
+    pub steps: usize,
+    /// Control period (1 ms).
+    pub dt: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            steps: 10_000,
+            dt: 1e-3,
+        }
+    }
+}
+
+/// One trajectory row: the state at `t` and the command computed there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Time of the cycle.
+    pub t: f64,
+    /// Joint angles at `t`.
+    pub q: [f64; 4],
+    /// Joint velocities at `t`.
+    pub qd: [f64; 4],
+    /// Commanded accelerations (the solution's `qdd`).
+    pub qdd: [f64; 4],
+    /// Applied torques.
+    pub tau: [f64; 4],
+    /// TCP `(x, y, theta)` at `t`.
+    pub tcp: [f64; 3],
+    /// TCP reference `(x, y, theta)` at `t`.
+    pub tcp_ref: [f64; 3],
+    /// Activation `alpha` of the joint-limit task at `q` (eq. 35; 0 in scenario A).
+    pub alpha: f64,
+    /// Target acceleration of the joint-limit task (eq. 32; 0 in scenario A).
+    pub limit_target: f64,
+    /// Acceleration loss per task, PD-expected minus achieved, `b_i - A_i x` at the solution
+    /// `x = [qdd; tau]`: x, y, theta, the 2-norm over the posture rows, the joint limit.
+    pub acc_loss: [f64; 5],
+    /// Wall time of the control step outside the QP solves (model, tasks, problem building).
+    pub build_us: f64,
+    /// Wall time inside the QP solves.
+    pub solve_us: f64,
+    /// Largest per-QP iteration count of the cycle.
+    pub iterations: u32,
+    /// Status of the cycle's solve.
+    pub status: Status,
+}
+
+/// What one control step hands back to the loop.
+struct StepOut<T> {
+    qdd: Vector4<T>,
+    tau: Vector4<T>,
+    iterations: u32,
+    status: Status,
+    solve_ns: u64,
+    acc_loss: [f64; 5],
+}
+
+/// What a cycle's controller gets.
+struct CycleIn<'a, T> {
+    q: &'a Vector4<T>,
+    qd: &'a Vector4<T>,
+    reference: &'a TcpReference<T>,
+    limit: Option<LimitTask<T>>,
+}
+
+/// A QP the controller solved in a cycle, with the solution its solver returned (widened to
+/// `f64`): for export (`--export-qps`) and for cross-checks against another solver.
+/// Called as `obs(cycle, level, qp, solution)`.
+pub type QpObserver<'a> = dyn FnMut(usize, usize, &DenseQp, &[f64]) + 'a;
+
+/// A controller's view of the observer: `obs(level, qp, solution)` within one cycle.
+type LevelObserver<'a> = dyn FnMut(usize, &DenseQp, &[f64]) + 'a;
+
+/// A finished run.
+#[derive(Clone, Debug)]
+pub struct SimResult {
+    /// The scenario run.
+    pub scenario: ScenarioId,
+    /// The algorithm run.
+    pub algo: Algo,
+    /// One row per cycle, plus the final state as the last row (`t = steps * dt`, zero
+    /// command, status `Unsolved`).
+    pub trajectory: Vec<Sample>,
+    /// The run's summary (`summary.json`).
+    pub summary: Summary,
+}
+
+/// The priority matrices of a run: fixed, or `Psi_0 -> Psi_1` by the joint limit's alpha.
+#[derive(Clone, Copy, Debug)]
+enum PsiPlan<T, const R: usize, const C: usize> {
+    Fixed(Psi<T, R, C>),
+    Transition(Psi<T, R, C>, Psi<T, R, C>),
+}
+
+impl<T: Real, const R: usize, const C: usize> PsiPlan<T, R, C> {
+    fn at(&self, alpha: T) -> Psi<T, R, C> {
+        match self {
+            PsiPlan::Fixed(p) => *p,
+            // Same shapes by construction: `lerp` cannot fail here; keep `p0` if it did.
+            PsiPlan::Transition(p0, p1) => p0.lerp(p1, alpha).unwrap_or(*p0),
+        }
+    }
+}
+
+/// A controller of one algorithm, with its workspaces (boxed: created once, reused every
+/// cycle, no allocation inside a step).
+enum Controller<T: Real> {
+    Kernel {
+        ctl: Box<ArmController<T>>,
+        priority: Priority<T>,
+    },
+    Ghc {
+        ws: Box<ArmGhc<T>>,
+        ts: Box<ArmTasks<T>>,
+        psi: PsiPlan<T, ARM_LEVELS, ARM_LEVELS>,
+    },
+    Rhp {
+        ws: Box<ArmRhp<T>>,
+        ts: Box<ArmTasks<T>>,
+        psi: PsiPlan<T, ARM_LEVELS, ARM_LEVELS>,
+    },
+    NoPriority {
+        ws: Box<ArmNoPriority<T>>,
+        ts: Box<ArmTasks<T>>,
+    },
+}
+
+/// Why a run could not start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimError(pub String);
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SimError {}
+
+fn unsupported(sc: ScenarioId, algo: Algo) -> SimError {
+    SimError(format!(
+        "algorithm '{}' does not run in scenario '{}' (available: {})",
+        algo.name(),
+        sc.name(),
+        sc.algorithm_names()
+    ))
+}
+
+impl<T: Real> Controller<T> {
+    fn new(sc: ScenarioId, algo: Algo) -> Result<Self, SimError> {
+        if !sc.supports(algo) {
+            return Err(unsupported(sc, algo));
+        }
+        let params = sc.params::<T>();
+        let ts = || Box::new(ArmTasks::<T>::with_full_width());
+        let strict_ghc = |r| GhcPriority::<T, ARM_LEVELS>::strict(r).map(|p| *p.psi());
+        let strict_rhp = |r| RhpPriority::<T, ARM_LEVELS, ARM_LEVELS>::strict(r).map(|p| *p.psi());
+        let bad = |e: crate::formulation::priority::PriorityError| SimError(e.to_string());
+        Ok(match algo {
+            Algo::Wqp1 | Algo::Wqp2 | Algo::HqpNullspace => {
+                let priority = match (algo, sc) {
+                    (Algo::Wqp1, ScenarioId::Fixed) => Priority::Weighted(ScenarioA::wqp1()),
+                    (Algo::Wqp1, ScenarioId::Transition) => Priority::Weighted(ScenarioB::wqp1()),
+                    (Algo::Wqp2, _) => Priority::Weighted(ScenarioA::wqp2()),
+                    _ => Priority::Nullspace,
+                };
+                Controller::Kernel {
+                    ctl: Box::new(ArmController::new(Arm4::paper(), params)),
+                    priority,
+                }
+            }
+            Algo::Ghc => Controller::Ghc {
+                ws: Box::new(ArmGhc::new(ARM_JOINTS)),
+                ts: ts(),
+                psi: match sc {
+                    ScenarioId::Fixed => PsiPlan::Fixed(strict_ghc(4).map_err(bad)?),
+                    ScenarioId::Transition => {
+                        let (a, b) = ScenarioB::ghc_psi();
+                        PsiPlan::Transition(a, b)
+                    }
+                },
+            },
+            Algo::Rhp | Algo::Rhp1 | Algo::Rhp2 => Controller::Rhp {
+                ws: Box::new(ArmRhp::new()),
+                ts: ts(),
+                psi: match algo {
+                    Algo::Rhp => PsiPlan::Fixed(strict_rhp(4).map_err(bad)?),
+                    Algo::Rhp1 => {
+                        let (a, b) = ScenarioB::rhp1_psi();
+                        PsiPlan::Transition(a, b)
+                    }
+                    _ => {
+                        let (a, b) = ScenarioB::rhp2_psi();
+                        PsiPlan::Transition(a, b)
+                    }
+                },
+            },
+            Algo::NoPriority => Controller::NoPriority {
+                ws: Box::new(ArmNoPriority::new(ARM_JOINTS)),
+                ts: ts(),
+            },
+            Algo::HqpOriginal | Algo::HqpOriginalClarabel => {
+                return Err(SimError(
+                    "hqp-original runs on the host in f64 only (run_hqp_original)".into(),
+                ))
+            }
+        })
+    }
+
+    /// One control step; `warm` after the first. `obs` sees every QP with its solution.
+    fn step(
+        &mut self,
+        c: &CycleIn<T>,
+        params: &ArmParams<T>,
+        settings: &WbcSettings<T>,
+        warm: bool,
+        clock: &mut dyn FnMut() -> u64,
+        obs: &mut Option<&mut LevelObserver>,
+    ) -> StepOut<T> {
+        let arm = Arm4::<T>::paper();
+        match self {
+            Controller::Kernel { ctl, priority } => {
+                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
+                let want = obs.is_some();
+                let mut out = wbc_kernel::arm4_control::ArmCommand {
+                    qdd: Vector4::zeros(),
+                    tau: Vector4::zeros(),
+                    report: Default::default(),
+                };
+                ctl.step_clocked(
+                    *priority,
+                    c.q,
+                    c.qd,
+                    c.reference,
+                    c.limit,
+                    |lev, qp| {
+                        if want {
+                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
+                        }
+                    },
+                    &mut *clock,
+                    &mut out,
+                );
+                if let Some(o) = obs.as_mut() {
+                    for (lev, qp) in &qps {
+                        let sol = match priority {
+                            Priority::Weighted(_) => ctl.wqp().qp_solution(),
+                            Priority::Nullspace => ctl.hqp().level_solution(*lev),
+                        };
+                        o(*lev, qp, &widen(sol));
+                    }
+                }
+                let x = joined(&out.qdd, &out.tau);
+                StepOut {
+                    acc_loss: task_losses(&ctl.tasks, &x),
+                    qdd: out.qdd,
+                    tau: out.tau,
+                    iterations: out.report.max_level_iterations,
+                    status: out.report.status,
+                    solve_ns: out.report.solve_ticks,
+                }
+            }
+            Controller::Ghc { ws, ts, psi } => {
+                let alpha = c.limit.map(|l| l.alpha).unwrap_or(T::zero());
+                let psi = match GhcPriority::new(psi.at(alpha), settings.priority_tol) {
+                    Ok(p) => p,
+                    Err(_) => return refused(),
+                };
+                if build_tasks(
+                    &arm.model(c.q, c.qd),
+                    c.q,
+                    c.qd,
+                    c.reference,
+                    params,
+                    c.limit,
+                    &[T::one(); ARM_LEVELS],
+                    ts,
+                )
+                .is_err()
+                {
+                    return refused();
+                }
+                let mut qp0: Option<DenseQp> = None;
+                let want = obs.is_some();
+                let rep = ws.solve_clocked(
+                    ts,
+                    &psi,
+                    settings,
+                    warm,
+                    |_, qp| {
+                        if want {
+                            qp0 = Some(DenseQp::from_kernel(qp, None));
+                        }
+                    },
+                    &mut *clock,
+                );
+                if let (Some(o), Some(qp)) = (obs.as_mut(), qp0.as_ref()) {
+                    o(0, qp, &widen(ws.qp_solution()));
+                }
+                finish(ws.solution(), ts, &rep, params)
+            }
+            Controller::Rhp { ws, ts, psi } => {
+                let alpha = c.limit.map(|l| l.alpha).unwrap_or(T::zero());
+                let psi = match RhpPriority::new(psi.at(alpha), settings.priority_tol) {
+                    Ok(p) => p,
+                    Err(_) => return refused(),
+                };
+                if build_tasks(
+                    &arm.model(c.q, c.qd),
+                    c.q,
+                    c.qd,
+                    c.reference,
+                    params,
+                    c.limit,
+                    &[T::one(); ARM_LEVELS],
+                    ts,
+                )
+                .is_err()
+                {
+                    return refused();
+                }
+                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
+                let want = obs.is_some();
+                let rep = ws.solve_clocked(
+                    ts,
+                    &psi,
+                    settings,
+                    warm,
+                    |lev, qp| {
+                        if want {
+                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
+                        }
+                    },
+                    &mut *clock,
+                );
+                if let Some(o) = obs.as_mut() {
+                    for (lev, qp) in &qps {
+                        o(*lev, qp, &widen(ws.level_solution(*lev)));
+                    }
+                }
+                finish(ws.solution(), ts, &rep, params)
+            }
+            Controller::NoPriority { ws, ts } => {
+                if build_tasks(
+                    &arm.model(c.q, c.qd),
+                    c.q,
+                    c.qd,
+                    c.reference,
+                    params,
+                    c.limit,
+                    &[T::one(); ARM_LEVELS],
+                    ts,
+                )
+                .is_err()
+                {
+                    return refused();
+                }
+                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
+                let want = obs.is_some();
+                let rep = ws.solve_clocked(
+                    ts,
+                    settings,
+                    |lev, qp| {
+                        if want {
+                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
+                        }
+                    },
+                    &mut *clock,
+                );
+                if let Some(o) = obs.as_mut() {
+                    for (lev, qp) in &qps {
+                        o(*lev, qp, &widen(ws.task_solution(*lev)));
+                    }
+                }
+                finish(ws.solution(), ts, &rep, params)
+            }
+        }
+    }
+}
+
+/// Replaces the entry of `lev` (a retried level's last QP is the one its solution belongs to).
+fn keep_last(v: &mut Vec<(usize, DenseQp)>, lev: usize, qp: DenseQp) {
+    match v.iter_mut().find(|(l, _)| *l == lev) {
+        Some(e) => e.1 = qp,
+        None => v.push((lev, qp)),
+    }
+}
+
+fn widen<T: Real>(x: &[T]) -> Vec<f64> {
+    x.iter().map(|v| v.to_f64()).collect()
+}
+
+fn joined<T: Real>(qdd: &Vector4<T>, tau: &Vector4<T>) -> [T; 8] {
+    let mut x = [T::zero(); 8];
+    for i in 0..4 {
+        x[i] = qdd[i];
+        x[4 + i] = tau[i];
+    }
+    x
+}
+
+/// A step whose input was refused before solving: zero command.
+fn refused<T: Real>() -> StepOut<T> {
+    StepOut {
+        qdd: Vector4::zeros(),
+        tau: Vector4::zeros(),
+        iterations: 0,
+        status: Status::InvalidInput(wbc_kernel::qp::InputError::new(
+            "tasks",
+            0,
+            wbc_kernel::qp::InputErrorKind::NonFinite,
+        )),
+        solve_ns: 0,
+        acc_loss: [0.0; 5],
+    }
+}
+
+/// The command of a host formulation's solution `x = [qdd; tau]`: torques clamped to the
+/// limits (they hold already when the solve was optimal).
+fn finish<T: Real>(
+    x: &[T],
+    ts: &ArmTasks<T>,
+    rep: &WbcReport<T, ARM_LEVELS>,
+    params: &ArmParams<T>,
+) -> StepOut<T> {
+    let mut qdd = Vector4::zeros();
+    let mut tau = Vector4::zeros();
+    if x.len() >= 8 {
+        for i in 0..4 {
+            qdd[i] = x[i];
+            let lim = params.tau_max[i];
+            tau[i] = x[4 + i].larger(-lim).smaller(lim);
+        }
+    }
+    StepOut {
+        acc_loss: task_losses(ts, x),
+        qdd,
+        tau,
+        iterations: rep.max_level_iterations,
+        status: rep.status,
+        solve_ns: rep.solve_ticks,
+    }
+}
+
+/// `b_i - A_i x` per task of the arm's stack: x, y, theta, the posture rows' 2-norm, the
+/// joint limit (0 when absent).
+fn task_losses<T: Real>(ts: &ArmTasks<T>, x: &[T]) -> [f64; 5] {
+    let mut out = [0.0; 5];
+    for (k, o) in out.iter_mut().enumerate().take(ts.levels().min(5)) {
+        let mut sq = 0.0;
+        let mut last = 0.0;
+        for r in ts.level_rows(k) {
+            let (kind, _, b, _) = ts.task_row_info(r);
+            if kind != RowKind::Equality {
+                continue;
+            }
+            let ax: f64 = ts
+                .task_row(r)
+                .iter()
+                .zip(x)
+                .map(|(a, v)| a.to_f64() * v.to_f64())
+                .sum();
+            last = b.to_f64() - ax;
+            sq += last * last;
+        }
+        *o = if k == 3 { sq.sqrt() } else { last };
+    }
+    out
+}
+
+/// Runs `algo` in scenario `sc` with the controller in scalar `T` (the plant is integrated in
+/// `T` too). HQP-original is host-only and `f64`: see [`run_hqp_original`]. `obs` sees every
+/// QP solved with its solution (converting them costs allocations; `None` for a plain run).
+pub fn run_arm<T: Real>(
+    sc: ScenarioId,
+    algo: Algo,
+    opts: &SimOptions,
+    mut obs: Option<&mut QpObserver>,
+) -> Result<SimResult, SimError> {
+    if matches!(algo, Algo::HqpOriginal | Algo::HqpOriginalClarabel) {
+        if !sc.supports(algo) {
+            return Err(unsupported(sc, algo));
+        }
+        let backend = match algo {
+            Algo::HqpOriginal => Backend::Kernel,
+            #[cfg(feature = "clarabel")]
+            _ => Backend::Clarabel,
+            #[cfg(not(feature = "clarabel"))]
+            _ => {
+                return Err(SimError(
+                    "hqp-original-clarabel needs the clarabel feature".into(),
+                ))
+            }
+        };
+        return Ok(run_hqp_original(sc, backend, opts, obs));
+    }
+    let mut ctl = Controller::<T>::new(sc, algo)?;
+    let params = sc.params::<T>();
+    let settings = WbcSettings::<T>::default();
+    let mut warm = false;
+    Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
+        // Tag every QP with its cycle.
+        let mut o = obs
+            .as_deref_mut()
+            .map(|f| move |lev: usize, qp: &DenseQp, x: &[f64]| f(k, lev, qp, x));
+        let mut dynobs: Option<&mut LevelObserver> = o.as_mut().map(|f| f as &mut LevelObserver);
+        let out = ctl.step(c, &params, &settings, warm, clock, &mut dynobs);
+        warm = true;
+        out
+    }))
+}
+
+/// Runs HQP-original (eq. 10) on the host in `f64`, each level on `backend`; `obs` sees every
+/// level's QP with its solution.
+pub fn run_hqp_original(
+    sc: ScenarioId,
+    backend: Backend,
+    opts: &SimOptions,
+    mut obs: Option<&mut QpObserver>,
+) -> SimResult {
+    let params = sc.params::<f64>();
+    let settings = WbcSettings::<f64>::default();
+    let mut ts = ArmTasks::<f64>::with_full_width();
+    let mut hqp = HqpOriginal::new(backend);
+    let arm = Arm4::<f64>::paper();
+    let algo = match backend {
+        Backend::Kernel => Algo::HqpOriginal,
+        #[cfg(feature = "clarabel")]
+        Backend::Clarabel => Algo::HqpOriginalClarabel,
+    };
+    run_loop::<f64>(sc, algo, opts, |k, c, _clock| {
+        if build_tasks(
+            &arm.model(c.q, c.qd),
+            c.q,
+            c.qd,
+            c.reference,
+            &params,
+            c.limit,
+            &[1.0; ARM_LEVELS],
+            &mut ts,
+        )
+        .is_err()
+        {
+            return refused();
+        }
+        let want = obs.is_some();
+        let mut qps: Vec<(usize, DenseQp)> = Vec::new();
+        let (x, levels) = hqp.solve(&ts, &settings, |lev, qp| {
+            if want {
+                keep_last(&mut qps, lev, qp.clone());
+            }
+        });
+        if let Some(o) = obs.as_mut() {
+            for (lev, qp) in &qps {
+                o(k, *lev, qp, &levels[*lev].solution);
+            }
+        }
+        let status = levels
+            .iter()
+            .map(|l| l.status)
+            .find(|s| *s != Status::Optimal)
+            .unwrap_or(Status::Optimal);
+        let it = levels.iter().map(|l| l.iterations).max().unwrap_or(0);
+        let solve_ns: u64 = levels.iter().map(|l| l.solve_time.as_nanos() as u64).sum();
+        let qdd = Vector4::new(x[0], x[1], x[2], x[3]);
+        let mut tau = Vector4::new(x[4], x[5], x[6], x[7]);
+        for i in 0..4 {
+            tau[i] = tau[i].clamp(-params.tau_max[i], params.tau_max[i]);
+        }
+        StepOut {
+            acc_loss: task_losses(&ts, &x),
+            qdd,
+            tau,
+            iterations: it,
+            status,
+            solve_ns,
+        }
+    })
+}
+
+/// Runs a kernel algorithm (WQP-1, WQP-2, HQP-nullspace) with the controller in scalar `T`,
+/// passing every kernel QP as `on_qp(cycle, level, qp)` just before it is solved (WQP: just
+/// after), in the kernel's own type: for replays on the kernel solver.
+pub fn run_kernel<T: Real>(
+    sc: ScenarioId,
+    algo: Algo,
+    opts: &SimOptions,
+    mut on_qp: impl FnMut(usize, usize, &QpProblem<T, 8, 16>),
+) -> Result<SimResult, SimError> {
+    let Controller::Kernel { mut ctl, priority } = Controller::<T>::new(sc, algo)? else {
+        return Err(SimError(format!(
+            "'{}' is not a kernel algorithm (wqp1, wqp2, hqp-nullspace)",
+            algo.name()
+        )));
+    };
+    Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
+        let mut out = wbc_kernel::arm4_control::ArmCommand {
+            qdd: Vector4::zeros(),
+            tau: Vector4::zeros(),
+            report: Default::default(),
+        };
+        ctl.step_clocked(
+            priority,
+            c.q,
+            c.qd,
+            c.reference,
+            c.limit,
+            |lev, qp| on_qp(k, lev, qp),
+            clock,
+            &mut out,
+        );
+        let x = joined(&out.qdd, &out.tau);
+        StepOut {
+            acc_loss: task_losses(&ctl.tasks, &x),
+            qdd: out.qdd,
+            tau: out.tau,
+            iterations: out.report.max_level_iterations,
+            status: out.report.status,
+            solve_ns: out.report.solve_ticks,
+        }
+    }))
+}
+
+/// Runs any algorithm in `f64` without observing its QPs.
+pub fn run(sc: ScenarioId, algo: Algo, opts: &SimOptions) -> Result<SimResult, SimError> {
+    run_arm::<f64>(sc, algo, opts, None)
+}
+
+/// The closed loop shared by every algorithm: `control(cycle, input, clock) -> StepOut`.
+fn run_loop<T: Real>(
+    sc: ScenarioId,
+    algo: Algo,
+    opts: &SimOptions,
+    mut control: impl FnMut(usize, &CycleIn<T>, &mut dyn FnMut() -> u64) -> StepOut<T>,
+) -> SimResult {
+    let arm = Arm4::<T>::paper();
+    let limit = sc.limit::<T>();
+    let dt = T::c(opts.dt);
+    let mut q = sc.q0::<T>();
+    let mut qd = Vector4::<T>::zeros();
+    let mut traj = Vec::with_capacity(opts.steps + 1);
+    let epoch = Instant::now();
+    let mut clock = || epoch.elapsed().as_nanos() as u64;
+    let tcp3 = |v: &nalgebra::Vector3<T>| [v[0].to_f64(), v[1].to_f64(), v[2].to_f64()];
+    for k in 0..opts.steps {
+        let t = k as f64 * opts.dt;
+        let reference = sc.reference::<T>(t);
+        let lt = limit.map(|l| l.task(q[0], qd[0]));
+        let input = CycleIn {
+            q: &q,
+            qd: &qd,
+            reference: &reference,
+            limit: lt,
+        };
+        let t0 = Instant::now();
+        let out = control(k, &input, &mut clock);
+        let total = t0.elapsed().as_nanos() as u64;
+        let solve = out.solve_ns.min(total);
+        let model = arm.model(&q, &qd);
+        traj.push(Sample {
+            t,
+            q: arr4(&q),
+            qd: arr4(&qd),
+            qdd: arr4(&out.qdd),
+            tau: arr4(&out.tau),
+            tcp: tcp3(&model.tcp),
+            tcp_ref: tcp3(&reference.p),
+            alpha: lt.map(|l| l.alpha.to_f64()).unwrap_or(0.0),
+            limit_target: lt.map(|l| l.b.to_f64()).unwrap_or(0.0),
+            acc_loss: out.acc_loss,
+            build_us: (total - solve) as f64 * 1e-3,
+            solve_us: solve as f64 * 1e-3,
+            iterations: out.iterations,
+            status: out.status,
+        });
+        let qdd_sim = model
+            .forward_dynamics(&out.tau)
+            .unwrap_or_else(Vector4::zeros);
+        qd += qdd_sim * dt;
+        q += qd * dt;
+    }
+    let t = opts.steps as f64 * opts.dt;
+    let reference = sc.reference::<T>(t);
+    let lt = limit.map(|l| l.task(q[0], qd[0]));
+    traj.push(Sample {
+        t,
+        q: arr4(&q),
+        qd: arr4(&qd),
+        qdd: [0.0; 4],
+        tau: [0.0; 4],
+        tcp: tcp3(&arm.tcp(&q)),
+        tcp_ref: tcp3(&reference.p),
+        alpha: lt.map(|l| l.alpha.to_f64()).unwrap_or(0.0),
+        limit_target: lt.map(|l| l.b.to_f64()).unwrap_or(0.0),
+        acc_loss: [0.0; 5],
+        build_us: 0.0,
+        solve_us: 0.0,
+        iterations: 0,
+        status: Status::Unsolved,
+    });
+    let scalar = if T::EPSILON > T::c(1e-10) {
+        "f32"
+    } else {
+        "f64"
+    };
+    SimResult {
+        scenario: sc,
+        algo,
+        summary: Summary::of(sc, algo, scalar, &traj),
+        trajectory: traj,
+    }
+}
+
+fn arr4<T: Real>(v: &Vector4<T>) -> [f64; 4] {
+    [v[0].to_f64(), v[1].to_f64(), v[2].to_f64(), v[3].to_f64()]
+}
