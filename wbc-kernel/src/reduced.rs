@@ -234,6 +234,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 ));
             };
             let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
+            self.prune_projected(dot(a, a), s.rank_tol);
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
@@ -244,6 +245,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let (lo, hi) = ts.hard_bounds(i);
             self.basis.project(c, &mut self.ahat);
             let (l, h) = interval(lo, hi, dot(c, xsl));
+            self.prune_projected(dot(c, c), s.rank_tol);
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
@@ -255,6 +257,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
             let (l, h) = interval(lo, hi, xj);
             self.basis.row(j, &mut self.ahat);
+            self.prune_projected(T::one(), s.rank_tol);
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
@@ -275,6 +278,20 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
         }
         Ok(())
+    }
+
+    /// Zeroes the projected normal `ahat = N'c` of a constraint row `c` (`c_norm2 = |c|^2`)
+    /// when `|ahat| <= rank_tol * max(1, |c|)`: the nullspace basis is only resolved to that
+    /// tolerance (the rank test of `NullspaceBasis::eliminate`), so such a row is constant
+    /// over the nullspace, and its round-off (e.g. `1e-17` where the higher tasks fix a
+    /// torque exactly) must not become a constraint: with an interval clamped to end at 0 it
+    /// would forbid a whole direction. A zero row is then checked by the QP solver against its
+    /// interval alone.
+    fn prune_projected(&mut self, c_norm2: T, rank_tol: T) {
+        let a2 = self.ahat.iter().fold(T::zero(), |acc, v| acc + *v * *v);
+        if a2 <= rank_tol * rank_tol * c_norm2.larger(T::one()) {
+            self.ahat.fill(T::zero());
+        }
     }
 
     /// Row `row` of the QP's `A`, columns `0..r`, from `ahat`.

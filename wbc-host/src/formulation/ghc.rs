@@ -340,21 +340,21 @@ impl<
             a
         };
         for (rw, rhs) in peqs.iter().take(peq) {
-            self.projected_row(row, rw, r)?;
+            self.projected_row(row, rw, r, s.rank_tol)?;
             self.qp.set_row_bounds(row, *rhs, *rhs)?;
             row += 1;
         }
         for h in hard_ineq {
             let (lo, hi) = ts.hard_bounds(h);
             let g0 = self.space.map_row(ts.hard_row(h), &mut g);
-            self.projected_row(row, &g, r)?;
+            self.projected_row(row, &g, r, s.rank_tol)?;
             self.qp.set_row_bounds(row, lo - g0, hi - g0)?;
             row += 1;
         }
         for j in finite_bounds {
             let (lo, hi) = ts.bounds(j);
             let g0 = self.space.variable_row(j, &mut g);
-            self.projected_row(row, &g, r)?;
+            self.projected_row(row, &g, r, s.rank_tol)?;
             self.qp.set_row_bounds(row, lo - g0, hi - g0)?;
             row += 1;
         }
@@ -366,7 +366,7 @@ impl<
                 }
                 let (_, w, lo, hi) = ts.task_row_info(rr);
                 let g0 = self.space.map_row(ts.task_row(rr), &mut g);
-                self.projected_row(row, &g, r)?;
+                self.projected_row(row, &g, r, s.rank_tol)?;
                 self.qp.set_a(row, col, T::one())?;
                 self.qp.set_row_bounds(row, lo - g0, hi - g0)?;
                 self.qp.hessian_mut()[(col, col)] += w * activation(k);
@@ -381,9 +381,19 @@ impl<
         Ok(consistent)
     }
 
-    /// QP row `row`: `g' sum_i P_i p_i`, i.e. `P_i' g` in the columns of copy `i`.
-    fn projected_row(&mut self, row: usize, g: &[T; NX], r: usize) -> Result<(), InputError> {
+    /// QP row `row`: `g' sum_i P_i p_i`, i.e. `P_i' g` in the columns of copy `i`. A row whose
+    /// projected normal is at most `rank_tol * max(1, |g|)` is set to zero (round-off of a
+    /// constraint the projections make constant; see the kernel's `reduced.rs`).
+    fn projected_row(
+        &mut self,
+        row: usize,
+        g: &[T; NX],
+        r: usize,
+        rank_tol: T,
+    ) -> Result<(), InputError> {
         let np = self.np.min(NX);
+        let mut vals = [T::zero(); NQ];
+        let mut a2 = T::zero();
         for i in 0..r {
             let off = self.offset[i];
             if off == NO_COPY {
@@ -395,8 +405,16 @@ impl<
                 for (q, &gq) in g.iter().enumerate().take(np) {
                     v += gq * proj[(q, j)];
                 }
-                self.qp.set_a(row, off + j, v)?;
+                if let Some(d) = vals.get_mut(off + j) {
+                    *d = v;
+                }
+                a2 += v * v;
             }
+        }
+        let g2 = g.iter().fold(T::zero(), |a, v| a + *v * *v);
+        let keep = a2 > rank_tol * rank_tol * g2.larger(T::one());
+        for (j, &v) in vals.iter().enumerate().take(self.qp.n()) {
+            self.qp.set_a(row, j, if keep { v } else { T::zero() })?;
         }
         Ok(())
     }

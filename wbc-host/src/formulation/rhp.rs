@@ -472,6 +472,7 @@ impl<
             let c = ts.hard_row(hr);
             let (lo, hi) = ts.hard_bounds(hr);
             self.project_row(c, &mut ahat);
+            Self::prune(&mut ahat, c, s.rank_tol);
             let v = row_dot(c, xsl);
             let (l, h) = if lo == hi {
                 (lo - v, hi - v)
@@ -490,6 +491,7 @@ impl<
             for (q, a) in ahat.iter_mut().enumerate() {
                 *a = if q < nx { self.p[(j, q)] } else { T::zero() };
             }
+            Self::prune(&mut ahat, &[T::one()], s.rank_tol);
             let (l, h) = interval(lo, hi, xsl[j]);
             self.set_row(row, &ahat, nx)?;
             self.qp.set_row_bounds(row, l, h)?;
@@ -538,6 +540,7 @@ impl<
                 let c = ts.task_row(rr);
                 let (l, h) = interval(lo - vs, hi - vs, row_dot(c, xsl));
                 self.project_row(c, &mut ahat);
+                Self::prune(&mut ahat, c, s.rank_tol);
                 self.set_row(row, &ahat, nx)?;
                 self.qp.set_row_bounds(row, l, h)?;
                 row += 1;
@@ -557,6 +560,17 @@ impl<
         }
         dst[..nx].copy_from_slice(&a[..nx]);
         Ok(())
+    }
+
+    /// A constraint row `P'c` (written into `a`) that is at most `rank_tol * max(1, |c|)`
+    /// becomes exactly zero: round-off of a constraint the projections make constant (see the
+    /// kernel's `reduced.rs`), which must not forbid a direction.
+    fn prune(a: &mut [T; NX], c: &[T], rank_tol: T) {
+        let a2 = a.iter().fold(T::zero(), |s, v| s + *v * *v);
+        let c2 = c.iter().fold(T::zero(), |s, v| s + *v * *v);
+        if a2 <= rank_tol * rank_tol * c2.larger(T::one()) {
+            *a = [T::zero(); NX];
+        }
     }
 }
 
