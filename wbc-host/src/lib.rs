@@ -12,3 +12,4 @@ pub mod dense;
 pub mod gen;
 pub mod hqp_original;
 pub mod qpjson;
+pub mod sim;

@@ -1,0 +1,3 @@
+//! Closed-loop simulations and their outputs.
+
+pub mod plots;
