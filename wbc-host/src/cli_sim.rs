@@ -20,7 +20,7 @@
 //! cannot be written.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
@@ -188,7 +188,7 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
             );
         }
         if args.plot {
-            match plot(*sc, &results, &args.out.join("figures")) {
+            match output::write_figures(*sc, &results, &args.out.join("figures")) {
                 Ok(files) => {
                     let _ = writeln!(
                         out,
@@ -214,13 +214,4 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         }
     }
     0
-}
-
-/// The figures of one scenario's runs.
-fn plot(
-    _sc: ScenarioId,
-    _runs: &[SimResult],
-    _dir: &Path,
-) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
-    Err("plots are not built into this wbc yet".into())
 }

@@ -7,7 +7,8 @@ use serde::Serialize;
 use wbc_kernel::qp::Status;
 
 use super::arm::{Sample, SimResult};
-use super::scenario::{Algo, ScenarioId};
+use super::plots::{self, LimitBand, PlotError, PlotRun};
+use super::scenario::{Algo, ScenarioB, ScenarioId};
 
 /// A torque bound counts as active when `|tau_i| >= tau_max_i - 1e-7` (the spec's threshold).
 pub const TORQUE_ACTIVE_TOL: f64 = 1e-7;
@@ -261,4 +262,70 @@ pub fn table_transition(rows: &[Summary]) -> String {
         ));
     }
     s
+}
+
+/// Scenario A's step response is drawn over its first seconds (the transients the paper's
+/// Fig. 6-7 discuss, up to ~1.2 s; the runs themselves last 10 s).
+pub const FIXED_PLOT_SECONDS: f64 = 3.0;
+
+/// A run reduced to what the figures show (the final-state row, which has no command, left
+/// out).
+pub fn plot_run(r: &SimResult) -> PlotRun {
+    let params = r.scenario.params::<f64>();
+    let rows = &r.trajectory[..r.trajectory.len().saturating_sub(1)];
+    let posture = |s: &Sample| {
+        (0..4)
+            .map(|i| (params.q_ref[i] - s.q[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    PlotRun {
+        label: r.algo.name().into(),
+        t: rows.iter().map(|s| s.t).collect(),
+        task_error: rows
+            .iter()
+            .map(|s| {
+                [
+                    s.tcp_ref[0] - s.tcp[0],
+                    s.tcp_ref[1] - s.tcp[1],
+                    s.tcp_ref[2] - s.tcp[2],
+                    posture(s),
+                ]
+            })
+            .collect(),
+        acc_loss: rows
+            .iter()
+            .map(|s| [s.acc_loss[0], s.acc_loss[1], s.acc_loss[2], s.acc_loss[3]])
+            .collect(),
+        build_us: rows.iter().map(|s| s.build_us).collect(),
+        solve_us: rows.iter().map(|s| s.solve_us).collect(),
+        alpha: match r.scenario {
+            ScenarioId::Fixed => Vec::new(),
+            ScenarioId::Transition => rows.iter().map(|s| s.alpha).collect(),
+        },
+        q1_deg: rows.iter().map(|s| s.q[0].to_degrees()).collect(),
+    }
+}
+
+/// The figures of one scenario's runs into `dir`: scenario A's Fig. 6-9 (Fig. 6-7 over the
+/// first [`FIXED_PLOT_SECONDS`]), scenario B's Fig. 10, 11 and its own Fig. 8-9. Returns the
+/// files written.
+pub fn write_figures(
+    sc: ScenarioId,
+    runs: &[SimResult],
+    dir: &Path,
+) -> Result<Vec<std::path::PathBuf>, PlotError> {
+    let pr: Vec<PlotRun> = runs.iter().map(plot_run).collect();
+    match sc {
+        ScenarioId::Fixed => plots::write_all_scenario_a(&pr, FIXED_PLOT_SECONDS, dir),
+        ScenarioId::Transition => {
+            let l = ScenarioB::limit::<f64>();
+            let band = LimitBand {
+                lo: l.lo.to_degrees(),
+                hi: l.hi.to_degrees(),
+                beta: l.beta.to_degrees(),
+            };
+            plots::write_all_scenario_b(&pr, &band, dir)
+        }
+    }
 }
