@@ -248,3 +248,55 @@ fn table2_qualitative_results() {
         )
     );
 }
+
+/// The transition-capable methods and the baseline in scenario A (the rest of Table 2 and
+/// Fig. 6):
+///
+/// * RHP with its strict `Psi` is HQP: its closed loop follows HQP-nullspace's to 1e-9 rad
+///   (the per-cycle solutions agree to 7.7e-14 relative, `transition_hierarchy.rs`, and the
+///   stable loop does not amplify that);
+/// * GHC meets x and y at 10 s (< 1e-6) and converges on theta more slowly than HQP (the
+///   paper's remark on Fig. 6(c): the orientation settles late), within 5e-3 rad at 10 s,
+///   towards the same pose: ||dq|| within 1e-2 rad of HQP's;
+/// * "no priority" (each task alone, summed) misses every TCP task by more than 0.1 (m or
+///   rad) but, not giving up the posture for them, keeps a posture error below HQP's.
+#[test]
+fn ghc_rhp_and_no_priority_in_scenario_a() {
+    let opts = SimOptions::default();
+    let get = |a: Algo| run(ScenarioId::Fixed, a, &opts).unwrap();
+    let (hn, ghc, rhp, np) = (
+        get(Algo::HqpNullspace),
+        get(Algo::Ghc),
+        get(Algo::Rhp),
+        get(Algo::NoPriority),
+    );
+    for r in [&hn, &ghc, &rhp, &np] {
+        assert_eq!(r.summary.non_optimal_cycles, 0, "{}", r.summary.algo);
+    }
+    let dq = hn
+        .trajectory
+        .iter()
+        .zip(&rhp.trajectory)
+        .flat_map(|(a, b)| (0..4).map(move |i| (a.q[i] - b.q[i]).abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        dq < 1e-9,
+        "RHP and HQP-nullspace trajectories differ by {dq:e}"
+    );
+    let (eg, eh, en) = (
+        &ghc.summary.static_error,
+        &hn.summary.static_error,
+        &np.summary.static_error,
+    );
+    assert!(eg.dx.abs() < 1e-6 && eg.dy.abs() < 1e-6, "GHC {eg:?}");
+    assert!(
+        eg.dtheta.abs() < 5e-3 && eg.dtheta.abs() > eh.dtheta.abs(),
+        "GHC {eg:?} vs HQP {eh:?}"
+    );
+    assert!((eg.posture_norm - eh.posture_norm).abs() < 1e-2);
+    assert!(
+        en.dx.abs() > 0.1 && en.dy.abs() > 0.1 && en.dtheta.abs() > 0.1,
+        "no priority {en:?}"
+    );
+    assert!(en.posture_norm < eh.posture_norm);
+}

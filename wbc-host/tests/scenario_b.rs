@@ -1,0 +1,143 @@
+//! Scenario B (spec, "Scenario B"): the joint-1 limit with a continuous priority transition,
+//! WQP-1, GHC, RHP-1 and RHP-2 over the full 10 s.
+//!
+//! * The reference: `p0 = tcp(q0)` and `p1` as the spec prints them (7 significant digits:
+//!   compared to 5e-8), and the velocity and acceleration references are the derivatives of
+//!   the position reference (central differences at 1e-6 s: `O(h^2)` error ~1e-12, compared to
+//!   1e-7).
+//! * **q1 stays within [-15, 15] deg** for GHC, RHP-1 and RHP-2 at every cycle: the hard
+//!   limits themselves, no tolerance (measured minimum -13.08 deg: the buffer zone keeps it
+//!   1.9 deg inside).
+//! * **The alpha trace is continuous**: alpha (eq. 35) is piecewise linear in `q1` with slope
+//!   `1 / beta`, so between cycles `|alpha_{k+1} - alpha_k| <= |q1_{k+1} - q1_k| / beta`
+//!   (plus 1e-12 for round-off); the per-cycle change is also at most `dt max|qd1| / beta`.
+//! * No non-finite value anywhere in the trajectory, every cycle optimal.
+//! * The paper's qualitative results (Sect. 4.2, Fig. 10-11): the limit task activates in
+//!   every run; RHP-1 still tracks every TCP task (final errors < 1e-6) while GHC does not
+//!   (> 1e-3, the clipping the paper describes); RHP-2 has an orientation error (> 1e-2, the
+//!   conflict on its fourth level) and a smaller posture error than RHP-1.
+
+use wbc_host::sim::arm::{run, SimOptions, SimResult};
+use wbc_host::sim::scenario::{Algo, ScenarioB, ScenarioId};
+use wbc_kernel::arm4::Arm4;
+use wbc_kernel::qp::Status;
+
+fn run_b(algo: Algo) -> SimResult {
+    run(ScenarioId::Transition, algo, &SimOptions::default()).unwrap()
+}
+
+#[test]
+fn reference_matches_the_spec() {
+    let p0 = ScenarioB::reference::<f64>(0.0).p;
+    let p1 = ScenarioB::reference::<f64>(10.0).p;
+    let spec0 = [1.5298645, -0.4996507, -1.0297443];
+    let spec1 = [1.0681045, -1.1385746, -0.8377580];
+    let arm = Arm4::<f64>::paper();
+    let tcp0 = arm.tcp(&ScenarioB::q0());
+    for i in 0..3 {
+        assert!((p0[i] - spec0[i]).abs() < 5e-8, "p0[{i}] = {}", p0[i]);
+        assert!((p1[i] - spec1[i]).abs() < 5e-8, "p1[{i}] = {}", p1[i]);
+        assert_eq!(p0[i], tcp0[i], "p0 is tcp(q0)");
+    }
+    let h = 1e-6;
+    for t in [0.3, 1.0, 2.0, 3.7] {
+        let (m, c, p) = (
+            ScenarioB::reference::<f64>(t - h),
+            ScenarioB::reference::<f64>(t),
+            ScenarioB::reference::<f64>(t + h),
+        );
+        for i in 0..3 {
+            let v = (p.p[i] - m.p[i]) / (2.0 * h);
+            let a = (p.v[i] - m.v[i]) / (2.0 * h);
+            assert!((v - c.v[i]).abs() < 1e-7, "v at {t}: {v} vs {}", c.v[i]);
+            assert!((a - c.a[i]).abs() < 1e-7, "a at {t}: {a} vs {}", c.a[i]);
+        }
+    }
+    let after = ScenarioB::reference::<f64>(4.5);
+    assert_eq!(after.p, ScenarioB::reference::<f64>(10.0).p);
+    assert!(after.v.iter().chain(after.a.iter()).all(|v| *v == 0.0));
+}
+
+fn check_run(r: &SimResult, limits_hold: bool) {
+    let name = r.algo.name();
+    let lim = ScenarioB::limit::<f64>();
+    let cycles = r.summary.cycles;
+    assert_eq!(cycles, 10_000);
+    assert_eq!(r.summary.non_optimal_cycles, 0, "{name}");
+    for (k, s) in r.trajectory.iter().enumerate() {
+        let extra = [s.alpha, s.limit_target];
+        let all =
+            s.q.iter()
+                .chain(&s.qd)
+                .chain(&s.qdd)
+                .chain(&s.tau)
+                .chain(&s.tcp)
+                .chain(&s.acc_loss)
+                .chain(&extra);
+        assert!(all.into_iter().all(|v| v.is_finite()), "{name} cycle {k}");
+        if k < cycles {
+            assert_eq!(s.status, Status::Optimal, "{name} cycle {k}");
+        }
+        if limits_hold {
+            assert!(
+                s.q[0] >= lim.lo && s.q[0] <= lim.hi,
+                "{name} cycle {k}: q1 = {} deg",
+                s.q[0].to_degrees()
+            );
+        }
+        // alpha of the recorded state, and its continuity along the trajectory.
+        assert_eq!(s.alpha, lim.activation(s.q[0]), "{name} cycle {k}");
+        if let Some(n) = r.trajectory.get(k + 1) {
+            let da = (n.alpha - s.alpha).abs();
+            let dq = (n.q[0] - s.q[0]).abs();
+            assert!(
+                da <= dq / lim.beta + 1e-12,
+                "{name} cycle {k}: alpha jumps by {da} for dq1 = {dq}"
+            );
+        }
+    }
+    let q1: Vec<f64> = r.trajectory.iter().map(|s| s.q[0].to_degrees()).collect();
+    let min = q1.iter().cloned().fold(f64::INFINITY, f64::min);
+    let max = q1.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(r.summary.q1_min_deg, min);
+    assert_eq!(r.summary.q1_max_deg, max);
+    let last = r.trajectory.last().unwrap();
+    assert_eq!(r.summary.alpha_final, Some(lim.activation(last.q[0])));
+    assert!(
+        r.trajectory.iter().any(|s| s.alpha > 0.0),
+        "{name}: the limit task never activated"
+    );
+}
+
+#[test]
+fn transition_runs_keep_the_limit_and_match_the_paper() {
+    let runs: Vec<SimResult> = [Algo::Wqp1, Algo::Ghc, Algo::Rhp1, Algo::Rhp2]
+        .into_iter()
+        .map(run_b)
+        .collect();
+    for r in &runs {
+        // WQP has no hard priority for the limit; the spec asks it of the transitions only.
+        check_run(r, r.algo != Algo::Wqp1);
+    }
+    let get = |a: Algo| &runs.iter().find(|r| r.algo == a).unwrap().summary;
+    let (ghc, r1, r2) = (get(Algo::Ghc), get(Algo::Rhp1), get(Algo::Rhp2));
+    let tcp =
+        |e: &wbc_host::sim::output::StaticError| e.dx.abs().max(e.dy.abs()).max(e.dtheta.abs());
+    assert!(tcp(&r1.static_error) < 1e-6, "RHP-1 {:?}", r1.static_error);
+    assert!(tcp(&ghc.static_error) > 1e-3, "GHC {:?}", ghc.static_error);
+    assert!(
+        r2.static_error.dtheta.abs() > 1e-2,
+        "RHP-2 {:?}",
+        r2.static_error
+    );
+    assert!(
+        r2.static_error.posture_norm < r1.static_error.posture_norm,
+        "RHP-2 posture {} vs RHP-1 {}",
+        r2.static_error.posture_norm,
+        r1.static_error.posture_norm
+    );
+    for s in [ghc, r1, r2] {
+        let a = s.alpha_final.unwrap();
+        assert!(a > 0.0 && a < 1.0, "{}: alpha_final {a}", s.algo);
+    }
+}
