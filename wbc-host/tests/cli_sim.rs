@@ -1,0 +1,275 @@
+//! End-to-end tests of `wbc sim`: the built binary, both scenarios, the files it writes, the
+//! figures, the export of its QPs and its errors.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value;
+use wbc_host::sim::output::CSV_HEADER;
+use wbc_host::sim::plots::{FIG10_SIZE, FIG6_SIZE};
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn wbc(args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(args)
+        .output()
+        .expect("run wbc");
+    let run = Run {
+        code: out.status.code().expect("exited normally"),
+        stdout: String::from_utf8(out.stdout).expect("utf-8"),
+        stderr: String::from_utf8(out.stderr).expect("utf-8"),
+    };
+    assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
+    run
+}
+
+fn tmp_dir() -> PathBuf {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let k = COUNTER.fetch_add(1, Ordering::SeqCst);
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli_sim")
+        .join(format!("r{}_{k}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    (info.width, info.height)
+}
+
+#[test]
+fn help_lists_scenarios_and_algorithms() {
+    let r = wbc(&["sim", "--help"]);
+    assert_eq!(r.code, 0);
+    for name in [
+        "fixed",
+        "transition",
+        "both",
+        "wqp1",
+        "wqp2",
+        "hqp-original",
+        "hqp-nullspace",
+        "ghc",
+        "rhp",
+        "rhp1",
+        "rhp2",
+        "no-priority",
+    ] {
+        assert!(
+            r.stdout.contains(name),
+            "--help does not list {name}:\n{}",
+            r.stdout
+        );
+    }
+}
+
+#[test]
+fn transition_run_writes_its_columns_and_summary() {
+    let dir = tmp_dir();
+    let out = dir.to_str().unwrap();
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "transition",
+        "--algo",
+        "rhp2",
+        "--steps",
+        "3300",
+        "--out",
+        out,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let line: Value = serde_json::from_str(r.stdout.trim()).unwrap();
+    let s = summary(&dir);
+    assert_eq!(line, s, "the printed summary is summary.json");
+    assert_eq!(s["scenario"], "transition");
+    assert_eq!(s["algo"], "rhp2");
+    assert_eq!(s["cycles"], 3300);
+    for key in [
+        "alpha_final",
+        "q1_min_deg",
+        "q1_max_deg",
+        "static_error",
+        "timing",
+    ] {
+        assert!(!s[key].is_null(), "summary lacks {key}: {s}");
+    }
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, CSV_HEADER);
+    let cols: Vec<&str> = header.split(',').collect();
+    let idx = |c: &str| cols.iter().position(|h| *h == c).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3301, "one row per cycle and the final state");
+    // By 3.3 s joint 1 is in the buffer zone: alpha rises, the limit task has a target.
+    let alpha: Vec<f64> = rows
+        .iter()
+        .map(|r| r[idx("alpha")].parse().unwrap())
+        .collect();
+    assert_eq!(alpha[0], 0.0);
+    assert!(alpha[3299] > 0.0, "alpha at 3.3 s: {}", alpha[3299]);
+    assert!(rows[..3300].iter().all(|r| r[idx("status")] == "optimal"));
+    let target: f64 = rows[3299][idx("limit_target")].parse().unwrap();
+    assert!(target > 0.0, "the limit pushes q1 up: {target}");
+    // The CSV holds 13 significant digits.
+    let alpha_final = s["alpha_final"].as_f64().unwrap();
+    assert!(
+        (alpha_final - alpha[3300]).abs() <= 1e-12,
+        "{alpha_final} vs {}",
+        alpha[3300]
+    );
+}
+
+#[test]
+fn all_with_plot_prints_tables_and_draws_the_figures() {
+    let dir = tmp_dir();
+    let out = dir.to_str().unwrap();
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "both",
+        "--all",
+        "--plot",
+        "--steps",
+        "400",
+        "--out",
+        out,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("paper's Table 2 in brackets"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("Scenario B"), "{}", r.stdout);
+    for algo in [
+        "wqp1",
+        "wqp2",
+        "hqp-original",
+        "hqp-nullspace",
+        "ghc",
+        "rhp",
+        "no-priority",
+    ] {
+        let s = summary(&dir.join("fixed").join(algo));
+        assert_eq!(s["algo"], algo);
+        assert!(s["alpha_final"].is_null(), "scenario A has no joint limit");
+        assert!(
+            r.stdout.lines().any(|l| l.starts_with(algo)),
+            "{algo} row missing"
+        );
+    }
+    for algo in ["wqp1", "ghc", "rhp1", "rhp2"] {
+        let s = summary(&dir.join("transition").join(algo));
+        assert_eq!(s["scenario"], "transition");
+        assert!(s["alpha_final"].is_number());
+    }
+    let fig = dir.join("figures");
+    for (stem, size) in [
+        ("fig6_task_errors", FIG6_SIZE),
+        ("fig10_alpha_q1", FIG10_SIZE),
+    ] {
+        assert_eq!(png_size(&fig.join(format!("{stem}.png"))), size, "{stem}");
+        assert!(fig.join(format!("{stem}.svg")).is_file());
+    }
+    for stem in [
+        "fig7_acceleration_loss",
+        "fig8_time_histogram",
+        "fig9_time_split",
+        "fig11_task_errors_limit",
+        "fig8_time_histogram_b",
+        "fig9_time_split_b",
+    ] {
+        assert!(fig.join(format!("{stem}.png")).is_file(), "{stem}");
+    }
+}
+
+#[test]
+fn export_replays_with_qp_solve() {
+    let dir = tmp_dir();
+    std::fs::create_dir_all(&dir).unwrap();
+    let qps = dir.join("rhp1.jsonl");
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "transition",
+        "--algo",
+        "rhp1",
+        "--steps",
+        "5",
+        "--out",
+        dir.to_str().unwrap(),
+        "--export-qps",
+        qps.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&qps).unwrap();
+    // Four levels a cycle before the limit activates (level 0, the limit, is skipped).
+    assert_eq!(text.lines().count(), 20, "{text}");
+    let solve = wbc(&["qp", "solve", qps.to_str().unwrap()]);
+    assert_eq!(solve.code, 0, "{}", solve.stderr);
+    assert_eq!(solve.stdout.lines().count(), 20);
+}
+
+#[test]
+fn usage_errors_exit_2_with_a_message() {
+    let dir = tmp_dir();
+    let out = dir.to_str().unwrap();
+    let r = wbc(&["sim", "--scenario", "fixed", "--algo", "rhp1", "--out", out]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("does not run in scenario 'fixed'") && r.stderr.contains("rhp"),
+        "{}",
+        r.stderr
+    );
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "transition",
+        "--algo",
+        "hqp-original",
+        "--out",
+        out,
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("wqp1, ghc, rhp1, rhp2"), "{}", r.stderr);
+    let r = wbc(&["sim", "--scenario", "sideways", "--all", "--out", out]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("fixed") && r.stderr.contains("transition"),
+        "{}",
+        r.stderr
+    );
+    let r = wbc(&["sim", "--scenario", "fixed", "--out", out]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("--algo NAME or --all"), "{}", r.stderr);
+    let r = wbc(&["sim", "--all", "--steps", "0", "--out", out]);
+    assert_eq!(r.code, 2);
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "both",
+        "--algo",
+        "ghc",
+        "--out",
+        out,
+        "--export-qps",
+        "x.jsonl",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("one scenario"), "{}", r.stderr);
+}
