@@ -17,7 +17,8 @@
 //!   (> 1e-3, the clipping the paper describes); RHP-2 has an orientation error (> 1e-2, the
 //!   conflict on its fourth level) and a smaller posture error than RHP-1.
 
-use wbc_host::sim::arm::{run, SimOptions, SimResult};
+use nalgebra::Vector4;
+use wbc_host::sim::arm::{run, ArmControl, SimOptions, SimResult};
 use wbc_host::sim::scenario::{Algo, ScenarioB, ScenarioId};
 use wbc_kernel::arm4::Arm4;
 use wbc_kernel::qp::Status;
@@ -140,4 +141,30 @@ fn transition_runs_keep_the_limit_and_match_the_paper() {
         let a = s.alpha_final.unwrap();
         assert!(a > 0.0 && a < 1.0, "{}: alpha_final {a}", s.algo);
     }
+}
+
+/// `ArmControl` (the controller the benchmarks and bindings use) is the simulation's
+/// controller: stepping it along a recorded trajectory gives the recorded torques bit for bit,
+/// warm as in the loop, and cold after `forget_warm_start` within the solver's tolerance.
+#[test]
+fn arm_control_replays_the_simulation() {
+    let opts = SimOptions {
+        steps: 3500,
+        ..SimOptions::default()
+    };
+    for algo in [Algo::Wqp1, Algo::Ghc, Algo::Rhp1, Algo::Rhp2] {
+        let r = run(ScenarioId::Transition, algo, &opts).unwrap();
+        let mut ctl = ArmControl::<f64>::new(ScenarioId::Transition, algo).unwrap();
+        for s in &r.trajectory[..opts.steps] {
+            let out = ctl.step(s.t, &Vector4::from(s.q), &Vector4::from(s.qd));
+            assert_eq!(out.tau, Vector4::from(s.tau), "{algo:?} at t = {}", s.t);
+        }
+        let s = &r.trajectory[3400];
+        ctl.forget_warm_start();
+        let cold = ctl.step(s.t, &Vector4::from(s.q), &Vector4::from(s.qd));
+        let d = (cold.tau - Vector4::from(s.tau)).amax();
+        assert!(d < 1e-9, "{algo:?}: cold step differs by {d:e}");
+    }
+    assert!(ArmControl::<f64>::new(ScenarioId::Fixed, Algo::HqpOriginal).is_err());
+    assert!(ArmControl::<f64>::new(ScenarioId::Fixed, Algo::Rhp1).is_err());
 }

@@ -538,20 +538,109 @@ pub fn run_arm<T: Real>(
         };
         return Ok(run_hqp_original(sc, backend, opts, obs));
     }
-    let mut ctl = Controller::<T>::new(sc, algo)?;
-    let params = sc.params::<T>();
-    let settings = WbcSettings::<T>::default();
-    let mut warm = false;
+    let mut ctl = ArmControl::<T>::new(sc, algo)?;
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
         // Tag every QP with its cycle.
         let mut o = obs
             .as_deref_mut()
             .map(|f| move |lev: usize, qp: &DenseQp, x: &[f64]| f(k, lev, qp, x));
         let mut dynobs: Option<&mut LevelObserver> = o.as_mut().map(|f| f as &mut LevelObserver);
-        let out = ctl.step(c, &params, &settings, warm, clock, &mut dynobs);
-        warm = true;
-        out
+        ctl.step_in(c, clock, &mut dynobs)
     }))
+}
+
+/// The controller of one algorithm for the arm in one scenario (every algorithm but
+/// HQP-original, which is a host-only reference): the model, the task stack and the
+/// formulation's workspaces, created once; one step per cycle, warm-started after the first.
+/// Nothing allocates inside a step.
+pub struct ArmControl<T: Real> {
+    ctl: Controller<T>,
+    sc: ScenarioId,
+    params: ArmParams<T>,
+    settings: WbcSettings<T>,
+    warm: bool,
+}
+
+/// The result of one [`ArmControl`] step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmStep<T> {
+    /// Joint accelerations of the solution.
+    pub qdd: Vector4<T>,
+    /// Torques to apply (within the limits).
+    pub tau: Vector4<T>,
+    /// Status of the solve.
+    pub status: Status,
+    /// Largest working-set changes of one QP.
+    pub iterations: u32,
+    /// Ticks of the step's clock spent inside QP solves (the rest is building the problem).
+    pub solve_ticks: u64,
+}
+
+impl<T: Real> ArmControl<T> {
+    /// The controller of `algo` in scenario `sc`; fails for HQP-original and for an algorithm
+    /// the scenario does not run.
+    pub fn new(sc: ScenarioId, algo: Algo) -> Result<Self, SimError> {
+        Ok(Self {
+            ctl: Controller::new(sc, algo)?,
+            sc,
+            params: sc.params(),
+            settings: WbcSettings::default(),
+            warm: false,
+        })
+    }
+
+    /// One step at time `t` and state `(q, qd)`: the scenario's reference and joint limit at
+    /// that state, the tasks, the solve.
+    pub fn step(&mut self, t: f64, q: &Vector4<T>, qd: &Vector4<T>) -> ArmStep<T> {
+        self.step_clocked(t, q, qd, &mut || 0)
+    }
+
+    /// [`ArmControl::step`], reading `clock` around every QP solve.
+    pub fn step_clocked(
+        &mut self,
+        t: f64,
+        q: &Vector4<T>,
+        qd: &Vector4<T>,
+        clock: &mut dyn FnMut() -> u64,
+    ) -> ArmStep<T> {
+        let reference = self.sc.reference::<T>(t);
+        let input = CycleIn {
+            q,
+            qd,
+            reference: &reference,
+            limit: self.sc.limit::<T>().map(|l| l.task(q[0], qd[0])),
+        };
+        let o = self.step_in(&input, clock, &mut None);
+        ArmStep {
+            qdd: o.qdd,
+            tau: o.tau,
+            status: o.status,
+            iterations: o.iterations,
+            solve_ticks: o.solve_ns,
+        }
+    }
+
+    /// The next step starts cold (no working sets carried over).
+    pub fn forget_warm_start(&mut self) {
+        self.warm = false;
+        if let Controller::Kernel { ctl, .. } = &mut self.ctl {
+            let (arm, params) = (ctl.arm, ctl.params);
+            ctl.configure(arm, params);
+        }
+    }
+
+    fn step_in(
+        &mut self,
+        c: &CycleIn<T>,
+        clock: &mut dyn FnMut() -> u64,
+        obs: &mut Option<&mut LevelObserver>,
+    ) -> StepOut<T> {
+        let out = self
+            .ctl
+            .step(c, &self.params, &self.settings, self.warm, clock, obs);
+        self.warm = true;
+        out
+    }
 }
 
 /// Runs HQP-original (eq. 10) on the host in `f64`, each level on `backend`; `obs` sees every
