@@ -1,7 +1,11 @@
 //! # wbc-host
 //!
-//! The std side of the wbc toolkit: the dense QP exchange format, the Clarabel cross-check
-//! backend, and (in later modules) HQP-original, GHC, RHP and the closed-loop simulations.
+//! The std side of the wbc toolkit: the formulations that run on the host on the kernel's QP
+//! solver ([`formulation`]: HQP in constraint form (eq. 10), GHC (eqs. 18-20), RHP
+//! (eqs. 21-28), the "no priority" baseline, the priority matrices), the arm's closed-loop
+//! simulations of both scenarios with their tables and figures ([`sim`]), the dense QP exchange
+//! format ([`qpjson`], [`dense`]), the Clarabel cross-check backend ([`clarabel_qp`]) and the
+//! `wbc` command-line tool ([`cli`], [`cli_sim`]).
 
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
