@@ -289,13 +289,9 @@ impl<
         });
         let peq = self.space.p_equalities().count();
         let m = peq + hard_ineq.clone().count() + finite_bounds.clone().count() + soft;
-        let nz = n + soft;
-        if nz == 0 {
-            // Nothing to choose: a one-variable QP keeps the solve path uniform.
-            self.qp.reset(1, 0)?;
-            self.qp.hessian_mut()[(0, 0)] = T::one();
-            return Ok(consistent);
-        }
+        // Nothing to choose (no copy, no soft row): one dummy variable that no row touches, so
+        // that the solver still checks every constraint, now a zero row, at x = x0.
+        let nz = (n + soft).max(1);
         if nz > NQ || m > MQ {
             return Err(InputError::new(
                 "tasks",

@@ -268,8 +268,7 @@ impl<
             rep.level[k].residual = res;
             rep.level[k].slack_norm = sl.root();
         }
-        for (i, it) in rep.level.iter().take(nl).map(|l| l.iterations).enumerate() {
-            let _ = i;
+        for it in rep.level.iter().take(nl).map(|l| l.iterations) {
             rep.iterations += it;
             rep.max_level_iterations = rep.max_level_iterations.max(it);
         }

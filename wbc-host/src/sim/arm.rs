@@ -261,7 +261,6 @@ impl<T: Real> Controller<T> {
         clock: &mut dyn FnMut() -> u64,
         obs: &mut Option<&mut LevelObserver>,
     ) -> StepOut<T> {
-        let arm = Arm4::<T>::paper();
         match self {
             Controller::Kernel { ctl, priority } => {
                 let mut qps: Vec<(usize, DenseQp)> = Vec::new();
@@ -310,18 +309,7 @@ impl<T: Real> Controller<T> {
                     Ok(p) => p,
                     Err(_) => return refused(),
                 };
-                if build_tasks(
-                    &arm.model(c.q, c.qd),
-                    c.q,
-                    c.qd,
-                    c.reference,
-                    params,
-                    c.limit,
-                    &[T::one(); ARM_LEVELS],
-                    ts,
-                )
-                .is_err()
-                {
+                if !hierarchy(c, params, ts) {
                     return refused();
                 }
                 let mut qp0: Option<DenseQp> = None;
@@ -349,18 +337,7 @@ impl<T: Real> Controller<T> {
                     Ok(p) => p,
                     Err(_) => return refused(),
                 };
-                if build_tasks(
-                    &arm.model(c.q, c.qd),
-                    c.q,
-                    c.qd,
-                    c.reference,
-                    params,
-                    c.limit,
-                    &[T::one(); ARM_LEVELS],
-                    ts,
-                )
-                .is_err()
-                {
+                if !hierarchy(c, params, ts) {
                     return refused();
                 }
                 let mut qps: Vec<(usize, DenseQp)> = Vec::new();
@@ -385,18 +362,7 @@ impl<T: Real> Controller<T> {
                 finish(ws.solution(), ts, &rep, params)
             }
             Controller::NoPriority { ws, ts } => {
-                if build_tasks(
-                    &arm.model(c.q, c.qd),
-                    c.q,
-                    c.qd,
-                    c.reference,
-                    params,
-                    c.limit,
-                    &[T::one(); ARM_LEVELS],
-                    ts,
-                )
-                .is_err()
-                {
+                if !hierarchy(c, params, ts) {
                     return refused();
                 }
                 let mut qps: Vec<(usize, DenseQp)> = Vec::new();
@@ -420,6 +386,23 @@ impl<T: Real> Controller<T> {
             }
         }
     }
+}
+
+/// Fills `ts` with the cycle's hierarchy, all row weights 1 (the priority is `Psi`'s);
+/// `false` when the state was refused (non-finite model data).
+fn hierarchy<T: Real>(c: &CycleIn<T>, params: &ArmParams<T>, ts: &mut ArmTasks<T>) -> bool {
+    let model = Arm4::<T>::paper().model(c.q, c.qd);
+    build_tasks(
+        &model,
+        c.q,
+        c.qd,
+        c.reference,
+        params,
+        c.limit,
+        &[T::one(); ARM_LEVELS],
+        ts,
+    )
+    .is_ok()
 }
 
 /// Replaces the entry of `lev` (a retried level's last QP is the one its solution belongs to).
@@ -655,25 +638,13 @@ pub fn run_hqp_original(
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut hqp = HqpOriginal::new(backend);
-    let arm = Arm4::<f64>::paper();
     let algo = match backend {
         Backend::Kernel => Algo::HqpOriginal,
         #[cfg(feature = "clarabel")]
         Backend::Clarabel => Algo::HqpOriginalClarabel,
     };
     run_loop::<f64>(sc, algo, opts, |k, c, _clock| {
-        if build_tasks(
-            &arm.model(c.q, c.qd),
-            c.q,
-            c.qd,
-            c.reference,
-            &params,
-            c.limit,
-            &[1.0; ARM_LEVELS],
-            &mut ts,
-        )
-        .is_err()
-        {
+        if !hierarchy(c, &params, &mut ts) {
             return refused();
         }
         let want = obs.is_some();
