@@ -168,3 +168,31 @@ fn arm_control_replays_the_simulation() {
     assert!(ArmControl::<f64>::new(ScenarioId::Fixed, Algo::HqpOriginal).is_err());
     assert!(ArmControl::<f64>::new(ScenarioId::Fixed, Algo::Rhp1).is_err());
 }
+
+/// A task whose priority entries make it vanish costs nothing: with `alpha = 0` GHC's limit
+/// task has a zero projector (its row of (33) is all ones and the other tasks span the joint
+/// space), so the QP has 4 copies of 4 variables, not 5; once `alpha > 0` it has 5. RHP-1's
+/// level 0 holds only the limit (eq. 33's first row is zero), so with `alpha = 0` it is skipped
+/// and four level QPs are solved per cycle, five once the limit is active.
+#[test]
+fn vanished_tasks_cost_no_qp() {
+    let opts = SimOptions {
+        steps: 3400,
+        ..SimOptions::default()
+    };
+    for (algo, before, after) in [(Algo::Ghc, (1, 16), (1, 20)), (Algo::Rhp1, (4, 8), (5, 8))] {
+        let mut per_cycle: Vec<(usize, usize)> = vec![(0, 0); opts.steps];
+        let mut obs = |k: usize, _lev: usize, qp: &wbc_host::dense::DenseQp, _x: &[f64]| {
+            per_cycle[k].0 += 1;
+            per_cycle[k].1 = per_cycle[k].1.max(qp.n);
+        };
+        let r =
+            wbc_host::sim::arm::run_arm::<f64>(ScenarioId::Transition, algo, &opts, Some(&mut obs))
+                .unwrap();
+        for (k, s) in r.trajectory[..opts.steps].iter().enumerate() {
+            let want = if s.alpha > 0.0 { after } else { before };
+            assert_eq!(per_cycle[k], want, "{algo:?} cycle {k}, alpha {}", s.alpha);
+        }
+        assert!(r.trajectory[..opts.steps].iter().any(|s| s.alpha > 0.0));
+    }
+}
