@@ -263,8 +263,7 @@ impl<T: Real> Controller<T> {
     ) -> StepOut<T> {
         match self {
             Controller::Kernel { ctl, priority } => {
-                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
-                let want = obs.is_some();
+                let mut rec = Recorder::new(obs.is_some());
                 let mut out = wbc_kernel::arm4_control::ArmCommand {
                     qdd: Vector4::zeros(),
                     tau: Vector4::zeros(),
@@ -276,23 +275,14 @@ impl<T: Real> Controller<T> {
                     c.qd,
                     c.reference,
                     c.limit,
-                    |lev, qp| {
-                        if want {
-                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
-                        }
-                    },
+                    |lev, qp| rec.keep(lev, qp),
                     &mut *clock,
                     &mut out,
                 );
-                if let Some(o) = obs.as_mut() {
-                    for (lev, qp) in &qps {
-                        let sol = match priority {
-                            Priority::Weighted(_) => ctl.wqp().qp_solution(),
-                            Priority::Nullspace => ctl.hqp().level_solution(*lev),
-                        };
-                        o(*lev, qp, &widen(sol));
-                    }
-                }
+                rec.report(obs, |lev| match priority {
+                    Priority::Weighted(_) => ctl.wqp().qp_solution(),
+                    Priority::Nullspace => ctl.hqp().level_solution(lev),
+                });
                 let x = joined(&out.qdd, &out.tau);
                 StepOut {
                     acc_loss: task_losses(&ctl.tasks, &x),
@@ -312,23 +302,16 @@ impl<T: Real> Controller<T> {
                 if !hierarchy(c, params, ts) {
                     return refused();
                 }
-                let mut qp0: Option<DenseQp> = None;
-                let want = obs.is_some();
+                let mut rec = Recorder::new(obs.is_some());
                 let rep = ws.solve_clocked(
                     ts,
                     &psi,
                     settings,
                     warm,
-                    |_, qp| {
-                        if want {
-                            qp0 = Some(DenseQp::from_kernel(qp, None));
-                        }
-                    },
+                    |lev, qp| rec.keep(lev, qp),
                     &mut *clock,
                 );
-                if let (Some(o), Some(qp)) = (obs.as_mut(), qp0.as_ref()) {
-                    o(0, qp, &widen(ws.qp_solution()));
-                }
+                rec.report(obs, |_| ws.qp_solution());
                 finish(ws.solution(), ts, &rep, params)
             }
             Controller::Rhp { ws, ts, psi } => {
@@ -340,48 +323,25 @@ impl<T: Real> Controller<T> {
                 if !hierarchy(c, params, ts) {
                     return refused();
                 }
-                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
-                let want = obs.is_some();
+                let mut rec = Recorder::new(obs.is_some());
                 let rep = ws.solve_clocked(
                     ts,
                     &psi,
                     settings,
                     warm,
-                    |lev, qp| {
-                        if want {
-                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
-                        }
-                    },
+                    |lev, qp| rec.keep(lev, qp),
                     &mut *clock,
                 );
-                if let Some(o) = obs.as_mut() {
-                    for (lev, qp) in &qps {
-                        o(*lev, qp, &widen(ws.level_solution(*lev)));
-                    }
-                }
+                rec.report(obs, |lev| ws.level_solution(lev));
                 finish(ws.solution(), ts, &rep, params)
             }
             Controller::NoPriority { ws, ts } => {
                 if !hierarchy(c, params, ts) {
                     return refused();
                 }
-                let mut qps: Vec<(usize, DenseQp)> = Vec::new();
-                let want = obs.is_some();
-                let rep = ws.solve_clocked(
-                    ts,
-                    settings,
-                    |lev, qp| {
-                        if want {
-                            keep_last(&mut qps, lev, DenseQp::from_kernel(qp, None));
-                        }
-                    },
-                    &mut *clock,
-                );
-                if let Some(o) = obs.as_mut() {
-                    for (lev, qp) in &qps {
-                        o(*lev, qp, &widen(ws.task_solution(*lev)));
-                    }
-                }
+                let mut rec = Recorder::new(obs.is_some());
+                let rep = ws.solve_clocked(ts, settings, |lev, qp| rec.keep(lev, qp), &mut *clock);
+                rec.report(obs, |lev| ws.task_solution(lev));
                 finish(ws.solution(), ts, &rep, params)
             }
         }
@@ -405,11 +365,49 @@ fn hierarchy<T: Real>(c: &CycleIn<T>, params: &ArmParams<T>, ts: &mut ArmTasks<T
     .is_ok()
 }
 
-/// Replaces the entry of `lev` (a retried level's last QP is the one its solution belongs to).
-fn keep_last(v: &mut Vec<(usize, DenseQp)>, lev: usize, qp: DenseQp) {
-    match v.iter_mut().find(|(l, _)| *l == lev) {
-        Some(e) => e.1 = qp,
-        None => v.push((lev, qp)),
+/// The QPs of one step (only when someone observes: converting them allocates), kept until
+/// their solutions are known; a retried level's last QP is the one its solution belongs to.
+struct Recorder {
+    on: bool,
+    qps: Vec<(usize, DenseQp)>,
+}
+
+impl Recorder {
+    fn new(on: bool) -> Self {
+        Self {
+            on,
+            qps: Vec::new(),
+        }
+    }
+
+    fn keep<T: Real, const N: usize, const M: usize>(
+        &mut self,
+        lev: usize,
+        qp: &QpProblem<T, N, M>,
+    ) {
+        if self.on {
+            self.keep_dense(lev, DenseQp::from_kernel(qp, None));
+        }
+    }
+
+    fn keep_dense(&mut self, lev: usize, qp: DenseQp) {
+        match self.qps.iter_mut().find(|(l, _)| *l == lev) {
+            Some(e) => e.1 = qp,
+            None => self.qps.push((lev, qp)),
+        }
+    }
+
+    /// Passes every kept QP with its level's solution to the observer.
+    fn report<'a, T: Real + 'a>(
+        &self,
+        obs: &mut Option<&mut LevelObserver>,
+        solution: impl Fn(usize) -> &'a [T],
+    ) {
+        if let Some(o) = obs.as_mut() {
+            for (lev, qp) in &self.qps {
+                o(*lev, qp, &widen(solution(*lev)));
+            }
+        }
     }
 }
 
@@ -647,18 +645,17 @@ pub fn run_hqp_original(
         if !hierarchy(c, &params, &mut ts) {
             return refused();
         }
-        let want = obs.is_some();
-        let mut qps: Vec<(usize, DenseQp)> = Vec::new();
+        let mut rec = Recorder::new(obs.is_some());
         let (x, levels) = hqp.solve(&ts, &settings, |lev, qp| {
-            if want {
-                keep_last(&mut qps, lev, qp.clone());
+            if rec.on {
+                rec.keep_dense(lev, qp.clone());
             }
         });
-        if let Some(o) = obs.as_mut() {
-            for (lev, qp) in &qps {
-                o(k, *lev, qp, &levels[*lev].solution);
-            }
-        }
+        let mut o = obs
+            .as_deref_mut()
+            .map(|f| move |lev: usize, qp: &DenseQp, x: &[f64]| f(k, lev, qp, x));
+        let mut lo: Option<&mut LevelObserver> = o.as_mut().map(|f| f as &mut LevelObserver);
+        rec.report(&mut lo, |lev| levels[lev].solution.as_slice());
         let status = levels
             .iter()
             .map(|l| l.status)
