@@ -38,7 +38,10 @@
 //! the eps-level residual of a met task). (Where exactly:
 //! at `1 - alpha = priority_tol`, below which the posture entry counts as unchanged.)
 
-use nalgebra::{SMatrix, Vector1, Vector3, Vector4};
+mod common;
+
+use common::{rel, restack};
+use nalgebra::{Vector3, Vector4};
 use rand::{Rng, SeedableRng};
 use wbc_host::formulation::priority::{GhcPriority, Psi, RhpPriority};
 use wbc_host::sim::arm::{ArmGhc, ArmRhp, ARM_JOINTS};
@@ -283,13 +286,13 @@ fn hqp_switch_is_a_jump_between_rhp1_end_points() {
     let mut sv = Solvers::new();
     let mut hqp = Box::new(ArmHqp::<f64>::new());
     let s = WbcSettings::<f64>::default();
-    let rel =
-        |r: &[f64], x: &[f64]| dist(r, x) / (1.0 + r.iter().fold(0.0f64, |a, v| a.max(v.abs())));
     for (i, st) in states().iter().enumerate() {
         let without = tasks(st, 0.0, &[1.0; ARM_LEVELS], false);
         assert_eq!(hqp.solve(&without, &s, false).status, Status::Optimal);
         let off = hqp.solution().to_vec();
-        let on_top = limit_first(&tasks(st, 1.0, &[1.0; ARM_LEVELS], true));
+        let with = tasks(st, 1.0, &[1.0; ARM_LEVELS], true);
+        let last = with.levels() - 1;
+        let on_top = restack(&with, std::iter::once(last).chain(0..last));
         assert_eq!(hqp.solve(&on_top, &s, false).status, Status::Optimal);
         let on = hqp.solution().to_vec();
         let (r0, _) = solve(Method::Rhp1, st, 0.0, &mut sv);
@@ -310,29 +313,4 @@ fn hqp_switch_is_a_jump_between_rhp1_end_points() {
             "state {i}: HQP's switch moves x by only {jump:e}"
         );
     }
-}
-
-/// `src` with its last level (the limit task) moved to the front.
-fn limit_first(src: &ArmTasks<f64>) -> ArmTasks<f64> {
-    let mut dst = ArmTasks::<f64>::with_full_width();
-    for r in 0..src.hard_rows() {
-        let c = SMatrix::<f64, 1, 8>::from_row_slice(src.hard_row(r));
-        let (lo, hi) = src.hard_bounds(r);
-        dst.add_hard(&c, &Vector1::new(lo), &Vector1::new(hi))
-            .unwrap();
-    }
-    for j in 0..src.nx() {
-        let (lo, hi) = src.bounds(j);
-        dst.set_bounds(j, lo, hi).unwrap();
-    }
-    let last = src.levels() - 1;
-    for l in std::iter::once(last).chain(0..last) {
-        dst.begin_level().unwrap();
-        for r in src.level_rows(l) {
-            let a = SMatrix::<f64, 1, 8>::from_row_slice(src.task_row(r));
-            let (_, _, b, _) = src.task_row_info(r);
-            dst.add_task(&a, &Vector1::new(b), 1.0).unwrap();
-        }
-    }
-    dst
 }

@@ -24,7 +24,10 @@
 //!   solution) up to the QP tolerances (`1e-9 (1 + r)` allowance).
 //! * every solve ends `Optimal` and the torques stay within the hard bounds.
 
-use nalgebra::{Matrix4, SMatrix, SVector, Vector1, Vector3, Vector4};
+mod common;
+
+use common::restack;
+use nalgebra::{Matrix4, SMatrix, SVector, Vector3, Vector4};
 
 type Vector8<T> = SVector<T, 8>;
 use proptest::prelude::*;
@@ -38,30 +41,6 @@ use wbc_kernel::report::WbcSettings;
 
 const EPS: f64 = 1e-6;
 const WQP1: [f64; ARM_LEVELS] = [1000.0, 100.0, 10.0, 1.0, 0.0];
-
-/// The stack `ts` with only its levels `0..=k` (same hard rows and bounds).
-fn truncate(ts: &ArmTasks<f64>, k: usize) -> ArmTasks<f64> {
-    let mut out = ArmTasks::<f64>::with_full_width();
-    for r in 0..ts.hard_rows() {
-        let c = SMatrix::<f64, 1, 8>::from_row_slice(ts.hard_row(r));
-        let (lo, hi) = ts.hard_bounds(r);
-        out.add_hard(&c, &Vector1::new(lo), &Vector1::new(hi))
-            .unwrap();
-    }
-    for j in 0..ts.nx() {
-        let (lo, hi) = ts.bounds(j);
-        out.set_bounds(j, lo, hi).unwrap();
-    }
-    for l in 0..=k {
-        out.begin_level().unwrap();
-        for r in ts.level_rows(l) {
-            let a = SMatrix::<f64, 1, 8>::from_row_slice(ts.task_row(r));
-            let (_, w, lo, _) = ts.task_row_info(r);
-            out.add_task(&a, &Vector1::new(lo), w).unwrap();
-        }
-    }
-    out
-}
 
 /// Minimum-norm solution of the dynamics `[M, -I] x = -c`: `x = A' (A A')^-1 b`.
 fn min_norm_dynamics(ts: &ArmTasks<f64>) -> Vector8<f64> {
@@ -115,7 +94,7 @@ fn check_case(
     }
 
     for k in 0..ts.levels() {
-        let tk = truncate(&ts, k);
+        let tk = restack(&ts, 0..=k);
         let mut h = Box::new(ArmHqp::<f64>::new());
         let rep = h.solve(&tk, &settings, false);
         prop_assert_eq!(rep.status, Status::Optimal);

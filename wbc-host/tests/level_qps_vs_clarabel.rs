@@ -21,21 +21,13 @@
 //!   `max_i |z_i - z_ref_i| / (1 + |z_ref|_inf) <= 1e-6`, the project's cross-check tolerance
 //!   (`scenario_a_crosscheck.rs`; measured 2.3e-13 and 3.2e-7).
 
+mod common;
+
+use common::rel;
 use wbc_host::clarabel_qp;
 use wbc_host::dense::DenseQp;
 use wbc_host::sim::arm::{run_arm, SimOptions};
 use wbc_host::sim::scenario::{Algo, ScenarioId};
-
-/// `max_i |x_i - r_i| / (1 + |r|_inf)`.
-fn rel(r: &[f64], x: &[f64]) -> f64 {
-    assert_eq!(r.len(), x.len());
-    let scale = 1.0 + r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    r.iter()
-        .zip(x)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
-        / scale
-}
 
 /// `sqrt(d' H d)` for `d = a - b`.
 fn h_norm(qp: &DenseQp, a: &[f64], b: &[f64]) -> f64 {

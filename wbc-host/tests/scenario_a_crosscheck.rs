@@ -32,6 +32,9 @@
 //! (~3e-4 N m on 150 N m). So the comparison asserts 1e-6 where no bound is active, and the
 //! measured bound with a 2.5x margin, 5e-6, on the 21 cycles where one is.
 
+mod common;
+
+use common::rel;
 use nalgebra::Vector4;
 use wbc_host::clarabel_qp;
 use wbc_host::formulation::hqp_original::{wqp_qp, Backend, HqpOriginal};
@@ -60,17 +63,6 @@ fn x_of(s: &Sample) -> [f64; 8] {
     x[..4].copy_from_slice(&s.qdd);
     x[4..].copy_from_slice(&s.tau);
     x
-}
-
-/// `max_i |x_i - r_i| / (1 + |r|_inf)`.
-fn rel(r: &[f64], x: &[f64]) -> f64 {
-    assert_eq!(r.len(), x.len());
-    let scale = 1.0 + r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    r.iter()
-        .zip(x)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
-        / scale
 }
 
 fn bound_active(x: &[f64], tau_max: &Vector4<f64>) -> bool {

@@ -27,7 +27,10 @@
 //!   at the same state stays strict. The paper's Table 3 "strict hierarchy: yes" for GHC holds
 //!   for the equality tasks.
 
-use nalgebra::{SMatrix, Vector1, Vector3, Vector4};
+mod common;
+
+use common::{rel, restack};
+use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed};
 use wbc_host::formulation::priority::{GhcPriority, RhpPriority};
@@ -42,17 +45,6 @@ use wbc_kernel::report::WbcSettings;
 const RHP_HQP_TOL: f64 = 1e-9;
 /// Relative tolerance on a squared residual (module docs).
 const HIERARCHY_TOL: f64 = 1e-9;
-
-/// `max_i |x_i - r_i| / (1 + |r|_inf)`.
-fn rel(r: &[f64], x: &[f64]) -> f64 {
-    assert_eq!(r.len(), x.len());
-    let scale = 1.0 + r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    r.iter()
-        .zip(x)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
-        / scale
-}
 
 #[test]
 fn rhp_with_strict_psi_equals_hqp_nullspace_every_cycle() {
@@ -116,30 +108,6 @@ fn stack(
     ts
 }
 
-/// `ts` with only its tasks `0..=k` (same hard rows and bounds).
-fn truncate(ts: &ArmTasks<f64>, k: usize) -> ArmTasks<f64> {
-    let mut out = ArmTasks::<f64>::with_full_width();
-    for r in 0..ts.hard_rows() {
-        let c = SMatrix::<f64, 1, 8>::from_row_slice(ts.hard_row(r));
-        let (lo, hi) = ts.hard_bounds(r);
-        out.add_hard(&c, &Vector1::new(lo), &Vector1::new(hi))
-            .unwrap();
-    }
-    for j in 0..ts.nx() {
-        let (lo, hi) = ts.bounds(j);
-        out.set_bounds(j, lo, hi).unwrap();
-    }
-    for l in 0..=k {
-        out.begin_level().unwrap();
-        for r in ts.level_rows(l) {
-            let a = SMatrix::<f64, 1, 8>::from_row_slice(ts.task_row(r));
-            let (_, w, lo, _) = ts.task_row_info(r);
-            out.add_task(&a, &Vector1::new(lo), w).unwrap();
-        }
-    }
-    out
-}
-
 /// Residual of every task with all tasks present and with the tasks below it removed, for
 /// GHC (`ghc = true`) or RHP.
 fn residuals(ts: &ArmTasks<f64>, ghc: bool) -> Vec<(f64, f64)> {
@@ -160,7 +128,7 @@ fn residuals(ts: &ArmTasks<f64>, ghc: bool) -> Vec<(f64, f64)> {
     assert_eq!(st, Status::Optimal);
     (0..ts.levels())
         .map(|k| {
-            let tk = truncate(ts, k);
+            let tk = restack(ts, 0..=k);
             let (st, xk) = solve(&tk);
             assert_eq!(st, Status::Optimal);
             (ts.level_residual(k, &x), tk.level_residual(k, &xk))
