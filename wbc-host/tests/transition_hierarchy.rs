@@ -276,3 +276,83 @@ fn round_off_constraint_rows_do_not_forbid_a_direction() {
     let (pn, pc) = (ts.level_residual(3, &xn), ts.level_residual(3, &xc));
     assert!(pn <= pc * (1.0 + 1e-6), "posture residual {pn} vs {pc}");
 }
+
+/// Reordering by `Psi` alone: RHP with the strict hierarchy of a permutation `perm` (task
+/// `perm[0]` highest) equals HQP-nullspace on the stack whose levels are permuted, and GHC
+/// with that permutation's `Psi` equals GHC's strict `Psi` on the permuted stack; on the first
+/// states of scenario A's HQP-nullspace loop, every permutation of the four tasks (to 1e-9,
+/// as above: the same QPs in other coordinates or another order of the copies).
+#[test]
+fn psi_reorders_tasks_like_a_reordered_stack() {
+    let opts = SimOptions {
+        steps: 40,
+        ..SimOptions::default()
+    };
+    let r = run_kernel::<f64>(ScenarioId::Fixed, Algo::HqpNullspace, &opts, |_, _, _| {}).unwrap();
+    let s = WbcSettings::<f64>::default();
+    let mut perms = vec![];
+    for a in 0..4 {
+        for b in 0..4 {
+            for c in 0..4 {
+                for d in 0..4 {
+                    let p = [a, b, c, d];
+                    if (0..4).all(|i| p.contains(&i)) {
+                        perms.push(p);
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(perms.len(), 24);
+    let mut ts = ArmTasks::<f64>::with_full_width();
+    let mut hqp = Box::new(wbc_kernel::arm4_control::ArmHqp::<f64>::new());
+    let mut rhp = Box::new(ArmRhp::<f64>::new());
+    let mut ghc = Box::new(ArmGhc::<f64>::new(ARM_JOINTS));
+    for k in [0, 5, 20, 39] {
+        let smp = &r.trajectory[k];
+        let (q, qd) = (Vector4::from(smp.q), Vector4::from(smp.qd));
+        ScenarioA::tasks(&q, &qd, &[1.0; ARM_LEVELS], &mut ts).unwrap();
+        for p in &perms {
+            let rank = |j: usize| p.iter().position(|&t| t == j).unwrap();
+            let permuted = restack(&ts, p.iter().copied());
+            assert_eq!(hqp.solve(&permuted, &s, false).status, Status::Optimal);
+            let rpsi = wbc_host::formulation::priority::Psi::from_fn(4, 4, |lev, j| {
+                if rank(j) <= lev {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .unwrap();
+            let rep = rhp.solve(&ts, &RhpPriority::new(rpsi, 0.0).unwrap(), &s, false);
+            assert_eq!(rep.status, Status::Optimal);
+            let d = rel(hqp.solution(), rhp.solution());
+            assert!(d <= RHP_HQP_TOL, "cycle {k} order {p:?}: RHP vs HQP {d:e}");
+
+            let gpsi = wbc_host::formulation::priority::Psi::from_fn(4, 4, |i, j| {
+                if rank(j) < rank(i) {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .unwrap();
+            assert_eq!(
+                ghc.solve(&ts, &GhcPriority::new(gpsi, 0.0).unwrap(), &s, false)
+                    .status,
+                Status::Optimal
+            );
+            let x = ghc.solution().to_vec();
+            assert_eq!(
+                ghc.solve(&permuted, &GhcPriority::strict(4).unwrap(), &s, false)
+                    .status,
+                Status::Optimal
+            );
+            let d = rel(ghc.solution(), &x);
+            assert!(
+                d <= RHP_HQP_TOL,
+                "cycle {k} order {p:?}: GHC by Psi vs by stack {d:e}"
+            );
+        }
+    }
+}
