@@ -60,12 +60,9 @@
 //!
 //! A sanity pass (untimed, fresh controllers) checks that the warm replay reproduces the
 //! recorded torques bit for bit, and compares the cold pool steps with the recording; the
-//! timed replays are checked too. A timed replay after the first starts from
-//! `forget_warm_start()`, which makes the *next* step cold but leaves the QP solver of a level
-//! that this step skips as it was: in scenario B, RHP-1's level of the joint-limit task is
-//! first solved when `alpha` becomes positive (cycle 3118) and then warm-starts from the
-//! previous replay's working set instead of an empty one (torques differ by round-off); the
-//! summary lists such steps. The table is printed and written to
+//! timed replays are checked too (each starts from `forget_warm_start()`, which also clears
+//! the working set of an RHP level the next step skips, so a replay is the recorded run; the
+//! summary lists any step that differs). The table is printed and written to
 //! `target/formulations-bench-summary.txt`. Nothing asserts on timing.
 //!
 //! # Criterion

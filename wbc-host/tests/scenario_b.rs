@@ -196,3 +196,24 @@ fn vanished_tasks_cost_no_qp() {
         assert!(r.trajectory[..opts.steps].iter().any(|s| s.alpha > 0.0));
     }
 }
+
+/// `forget_warm_start` makes the whole controller cold, also the RHP level that a step
+/// skips: replaying RHP-1 a second time after it gives the recorded torques bit for bit,
+/// through cycle 3118 where the limit's level is first solved (found by the formulations
+/// benchmark: that level warm-started from the previous replay's working set).
+#[test]
+fn forget_warm_start_resets_every_level() {
+    let opts = SimOptions {
+        steps: 3300,
+        ..SimOptions::default()
+    };
+    let r = run(ScenarioId::Transition, Algo::Rhp1, &opts).unwrap();
+    let mut ctl = ArmControl::<f64>::new(ScenarioId::Transition, Algo::Rhp1).unwrap();
+    for pass in 0..2 {
+        ctl.forget_warm_start();
+        for s in &r.trajectory[..opts.steps] {
+            let out = ctl.step(s.t, &Vector4::from(s.q), &Vector4::from(s.qd));
+            assert_eq!(out.tau, Vector4::from(s.tau), "pass {pass} at t = {}", s.t);
+        }
+    }
+}

@@ -173,6 +173,13 @@ impl<
             self.p[(i, i)] = T::one();
         }
         self.solved_soft = [false; MQ];
+        if !warm {
+            // Cold means every level, also one this call skips (its stored working set would
+            // otherwise warm-start it when it is next solved).
+            for sv in self.solvers.iter_mut() {
+                sv.clear_working_set();
+            }
+        }
         if psi.tasks() != ts.levels() {
             rep.status =
                 Status::InvalidInput(InputError::new("Psi", psi.tasks(), InputErrorKind::Length));
