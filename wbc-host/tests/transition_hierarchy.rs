@@ -63,6 +63,13 @@ fn rhp_with_strict_psi_equals_hqp_nullspace_every_cycle() {
         let rep = rhp.solve(&ts, &psi, &settings, k > 0);
         assert_eq!(rep.status, Status::Optimal, "cycle {k}: {rep:?}");
         assert!(rep.level[..4].iter().all(|l| !l.fallback), "cycle {k}");
+        // One row each, the freedom shrinking 7, 6, 5, 4 (the last four: the torques, which
+        // the dynamics equalities, not P, tie to qdd).
+        let dims: Vec<(u8, u8)> = rep.level[..4]
+            .iter()
+            .map(|l| (l.rank, l.nullspace_dim))
+            .collect();
+        assert_eq!(dims, [(1, 7), (1, 6), (1, 5), (1, 4)], "cycle {k}");
         let mut xn = [0.0; 8];
         xn[..4].copy_from_slice(&s.qdd);
         xn[4..].copy_from_slice(&s.tau);

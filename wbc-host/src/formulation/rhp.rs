@@ -149,7 +149,9 @@ impl<
     /// reading `clock` around every solve ([`WbcReport::solve_ticks`]).
     ///
     /// The report has one entry per level of `psi` (a skipped level stays `Unsolved`, with
-    /// its rank 0). The status is `Optimal` when every solved QP was; otherwise the first
+    /// its rank 0): the rows the level added to the projector (`rank`) and the directions of
+    /// `x` not yet fully removed by priority-1 rows (`nullspace_dim`; the hard equalities are
+    /// constraints, not part of `P`, so this counts them as free). The status is `Optimal` when every solved QP was; otherwise the first
     /// non-optimal level's. `InvalidInput` (`"Psi"`) when `psi` does not have one column per
     /// task; a level QP that is refused or fails numerically makes that the status and `x`
     /// zero.
@@ -190,6 +192,8 @@ impl<
         let mut status = Status::Optimal;
         let mut refused: Option<Status> = None;
         let mut first_solved = true;
+        // Directions fully removed so far (rows kept with priority 1).
+        let mut removed = 0usize;
         let mut order = [0usize; NL];
         for k in 0..nl {
             let row = psi.row(k);
@@ -256,8 +260,10 @@ impl<
                 }
             }
             self.basis.apply_right(&mut self.p);
+            removed += self.basis.strict_count();
             let l = &mut rep.level[k];
             l.rank = self.basis.count() as u8;
+            l.nullspace_dim = nx.saturating_sub(removed) as u8;
         }
         // Per-level residual against the true targets at the final x.
         let xs = &self.x.as_slice()[..nx];
