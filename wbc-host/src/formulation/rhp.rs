@@ -151,10 +151,10 @@ impl<
     /// The report has one entry per level of `psi` (a skipped level stays `Unsolved`, with
     /// its rank 0): the rows the level added to the projector (`rank`) and the directions of
     /// `x` not yet fully removed by priority-1 rows (`nullspace_dim`; the hard equalities are
-    /// constraints, not part of `P`, so this counts them as free). The status is `Optimal` when every solved QP was; otherwise the first
-    /// non-optimal level's. `InvalidInput` (`"Psi"`) when `psi` does not have one column per
-    /// task; a level QP that is refused or fails numerically makes that the status and `x`
-    /// zero.
+    /// constraints, not part of `P`, so this counts them as free). The status is `Optimal`
+    /// when every solved QP was; otherwise the first non-optimal level's. `InvalidInput`
+    /// (`"Psi"`) when `psi` does not have one column per task; a level QP that is refused or
+    /// fails numerically makes that the status and `x` zero.
     pub fn solve_clocked<const NR: usize, const NH: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,

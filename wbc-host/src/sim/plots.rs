@@ -38,7 +38,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-/// One algorithm's run, reduced to what the figures show. All vectors have one entry per control cycle.
+/// One algorithm's run, reduced to what the figures show. All vectors have one entry per
+/// control cycle.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlotRun {
     /// Legend entry (the CLI's algorithm name, e.g. "hqp-nullspace").
@@ -47,9 +48,11 @@ pub struct PlotRun {
     pub t: Vec<f64>,
     /// Task errors, reference minus actual: x (m), y (m), theta (rad), ||q_ref - q||_2 (rad).
     pub task_error: Vec<[f64; 4]>,
-    /// Acceleration loss per task, PD-expected minus achieved task acceleration: x, y (m/s^2), theta (rad/s^2), posture as the 2-norm over the 4 joints (rad/s^2).
+    /// Acceleration loss per task, PD-expected minus achieved task acceleration: x, y
+    /// (m/s^2), theta (rad/s^2), posture as the 2-norm over the 4 joints (rad/s^2).
     pub acc_loss: Vec<[f64; 4]>,
-    /// Compute time of each control step, split into building the WBC problem and solving its QPs (microseconds).
+    /// Compute time of each control step, split into building the WBC problem and solving
+    /// its QPs (microseconds).
     pub build_us: Vec<f64>,
     /// See `build_us`.
     pub solve_us: Vec<f64>,
@@ -59,7 +62,8 @@ pub struct PlotRun {
     pub q1_deg: Vec<f64>,
 }
 
-/// The joint-1 limit band of scenario B, in degrees: hard limits `lo`, `hi` and buffer width `beta`.
+/// The joint-1 limit band of scenario B, in degrees: hard limits `lo`, `hi` and buffer width
+/// `beta`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LimitBand {
     /// Lower hard limit (deg).
@@ -244,7 +248,8 @@ pub fn fig6_task_errors(
 /// acceleration) against time, 2 x 2 panels like Fig. 6. When a panel's data (all runs,
 /// finite values) span more than [`SPIKE_RATIO`] times their [`ACC_LOSS_PERCENTILES`], its
 /// y range is that percentile span plus a margin, so that the initial spikes do not flatten
-/// the curves, and its caption says "clipped"; otherwise it shows all data. Writes `fig7_acceleration_loss.png` and `.svg` ([`FIG7_SIZE`]).
+/// the curves, and its caption says "clipped"; otherwise it shows all data. Writes
+/// `fig7_acceleration_loss.png` and `.svg` ([`FIG7_SIZE`]).
 pub fn fig7_acceleration_loss(
     runs: &[PlotRun],
     t_max: f64,
