@@ -1,4 +1,4 @@
-//! Reader and writer of the QP exchange format (`/work/shared/spec/qp-json.md`).
+//! Reader and writer of the QP exchange format (`docs/qp-json.md`).
 //!
 //! One dense convex QP per `.json` file, or one per line of a `.jsonl` file:
 //!

@@ -1,5 +1,5 @@
-//! The 4-DoF planar arm of the benchmark scenario (spec `arm4.md`, "Model"; Li et al. 2023,
-//! Sect. 4).
+//! The 4-DoF planar arm of the benchmark scenario (`docs/arm4-scenario.md`, "Model"; Li et
+//! al. 2023, Sect. 4).
 //!
 //! A planar 4R chain in the vertical x-y plane with revolute joints about z. The joint angles
 //! `q` are *relative*; the absolute link angles and their rates are

@@ -1,4 +1,5 @@
-//! The arm's whole-body controller of Sect. 4 (spec `arm4.md`, "Control problem each cycle").
+//! The arm's whole-body controller of Sect. 4 (`docs/arm4-scenario.md`, "The control
+//! problem of one cycle").
 //!
 //! Each cycle builds, over `x = [qdd; tau]` in R^8, the hard dynamics `[M, -I] x = -c`, the
 //! hard torque bounds `|tau| <= tau_max`, and one level per task in the order x > y > theta >

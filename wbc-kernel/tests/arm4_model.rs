@@ -5,7 +5,7 @@
 //! * a Lagrangian check of `c` against finite differences of `M` and of an independently
 //!   computed potential energy (f64 only);
 //! * central finite differences of the TCP for the Jacobian and of `J(q + s qd) qd` for `Jdot qd`;
-//! * the spot TCP values of the spec (`/work/shared/spec/arm4.md`).
+//! * the spot TCP values of the spec (`docs/arm4-scenario.md`).
 //!
 //! Every generic check is instantiated for `f32` and `f64` by `scalar_tests!`, with the
 //! per-type tolerances of [`Tol`]. References always run in `f64` on the *same* inputs and

@@ -1,5 +1,5 @@
-//! The closed loop of the arm simulations (spec "Simulation"): one controller per algorithm,
-//! the plant, and what every cycle records.
+//! The closed loop of the arm simulations (`docs/arm4-scenario.md`, "Simulation"): one
+//! controller per algorithm, the plant, and what every cycle records.
 //!
 //! Each cycle `k = 0..steps`: the scenario's reference at `t = k dt` (and in scenario B the
 //! joint-limit task and its activation at `q_k`), the controller's solve, then the plant

@@ -1,4 +1,4 @@
-//! The arm's two scenarios (spec `arm4.md`): their constants, references,
+//! The arm's two scenarios (`docs/arm4-scenario.md`): their constants, references,
 //! priority matrices and the algorithms each one runs.
 
 use clap::ValueEnum;
