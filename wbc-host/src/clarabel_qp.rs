@@ -21,8 +21,9 @@
 //! for that: on strongly convex QPs with modulus `1e-2` Clarabel's stopping point at `1e-10`
 //! was up to `2.8e-6` (relative) from the kernel's exact active-set answer, the kernel's
 //! point having the lower objective and no worse feasibility; at `1e-12` the worst of the same
-//! 1000 problems was `3.2e-8`. When the tight tolerances stall, [`solve`] retries once at
-//! Clarabel's defaults (`1e-8`) and says so in the message.
+//! 1000 problems was `3.2e-8`. When the tight tolerances stall, [`solve`] retries at the
+//! looser tolerances of [`RETRY_TOLS`] (`1e-10`, then Clarabel's defaults `1e-8`) and says so
+//! in the message.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;

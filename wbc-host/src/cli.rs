@@ -333,7 +333,7 @@ impl KernelRunner {
     }
 }
 
-/// Only reachable if `QpProblem::new(1, 0)` failed at capacity 128 x 512, which it cannot.
+/// One result object from its fields.
 #[allow(clippy::too_many_arguments)]
 fn record(
     name: &str,

@@ -12,8 +12,11 @@ pub struct WbcSettings<T> {
     /// Regularisation `eps` of every QP: `+ eps ||z||^2` over its free variable (the spec's
     /// `1e-6`; keeps each QP strictly convex). Default `1e-6`.
     pub regularization: T,
-    /// Rank tolerance: a pivot of the rank-revealing QR of `A_k N_{k-1}` counts when above
-    /// `rank_tol * max(1, largest pivot)`. Default `1e-9` (f64), `1e-5` (f32).
+    /// Rank tolerance: a row `a` counts as independent of the rows eliminated before it (and
+    /// is eliminated from the nullspace basis) when its projection `N'a` onto the basis left
+    /// has norm above `rank_tol * max(1, |a|)`; the same test, relative to each row's own norm,
+    /// drops dependent rows in GHC's and RHP's Gram-Schmidt and zeroes projected constraint
+    /// rows. Default `1e-9` (f64), `1e-5` (f32).
     pub rank_tol: T,
     /// A level `k >= 2` QP reported infeasible (degenerate round-off) is solved once more with
     /// its inequality bounds widened by this amount; if still infeasible the level keeps the

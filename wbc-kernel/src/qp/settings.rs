@@ -53,8 +53,9 @@ pub struct Settings<T> {
 }
 
 impl<T: Real> Settings<T> {
-    /// Every field zero: `const` storage only (a solve with it stops at once with
-    /// `IterationLimit`); overwrite with [`Settings::default`] before use.
+    /// Every field zero: `const` storage only (a solve with it is refused, `InvalidInput`:
+    /// `max_abs_input = 0` refuses every input); overwrite with [`Settings::default`] before
+    /// use.
     pub(crate) const fn zeroed() -> Self {
         Self {
             max_iterations: 0,

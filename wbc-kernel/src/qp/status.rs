@@ -90,7 +90,8 @@ pub enum Status {
     /// The constraints have no common point (primal infeasible).
     Infeasible,
     /// The objective is unbounded below on the feasible set (only possible for semidefinite H):
-    /// the iterates left `Settings::divergence_limit`.
+    /// the iterates left `Settings::divergence_limit`, or a descent direction of zero
+    /// curvature that no constraint blocks was found (a ray).
     Unbounded,
     /// The input was refused before solving; the error names the field.
     InvalidInput(InputError),
