@@ -5,9 +5,10 @@
 //! ```
 //!
 //! `FILE` is a `.json` document with one problem or a `.jsonl` file with one per line (see
-//! [`crate::qpjson`] for what is accepted). For every problem and every selected solver one
-//! JSON object is printed on its own line of standard output, in the order kernel, clarabel
-//! (the spec's result shape, see [`SolveRecord`]):
+//! [`crate::qpjson`] for what is accepted); `-` reads standard input, as one JSON document
+//! when it is one and else as one problem per line (labels `stdin`, `stdin:LINE`). For every
+//! problem and every selected solver one JSON object is printed on its own line of standard
+//! output, in the order kernel, clarabel (the spec's result shape, see [`SolveRecord`]):
 //!
 //! ```text
 //! {"name":"simple","solver":"kernel","status":"optimal","x":[1.0,2.0],"objective":-3.5,
@@ -32,10 +33,12 @@
 //!   iteration limit, the minimiser over its final working set, which may violate other
 //!   constraints: the message gives the violation), `null` otherwise.
 //! * `objective`: `1/2 x'Hx + f'x` at `x`, from the file's data; `null` with `x`.
-//! * `solve_time_us`: kernel, wall time of [`DenseQp::fill_kernel`] plus the solve (the fill
-//!   resets the whole 128 x 512 container, a fixed cost of the order of 0.1 ms that dominates
-//!   small problems); Clarabel, its setup plus solve, summed over the tolerance retries of
-//!   [`crate::clarabel_qp::solve_limited`]. Parsing is never included.
+//! * `solve_time_us`: kernel, wall time of [`DenseQp::fill_kernel`] (copying the problem into
+//!   the kernel's container, which touches only its leading `n x n`, `m x n` blocks) plus the
+//!   solve; the workspaces' pages are touched once when the tool starts, so nothing that
+//!   scales with the 128 x 512 capacity is timed. Clarabel: its setup plus solve, summed over
+//!   the tolerance retries of [`crate::clarabel_qp::solve_limited`]. Parsing is never
+//!   included.
 //!
 //! Kernel statuses map to the spec's: `Optimal` → `optimal`, `IterationLimit` →
 //! `iteration_limit`, `Infeasible` → `infeasible`, `Unbounded` → `infeasible` (message
@@ -138,7 +141,8 @@ pub enum SolverChoice {
 /// Arguments of `wbc qp solve`.
 #[derive(Clone, Debug, Args)]
 pub struct SolveArgs {
-    /// Problem file: .json (one problem) or .jsonl (one problem per line).
+    /// Problem file: .json (one problem) or .jsonl (one problem per line); `-` reads
+    /// standard input (one JSON document, or one problem per line).
     pub file: PathBuf,
     /// Solver to run.
     #[arg(long, value_enum, default_value_t = SolverChoice::Kernel)]
@@ -268,10 +272,23 @@ impl KernelRunner {
             settings.max_iterations = k;
         }
         // An empty container; `fill_kernel` resets it to each problem's sizes.
-        let problem = Box::new(CliProblem::empty());
+        let mut problem = Box::new(CliProblem::empty());
+        let mut solver = Box::new(CliSolver::new());
+        // Touch every page of both workspaces once, here: they are allocated zeroed, so the
+        // operating system maps their pages on first write, and that cost (it scales with the
+        // tool's capacity, ~1 MB) would otherwise land in the first timed solves. A full-size
+        // reset writes the whole problem; a full-size solve of `min 1/2 |x|^2` writes the
+        // solver's factors.
+        if problem.reset(CLI_MAX_N, CLI_MAX_M).is_ok() {
+            for i in 0..CLI_MAX_N {
+                let _ = problem.set_hessian_sym(i, i, 1.0);
+            }
+            solver.solve(&problem, &settings);
+            solver.clear_working_set();
+        }
         Self {
             problem,
-            solver: Box::new(CliSolver::new()),
+            solver,
             settings,
             warm,
         }
@@ -428,10 +445,13 @@ fn label(file: &Path, entry: &FileEntry) -> String {
     {
         return name.clone();
     }
-    let stem = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "problem".into());
+    let stem = if file.as_os_str() == "-" {
+        "stdin".to_string()
+    } else {
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "problem".into())
+    };
     match entry.line {
         Some(l) => format!("{stem}:{l}"),
         None => stem,
@@ -443,7 +463,19 @@ fn label(file: &Path, entry: &FileEntry) -> String {
 /// workspace is on the heap, but its solve uses stack proportional to its capacity, so call
 /// from a thread with a few MiB of stack ([`run`] arranges that).
 pub fn run_solve(args: &SolveArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    let entries = match qpjson::parse_file(&args.file) {
+    let stdin = args.file.as_os_str() == "-";
+    let parsed = if stdin {
+        let mut bytes = Vec::new();
+        match std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes) {
+            Ok(_) => qpjson::parse_bytes(&bytes, "standard input", None),
+            Err(e) => Err(qpjson::QpFormatError::message(format!(
+                "cannot read standard input: {e}"
+            ))),
+        }
+    } else {
+        qpjson::parse_file(&args.file)
+    };
+    let entries = match parsed {
         Ok(e) => e,
         Err(e) => {
             let _ = writeln!(err, "wbc: {e}");

@@ -14,10 +14,10 @@
 //! Fig. 10, 11 and its own Fig. 8-9). `--export-qps` writes every QP the controller solved
 //! (every level of every cycle) in the exchange format, one per line, for `wbc qp solve`.
 //!
-//! Exit status: 0 when every run finished (non-optimal cycles are reported in the summary
-//! and in the trajectory's `status` column, not in the exit status); 2 for a usage error
-//! (an algorithm the scenario does not run, `--steps` out of range) or an output that
-//! cannot be written.
+//! Exit status: 0 when every cycle of every run ended optimal; 1 when some did not (every run
+//! still completes and is written; stderr gives the count per run, the trajectory's `status`
+//! column the cycles); 2 for a usage error (an algorithm the scenario does not run, `--f32`
+//! with HQP-original, `--steps` out of range) or an output that cannot be written.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -47,8 +47,8 @@ pub struct SimArgs {
     /// Scenario to run.
     #[arg(long, value_enum, default_value_t = SimScenario::Fixed)]
     pub scenario: SimScenario,
-    /// Algorithm (scenario A: wqp1, wqp2, hqp-original, hqp-original-clarabel,
-    /// hqp-nullspace, ghc, rhp, no-priority; scenario B: wqp1, ghc, rhp1, rhp2).
+    /// Algorithm. Scenario A runs wqp1, wqp2, the HQPs, ghc, rhp and no-priority; scenario B
+    /// wqp1, ghc, rhp1 and rhp2.
     #[arg(long, value_enum, conflicts_with = "all")]
     pub algo: Option<Algo>,
     /// Run every algorithm of the scenario and print the comparison table.
@@ -66,7 +66,8 @@ pub struct SimArgs {
     /// Control cycles (default 10 000 = 10 s).
     #[arg(long, default_value_t = 10_000)]
     pub steps: usize,
-    /// Run the controllers in `f32` (the microcontroller path; HQP-original stays `f64`).
+    /// Run the controllers and the plant in `f32` (the microcontroller path). HQP-original is
+    /// a host reference in `f64` only: refused with `--algo`, left out with `--all`.
     #[arg(long)]
     pub f32: bool,
 }
@@ -88,8 +89,37 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
     }
     let mut plan: Vec<(ScenarioId, Vec<Algo>)> = Vec::new();
     for &sc in scenarios {
+        let f64_only = |a: &Algo| matches!(a, Algo::HqpOriginal | Algo::HqpOriginalClarabel);
         let algos = match (args.all, args.algo) {
+            (true, _) if args.f32 => {
+                let skipped: Vec<&str> = sc
+                    .algorithms()
+                    .iter()
+                    .filter(|a| f64_only(a))
+                    .map(|a| a.name())
+                    .collect();
+                if !skipped.is_empty() {
+                    let _ = writeln!(
+                        err,
+                        "wbc sim: --f32 leaves out {} (host-only f64 references)",
+                        skipped.join(", ")
+                    );
+                }
+                sc.algorithms()
+                    .iter()
+                    .copied()
+                    .filter(|a| !f64_only(a))
+                    .collect()
+            }
             (true, _) => sc.algorithms().to_vec(),
+            (false, Some(a)) if args.f32 && f64_only(&a) => {
+                let _ = writeln!(
+                    err,
+                    "wbc sim: --f32 does not apply to {}: it is a host-only f64 reference",
+                    a.name()
+                );
+                return 2;
+            }
             (false, Some(a)) if sc.supports(a) => vec![a],
             (false, Some(a)) => {
                 let _ = writeln!(
@@ -123,6 +153,7 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         None => None,
     };
     let nested = scenarios.len() > 1;
+    let mut code = 0;
     for (sc, algos) in &plan {
         let base = if nested {
             args.out.join(sc.name())
@@ -172,6 +203,19 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
                     serde_json::to_string(&result.summary).unwrap_or_default()
                 );
             }
+            let bad = result.summary.non_optimal_cycles;
+            if bad > 0 {
+                let _ = writeln!(
+                    err,
+                    "wbc sim: {bad} of {} cycles of {} in scenario {} did not end optimal \
+                     (the status column of {})",
+                    result.summary.cycles,
+                    name,
+                    sc.name(),
+                    dir.join("trajectory.csv").display()
+                );
+                code = 1;
+            }
             results.push(result);
         }
         if args.all {
@@ -213,5 +257,5 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
             return 2;
         }
     }
-    0
+    code
 }

@@ -75,6 +75,11 @@ pub struct QpFormatError {
 }
 
 impl QpFormatError {
+    /// An error about the input as a whole (no field, no position).
+    pub fn message(message: impl Into<String>) -> Self {
+        Self::at("", message)
+    }
+
     fn at(path: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             line: None,
@@ -573,26 +578,41 @@ pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
 pub fn parse_file(path: &Path) -> Result<Vec<FileEntry>, QpFormatError> {
     let bytes = std::fs::read(path)
         .map_err(|e| QpFormatError::at("", format!("cannot read {}: {e}", path.display())))?;
-    let text = match String::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => {
-            let bad = e.utf8_error().valid_up_to();
-            return Err(QpFormatError::at(
-                "",
-                format!("{} is not valid UTF-8 (byte {bad})", path.display()),
-            ));
-        }
-    };
     let jsonl = path
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("jsonl"));
+    parse_bytes(&bytes, &path.display().to_string(), Some(jsonl))
+}
+
+/// Problems from bytes read elsewhere (standard input): `source` names them in messages;
+/// `jsonl` says whether they are one problem per line, `None` decides from the text (one JSON
+/// document, possibly over several lines, or else one problem per line).
+pub fn parse_bytes(
+    bytes: &[u8],
+    source: &str,
+    jsonl: Option<bool>,
+) -> Result<Vec<FileEntry>, QpFormatError> {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let bad = e.valid_up_to();
+            return Err(QpFormatError::at(
+                "",
+                format!("{source} is not valid UTF-8 (byte {bad})"),
+            ));
+        }
+    };
+    let jsonl = jsonl.unwrap_or_else(|| {
+        serde_json::from_str::<serde::de::IgnoredAny>(text).is_err()
+            && text.lines().filter(|l| !l.trim().is_empty()).count() > 1
+    });
     if jsonl {
-        Ok(parse_jsonl(&text))
+        Ok(parse_jsonl(text))
     } else {
         Ok(vec![FileEntry {
             line: None,
-            problem: parse_problem(&text),
+            problem: parse_problem(text),
         }])
     }
 }

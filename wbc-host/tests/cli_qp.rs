@@ -474,3 +474,54 @@ fn usage_errors_exit_2() {
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("--max-iter"));
 }
+
+/// `-` reads standard input: one JSON document (over several lines), or one problem per line.
+#[test]
+fn dash_reads_standard_input() {
+    use std::io::Write as _;
+    let solve = |input: &str| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_wbc"))
+            .args(["qp", "solve", "-"])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("run wbc");
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+        let out = child.wait_with_output().unwrap();
+        Run {
+            code: out.status.code().unwrap(),
+            stdout: String::from_utf8(out.stdout).unwrap(),
+            stderr: String::from_utf8(out.stderr).unwrap(),
+        }
+    };
+    // SIMPLE as written spans several lines: one document.
+    let r = solve(SIMPLE);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let recs = r.records();
+    assert_eq!(recs.len(), 1);
+    assert_eq!(recs[0]["name"], "simple");
+    let x: Vec<f64> = serde_json::from_value(recs[0]["x"].clone()).unwrap();
+    for (a, b) in x.iter().zip(SIMPLE_X) {
+        assert!((a - b).abs() < 1e-9);
+    }
+    // Two problems, one per line; the unnamed one is labelled by its line.
+    let one_line = SIMPLE.replace('\n', " ");
+    let unnamed = INFEASIBLE
+        .replace("\"name\": \"infeasible\", ", "")
+        .replace('\n', " ");
+    let r = solve(&format!("{one_line}\n{unnamed}\n"));
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    let recs = r.records();
+    assert_eq!(recs.len(), 2);
+    assert_eq!(recs[1]["name"], "stdin:2");
+    assert_eq!(recs[1]["status"], "infeasible");
+    // Garbage on stdin is invalid input, not a panic.
+    let r = solve("{ not json");
+    assert_eq!(r.code, 2);
+}

@@ -151,7 +151,7 @@ fn all_with_plot_prints_tables_and_draws_the_figures() {
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(
-        r.stdout.contains("paper's Table 2 in brackets"),
+        r.stdout.contains("paper's Table 2 (at 10 s) in brackets"),
         "{}",
         r.stdout
     );
@@ -272,4 +272,31 @@ fn usage_errors_exit_2_with_a_message() {
     ]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("one scenario"), "{}", r.stderr);
+}
+
+#[test]
+fn table_names_the_run_length_and_f32_refuses_the_f64_reference() {
+    let dir = tmp_dir();
+    let out = dir.to_str().unwrap();
+    let r = wbc(&["sim", "--all", "--steps", "250", "--out", out]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.starts_with("Static error at t = 0.25 s"),
+        "{}",
+        r.stdout
+    );
+    let s = summary(&dir.join("wqp1"));
+    assert_eq!(s["t_final"], 0.25);
+    let r = wbc(&["sim", "--algo", "hqp-original", "--f32", "--out", out]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("host-only f64 reference"), "{}", r.stderr);
+    let r = wbc(&[
+        "sim",
+        "--algo",
+        "hqp-original-clarabel",
+        "--f32",
+        "--out",
+        out,
+    ]);
+    assert_eq!(r.code, 2);
 }

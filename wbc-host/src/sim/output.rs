@@ -58,6 +58,8 @@ pub struct Summary {
     pub non_optimal_cycles: usize,
     /// Cycles simulated.
     pub cycles: usize,
+    /// Time of the final state, `cycles * dt` (s): where the static errors are taken.
+    pub t_final: f64,
     /// Final joint angles.
     pub q_final: [f64; 4],
     /// Smallest joint-1 angle over the run (deg).
@@ -119,6 +121,7 @@ impl Summary {
             torque_limit_active_cycles: active,
             non_optimal_cycles: run.iter().filter(|s| s.status != Status::Optimal).count(),
             cycles,
+            t_final: last.t,
             q_final: last.q,
             q1_min_deg: q1.clone().fold(f64::INFINITY, f64::min),
             q1_max_deg: q1.fold(f64::NEG_INFINITY, f64::max),
@@ -199,7 +202,10 @@ pub fn write_outputs(dir: &Path, r: &SimResult) -> std::io::Result<()> {
 /// The paper's Table 2 layout with this run's values and the paper's side by side.
 pub fn table2(rows: &[Summary]) -> String {
     let mut s = String::new();
-    s.push_str("Static error at t = 10 s (reference minus actual); paper's Table 2 in brackets\n");
+    s.push_str(&format!(
+        "Static error at t = {} s (reference minus actual); paper's Table 2 (at 10 s) in brackets\n",
+        final_time(rows)
+    ));
     s.push_str(&format!(
         "{:<16} {:>20} {:>20} {:>20} {:>20} {:>8}\n",
         "Algorithm", "dx (m)", "dy (m)", "dtheta (rad)", "||dq||_2 (rad)", "max it"
@@ -224,14 +230,27 @@ pub fn table2(rows: &[Summary]) -> String {
     s
 }
 
+/// The final time of the runs, `"?"` when there are none, the times joined by `/` when they
+/// differ.
+fn final_time(rows: &[Summary]) -> String {
+    let mut times: Vec<String> = rows.iter().map(|r| format!("{}", r.t_final)).collect();
+    times.dedup();
+    if times.is_empty() {
+        "?".into()
+    } else {
+        times.join("/")
+    }
+}
+
 /// Scenario B's comparison: the joint limit's final activation, the range of `q1`, the final
 /// errors against `p1`, the cycles that were not optimal.
 pub fn table_transition(rows: &[Summary]) -> String {
     let mut s = String::new();
-    s.push_str(
-        "Scenario B (joint-1 limit [-15, 15] deg, buffer 5 deg): final state at t = 10 s, \
-         errors against p1; the paper reports alpha ~ 0.326 for GHC\n",
-    );
+    s.push_str(&format!(
+        "Scenario B (joint-1 limit [-15, 15] deg, buffer 5 deg): final state at t = {} s, \
+         errors against the reference there; the paper reports alpha ~ 0.326 for GHC\n",
+        final_time(rows)
+    ));
     s.push_str(&format!(
         "{:<10} {:>8} {:>10} {:>10} {:>10} {:>10} {:>12} {:>10} {:>8} {:>8}\n",
         "Algorithm",

@@ -52,13 +52,15 @@ impl ScenarioId {
     /// `hqp-original-clarabel` in scenario A).
     pub fn supports(self, algo: Algo) -> bool {
         self.algorithms().contains(&algo)
-            || (self == ScenarioId::Fixed && algo == Algo::HqpOriginalClarabel)
+            || (self == ScenarioId::Fixed
+                && algo == Algo::HqpOriginalClarabel
+                && cfg!(feature = "clarabel"))
     }
 
     /// The names of the algorithms this scenario supports, comma separated.
     pub fn algorithm_names(self) -> String {
         let mut v: Vec<&str> = self.algorithms().iter().map(|a| a.name()).collect();
-        if self == ScenarioId::Fixed {
+        if self.supports(Algo::HqpOriginalClarabel) {
             v.push(Algo::HqpOriginalClarabel.name());
         }
         v.join(", ")
@@ -114,7 +116,9 @@ pub enum Algo {
     Wqp2,
     /// HQP in constraint form (eq. 10), every level on the kernel's QP solver.
     HqpOriginal,
-    /// HQP in constraint form with every level on Clarabel (the independent reference).
+    /// HQP in constraint form with every level on Clarabel (the independent reference; only
+    /// in a build with the `clarabel` feature).
+    #[cfg_attr(not(feature = "clarabel"), value(skip))]
     HqpOriginalClarabel,
     /// HQP in nullspace form (eqs. 13-17), the kernel's.
     HqpNullspace,
