@@ -17,8 +17,9 @@
 //! Asserted: the final change is at most `1e-3 J + 1e-9`. Measured: the final changes are
 //! `1e-5 J` to `4e-5 J` for the continuous methods, while a jump stays at `~J`.
 //!
-//! **Steep but continuous.** RHP and WQP have steep stretches (slopes measured up to 5e6 for
-//! RHP-1 and 2.5e5 for WQP, per unit alpha, in the units of `x`; GHC's stay below 700): a
+//! **Steep but continuous.** RHP and WQP have steep stretches (slopes measured up to 9.0e6 for
+//! RHP-1 and 5.6e5 for WQP, per unit alpha, in the units of `x`; GHC's up to 2.7e3; printed
+//! by the test): a
 //! partly projected direction (`Lambda < 1`) is still reachable by the lower levels through
 //! `P u` with a large `u`, which only `eps ||u||^2` restrains (a cost `eps / (1 - Lambda)^2`
 //! per unit of motion), so with `eps = 1e-6` the limit's priority takes hold within a few
@@ -234,21 +235,33 @@ fn states() -> Vec<State> {
 #[test]
 fn ghc_rhp1_and_wqp_transitions_have_no_jumps() {
     let mut sv = Solvers::new();
+    // Steepest slope seen (final change over the final interval), per method, for the README.
+    let mut slope = [0.0f64; 3];
+    let width = 1.0 / 256.0 / 16f64.powi(5);
     for (i, st) in states().iter().enumerate() {
-        for m in [Method::Ghc, Method::Rhp1, Method::Wqp] {
+        for (k, m) in [Method::Ghc, Method::Rhp1, Method::Wqp]
+            .into_iter()
+            .enumerate()
+        {
             let (j, fin) = zoomed(m, st, 0.0, 1.0, &mut sv);
             assert!(
                 fin <= ZOOM_RATIO * j + 1e-9,
                 "state {i} (free {}), {m:?}: largest step {j:e}, still {fin:e} at 3.7e-9: a jump",
                 st.free
             );
+            slope[k] = slope[k].max(fin / width);
         }
     }
+    eprintln!(
+        "steepest slope per unit alpha: GHC {:.1e}, RHP-1 {:.1e}, WQP {:.1e}",
+        slope[0], slope[1], slope[2]
+    );
 }
 
 #[test]
 fn rhp2_is_continuous_before_alpha_1_and_jumps_at_1() {
     let mut sv = Solvers::new();
+    let mut jumps = (f64::INFINITY, 0.0f64);
     for (i, st) in states().iter().enumerate() {
         let (j, fin) = zoomed(Method::Rhp2, st, 0.0, 1.0 - 1e-3, &mut sv);
         assert!(
@@ -263,6 +276,7 @@ fn rhp2_is_continuous_before_alpha_1_and_jumps_at_1() {
         let (before, tb) = solve(Method::Rhp2, st, 1.0 - 1e-6, &mut sv);
         let (at, ta) = solve(Method::Rhp2, st, 1.0, &mut sv);
         let jump = dist(&before, &at);
+        jumps = (jumps.0.min(jump), jumps.1.max(jump));
         assert!(
             jump > 1e-2,
             "state {i}: RHP-2 moves by {jump:e} at alpha = 1"
@@ -274,6 +288,10 @@ fn rhp2_is_continuous_before_alpha_1_and_jumps_at_1() {
             "state {i}: orientation residual {rb:e} before, {ra:e} at alpha = 1"
         );
     }
+    eprintln!(
+        "RHP-2's jump at alpha = 1: {:.2e} to {:.2e}",
+        jumps.0, jumps.1
+    );
 }
 
 /// HQP has no transition: the limit task is absent, or on the highest level, and nothing in
