@@ -1,12 +1,13 @@
 //! The qualitative results of the paper's Table 2 on scenario A (spec `arm4.md`), and the
 //! sanity of each run's `Summary`.
 //!
-//! Measured (this build), static errors at t = 10 s (reference minus actual):
+//! Measured (this build, `cargo test ... -- --nocapture` prints the table), static errors at
+//! t = 10 s (reference minus actual):
 //!
 //! | algorithm | dx | dy | dtheta | `||dq||_2` | max iterations per level QP |
 //! |---|---|---|---|---|---|
-//! | WQP-1 | -6.4e-4 | -6.6e-3 | 4.6e-2 | 2.4698 | 5 (one QP) |
-//! | WQP-2 | -4.2e-2 | -6.2e-2 | 7.3e-2 | 2.3330 | 5 (one QP) |
+//! | WQP-1 | -6.4e-4 | -6.6e-3 | 4.6e-2 | 2.4698 | 1 (one QP) |
+//! | WQP-2 | -4.2e-2 | -6.2e-2 | 7.3e-2 | 2.3330 | 1 (one QP) |
 //! | HQP-original | -7.8e-8 | 3.8e-8 | -2.0e-8 | 2.4950 | 4, 6, 7, 8 |
 //! | HQP-nullspace | -7.8e-8 | 3.8e-8 | -2.0e-8 | 2.4950 | 0, 1, 1, 1 |
 //!
@@ -18,11 +19,15 @@
 //!
 //! **Iteration bounds** (working-set changes of one QP, over all 10 000 cycles). The runs are
 //! deterministic: the kernel runs are replayed step by step on a second controller and must
-//! reproduce every command bit for bit. Asserted bounds, each the measured maximum plus one:
-//! WQP-1 and WQP-2 `<= 6` (measured 5); HQP-nullspace (warm-started per level) `<= 2` on every
-//! level (measured 0, 1, 1, 1); HQP-original (cold, its level `k` QP holds the 4 dynamics rows
-//! plus `k - 1` fixed task rows, each an added working-set entry) `<= 5, 7, 8, 9` for levels
-//! 1..4 (measured 4, 6, 7, 8).
+//! reproduce every command bit for bit. The bounds are derived, not measured: the only
+//! inequality rows of these QPs are the four torque bounds, and a solve that adds and drops
+//! each of them at most once (no revisit, which is what the cycling guard and the dual
+//! method's monotone objective give on these problems) makes at most 8 changes for them. So:
+//! WQP-1, WQP-2 (warm, no equality rows left after the reduction) `<= 8`; HQP-nullspace
+//! (warm per level, equalities eliminated) `<= 8` on every level; HQP-original (cold; its
+//! level-`k` QP also adds its `4 + k - 1` equality rows, the dynamics and the fixed higher
+//! tasks, once each) `<= 8 + 3 + k`, i.e. 12, 13, 14, 15. A violation means a torque bound was
+//! revisited: cycling or a wasted warm start.
 
 use nalgebra::Vector4;
 use wbc_host::formulation::hqp_original::{Backend, HqpOriginal};
@@ -210,10 +215,11 @@ fn table2_qualitative_results() {
         e1.posture_norm
     );
 
-    // Iteration bounds (module docs).
-    for (r, bound) in [(w1, 6), (w2, 6), (hn, 2), (ho, 9)] {
+    // Iteration bounds (module docs): every torque bound added and dropped at most once.
+    const TORQUE_CHANGES: u32 = 2 * 4;
+    for r in [w1, w2, hn] {
         assert!(
-            r.summary.max_iterations <= bound,
+            r.summary.max_iterations <= TORQUE_CHANGES,
             "{}: {} iterations",
             r.summary.algo,
             r.summary.max_iterations
@@ -222,15 +228,20 @@ fn table2_qualitative_results() {
     for (algo, r) in [(Algo::Wqp1, w1), (Algo::Wqp2, w2)] {
         let m = replay_kernel(algo, r);
         assert_eq!(m.len(), 1);
-        assert!(m[0] <= 6, "{algo:?}: {m:?}");
+        assert!(m[0] <= TORQUE_CHANGES, "{algo:?}: {m:?}");
         assert_eq!(m[0], r.summary.max_iterations);
     }
     let m = replay_kernel(Algo::HqpNullspace, hn);
     assert_eq!(m.len(), 4);
-    assert!(m.iter().all(|&i| i <= 2), "HQP-nullspace per level {m:?}");
+    assert!(
+        m.iter().all(|&i| i <= TORQUE_CHANGES),
+        "HQP-nullspace per level {m:?}"
+    );
     assert_eq!(*m.iter().max().unwrap(), hn.summary.max_iterations);
     let m = replay_original(ho);
-    for (k, (&i, bound)) in m.iter().zip([5, 7, 8, 9]).enumerate() {
+    for (k, &i) in m.iter().enumerate() {
+        // Level k + 1: the 4 dynamics rows and k fixed task rows, each added once.
+        let bound = TORQUE_CHANGES + 4 + k as u32;
         assert!(
             i <= bound,
             "HQP-original level {}: {i} > {bound} ({m:?})",
