@@ -145,11 +145,7 @@ fn priority<T: Real>(algo: Algo) -> Priority<T> {
 }
 
 fn scalar_name<T: Real>() -> &'static str {
-    if T::EPSILON > T::c(1e-10) {
-        "f32"
-    } else {
-        "f64"
-    }
+    T::name()
 }
 
 /// Cycles `0..HEAD` and every `STRIDE`-th cycle after.

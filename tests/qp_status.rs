@@ -201,11 +201,7 @@ fn iteration_limit_is_reported() {
 fn warm_start<T: Real>() {
     // Agreement of warm and cold x: both are exact active-set solutions of the same problem,
     // so they differ by rounding only: 1e-8 (f64) / 1e-3 (f32) relative.
-    let tol = if T::EPSILON.to_f64() > 1e-10 {
-        1e-3
-    } else {
-        1e-8
-    };
+    let tol = if T::SINGLE { 1e-3 } else { 1e-8 };
     let (mut sum_warm, mut sum_cold, mut steps, mut not_worse) = (0u64, 0u64, 0usize, 0usize);
     for (seed, n) in [(1u64, 10usize), (2, 25), (3, 40), (4, 60)] {
         let seq = drifting_sequence(700 + seed, n, 40);
@@ -265,7 +261,7 @@ fn warm_start_beats_cold_start() {
 /// `2e-11`. f32: `1e-3` (f32 rounding of data of size ~10 and `prox_tol = 1e-6` through a
 /// Hessian of norm ~5; observed `6e-6` where the solver converges).
 fn obj_tol<T: Real>() -> f64 {
-    if T::EPSILON.to_f64() > 1e-10 {
+    if T::SINGLE {
         1e-3
     } else {
         1e-9
@@ -278,7 +274,7 @@ fn obj_tol<T: Real>() -> f64 {
 /// margin (observed `5e-14`); primal `2 primal_tol` as for the definite case. f32: `1e-3`
 /// and `2e-4` (observed `1e-6` and `4e-6` where the solver converges).
 fn kkt_tol<T: Real>() -> (f64, f64) {
-    if T::EPSILON.to_f64() > 1e-10 {
+    if T::SINGLE {
         (1e-3, 2e-4)
     } else {
         (1e-9, 2e-9)
@@ -543,11 +539,7 @@ fn refused<T: Real>() {
         );
     }
     // A magnitude whose square overflows is out of range (1e200 in f64, 1e20 in f32).
-    let big = if T::EPSILON.to_f64() > 1e-10 {
-        1e20
-    } else {
-        1e200
-    };
+    let big = if T::SINGLE { 1e20 } else { 1e200 };
     let mut qp = valid();
     qp.f[2] = big;
     let r = solve::<T>(&qp);

@@ -103,7 +103,7 @@ fn compare<T: Real>(
             continue;
         }
         let kk = kkt(&qp, &k.x, &k.y_rows, &k.y_bounds);
-        let (st, pr) = if T::EPSILON.to_f64() > 1e-10 {
+        let (st, pr) = if T::SINGLE {
             (1e-4, 1e-4)
         } else {
             (1e-9, 2e-9)

@@ -94,7 +94,7 @@ fn check_refused<T: Real>(cmd: &ArmCommand<T>, what: &str) {
 /// module docs).
 fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str) {
     let st = cmd.report.status;
-    if T::EPSILON < T::c(1e-10) {
+    if !T::SINGLE {
         assert_eq!(st, Status::Optimal, "{what}");
     } else {
         assert!(

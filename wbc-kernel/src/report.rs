@@ -44,13 +44,12 @@ impl<T: Real> WbcSettings<T> {
 
 impl<T: Real> Default for WbcSettings<T> {
     fn default() -> Self {
-        let single = T::EPSILON > T::c(1e-10);
         Self {
             qp: Settings::default(),
             regularization: T::c(1e-6),
-            rank_tol: T::c(if single { 1e-5 } else { 1e-9 }),
-            infeasible_relax: T::c(if single { 1e-5 } else { 1e-9 }),
-            priority_tol: T::c(if single { 1e-6 } else { 1e-9 }),
+            rank_tol: T::pick(1e-9, 1e-5),
+            infeasible_relax: T::pick(1e-9, 1e-5),
+            priority_tol: T::pick(1e-9, 1e-6),
         }
     }
 }

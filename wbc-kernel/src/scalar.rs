@@ -5,8 +5,8 @@ use nalgebra::{ArrayStorage, ComplexField, RealField, SMatrix};
 /// A floating-point scalar the kernel can compute in: `f32` (the microcontroller path, hardware
 /// FPU on a Cortex-M4F) or `f64` (the host reference path).
 ///
-/// It is nalgebra's [`RealField`] plus `Copy`, and a few constants the solver's default
-/// tolerances are derived from.
+/// It is nalgebra's [`RealField`] plus `Copy`, a few constants, and [`Real::SINGLE`] /
+/// [`Real::pick`], through which every default that differs between the two types is chosen.
 pub trait Real: RealField + Copy + core::fmt::Debug + Default {
     /// Zero (for `const` initial values, e.g. a controller in a `static`).
     const ZERO: Self;
@@ -16,9 +16,26 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
     const MAX: Self;
     /// Positive infinity (an unbounded constraint side).
     const INFINITY: Self;
+    /// `true` for `f32`, the single-precision (microcontroller) path, `false` for `f64`.
+    const SINGLE: bool;
 
     /// Converts an `f64` constant into this type (rounding for `f32`).
     fn c(x: f64) -> Self;
+    /// The per-type default: `f64_value` for `f64`, `f32_value` (rounded) for `f32`. Every
+    /// default tolerance that differs between the types is chosen through this.
+    #[inline(always)]
+    fn pick(f64_value: f64, f32_value: f64) -> Self {
+        Self::c(if Self::SINGLE { f32_value } else { f64_value })
+    }
+    /// `"f32"` or `"f64"`: the type's name, for reports.
+    #[inline(always)]
+    fn name() -> &'static str {
+        if Self::SINGLE {
+            "f32"
+        } else {
+            "f64"
+        }
+    }
     /// Converts to `f64` (exact for both implementations).
     fn to_f64(self) -> f64;
     /// `true` when the value is neither NaN nor infinite.
@@ -61,6 +78,7 @@ impl Real for f64 {
     const EPSILON: Self = f64::EPSILON;
     const MAX: Self = f64::MAX;
     const INFINITY: Self = f64::INFINITY;
+    const SINGLE: bool = false;
     #[inline(always)]
     fn c(x: f64) -> Self {
         x
@@ -92,6 +110,7 @@ impl Real for f32 {
     const EPSILON: Self = f32::EPSILON;
     const MAX: Self = f32::MAX;
     const INFINITY: Self = f32::INFINITY;
+    const SINGLE: bool = true;
     #[inline(always)]
     fn c(x: f64) -> Self {
         x as f32

@@ -799,11 +799,7 @@ fn run_loop<T: Real>(
         iterations: 0,
         status: Status::Unsolved,
     });
-    let scalar = if T::EPSILON > T::c(1e-10) {
-        "f32"
-    } else {
-        "f64"
-    };
+    let scalar = T::name();
     SimResult {
         scenario: sc,
         algo,

@@ -76,8 +76,7 @@ impl<T: Real> Settings<T> {
 
 impl<T: Real> Default for Settings<T> {
     fn default() -> Self {
-        let single = T::EPSILON > T::c(1e-10);
-        let pick = |d: f64, s: f64| T::c(if single { s } else { d });
+        let pick = T::pick;
         Self {
             max_iterations: 1000,
             primal_tol: pick(1e-9, 1e-5),
