@@ -50,6 +50,24 @@ pub struct Settings<T> {
     /// Input magnitudes above this are refused as out of range (their squares would overflow).
     /// Default `1e100` (f64), `1e15` (f32).
     pub max_abs_input: T,
+    /// In proximal mode, two successive steps `x_{k+1} - x_k` count as the same (a ray of the
+    /// proximal map, then followed by [`Settings::ray_extrapolation`] or certified unbounded)
+    /// when no entry differs by more than `ray_step_tol * ||step||_inf`. Default `1e-6`
+    /// (both).
+    pub ray_step_tol: T,
+    /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
+    /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as
+    /// parallel to it: it does not block the ray. Default `1e-9` (both).
+    pub ray_slope_tol: T,
+    /// A repeated proximal step that no constraint blocks, but along which `H` curves (so it
+    /// is no certificate of unboundedness), moves the next proximal centre
+    /// `ray_extrapolation` steps along it at once. Default `1e6` (both).
+    pub ray_extrapolation: T,
+    /// Passes of iterative refinement of the working set at most, each time the solver
+    /// refines it (before accepting an optimum, and before declaring a dependent constraint
+    /// infeasible or redundant); each pass shrinks the error by about
+    /// `eps |x0| / |x|`. Default 4 (both).
+    pub refine_passes: u32,
 }
 
 impl<T: Real> Settings<T> {
@@ -70,6 +88,10 @@ impl<T: Real> Settings<T> {
             divergence_limit: T::ZERO,
             cycling_guard: 0,
             max_abs_input: T::ZERO,
+            ray_step_tol: T::ZERO,
+            ray_slope_tol: T::ZERO,
+            ray_extrapolation: T::ZERO,
+            refine_passes: 0,
         }
     }
 }
@@ -90,6 +112,10 @@ impl<T: Real> Default for Settings<T> {
             divergence_limit: T::c(1e12),
             cycling_guard: 16,
             max_abs_input: pick(1e100, 1e15),
+            ray_step_tol: T::c(1e-6),
+            ray_slope_tol: T::c(1e-9),
+            ray_extrapolation: T::c(1e6),
+            refine_passes: 4,
         }
     }
 }

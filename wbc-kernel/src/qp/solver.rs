@@ -55,9 +55,6 @@ pub struct SolveInfo<T> {
     pub active: u32,
 }
 
-/// Refinement passes at most per call of `refine`.
-const REFINE_PASSES: usize = 4;
-
 /// Outcome of the inner loop.
 enum Inner {
     Optimal,
@@ -389,7 +386,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // it meets, or certify unboundedness when nothing blocks it.
             let mut same = true;
             for i in 0..n {
-                if (step[i] - prev_step[i]).abs() > T::c(1e-6) * dmax {
+                if (step[i] - prev_step[i]).abs() > s.ray_step_tol * dmax {
                     same = false;
                 }
             }
@@ -430,7 +427,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if !self.in_ws_bound[jx] && d[jx].abs() > T::c(1e-9) * dn {
+            if !self.in_ws_bound[jx] && d[jx].abs() > s.ray_slope_tol * dn {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
@@ -444,7 +441,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 ad += ak * dk;
                 ax += ak * xk;
             }
-            if ad.abs() > T::c(1e-9) * dn * self.row_norm[i] {
+            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] {
                 consider(ax, ad, p.bl[i], p.bu[i]);
             }
         }
@@ -468,7 +465,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if hd <= hscale && fd < T::zero() {
             None
         } else {
-            Some(T::c(1e6))
+            Some(s.ray_extrapolation)
         }
     }
 
@@ -555,7 +552,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
         // removes noise below the tolerance, which the proximal rounds' stopping test needs);
         // later ones only while the set does not hold yet.
-        for pass in 0..REFINE_PASSES {
+        for pass in 0..s.refine_passes {
             let mut holds = true;
             for k in 0..q {
                 let c = self.act[k];
