@@ -20,13 +20,18 @@
 //! again.
 //!
 //! A finite state of moderate size (`|q|, |qd| <= 1e3`: the closed loops while the plant has
-//! not run away, `qd = 50`) gives `Optimal` in `f64`:
+//! not run away, `qd = 50`) gives `Optimal` in `f64` and `f32`:
 //! the hard set `{x : [M, -I] x = -c, |tau| <= tau_max}` is never empty (`qdd` is free) and
-//! every QP is strictly convex. In `f32` the same cycles may end `IterationLimit` (a QP
-//! whose only curvature in some direction is the `eps = 1e-6` regularisation is below f32's
-//! `singular_tol * max H_ii`, so the solver runs proximal rounds, which can exhaust
-//! `max_prox_rounds` while a torque bound binds); there only a non-refusal status and the
-//! torque invariants are asserted.
+//! every QP is strictly convex. (f32 used to be allowed `IterationLimit` here: a level QP whose
+//! only curvature in some direction is the `eps = 1e-6` regularisation met the solver's f32
+//! `singular_tol * max(1, max H_ii) = 1e-6`, so it ran proximal rounds, which can exhaust
+//! `max_prox_rounds`. The formulations' f32 `qp.singular_tol` is `1e-7` now, below `eps`.)
+//! One exception remains, in `f32` only and only in the unreachable-target loops, where the
+//! joint speeds reach 1e2 rad/s: a few level QPs of HQP-nullspace (5 of the 2 x 2000
+//! cycles, measured) are reported `Infeasible` by the f32 solver although the same QP widened
+//! to f64 is solved (degenerate rows whose intervals were clamped to end at the current
+//! point, at f32 round-off of torques ~1e2 N m); that level keeps the solution of the level
+//! above (`fallback`), and the torque invariants still hold. There `Infeasible` is accepted.
 
 use nalgebra::{Vector3, Vector4};
 use rand::rngs::SmallRng;
@@ -90,20 +95,17 @@ fn check_refused<T: Real>(cmd: &ArmCommand<T>, what: &str) {
     assert_eq!(cmd.qdd, Vector4::zeros(), "{what}");
 }
 
-/// A finite, moderate input: `Optimal` in f64; in f32 any status but a refusal (see the
-/// module docs).
-fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str) {
+/// A finite, moderate input: `Optimal`; with `degenerate_f32`, in f32 `Optimal` or
+/// `Infeasible` (the unreachable targets' exception, see the module docs).
+fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str, degenerate_f32: bool) {
     let st = cmd.report.status;
-    if !T::SINGLE {
-        assert_eq!(st, Status::Optimal, "{what}");
-    } else {
+    if T::SINGLE && degenerate_f32 {
         assert!(
-            matches!(
-                st,
-                Status::Optimal | Status::IterationLimit | Status::Infeasible
-            ),
+            matches!(st, Status::Optimal | Status::Infeasible),
             "{what}: {st}"
         );
+    } else {
+        assert_eq!(st, Status::Optimal, "{what}");
     }
 }
 
@@ -116,7 +118,8 @@ fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str) {
 const MODERATE: f64 = 1e3;
 
 /// Closed loop from `q` for `steps` cycles; every step checked, every status optimal while the
-/// state is moderate; stops if the plant's state is no longer finite.
+/// state is moderate (`degenerate_f32`: see [`check_solved`]); stops if the plant's state is
+/// no longer finite.
 fn closed_loop<T: Real>(
     ctl: &mut ArmController<T>,
     pr: Priority<T>,
@@ -124,6 +127,7 @@ fn closed_loop<T: Real>(
     reference: &TcpReference<T>,
     steps: usize,
     what: &str,
+    degenerate_f32: bool,
 ) -> Vector4<T> {
     let dt = T::c(1e-3);
     let mut qd = Vector4::zeros();
@@ -134,7 +138,7 @@ fn closed_loop<T: Real>(
         let moderate =
             (0..4).all(|i| qd[i].to_f64().abs() <= MODERATE && q[i].to_f64().abs() <= MODERATE);
         if moderate {
-            check_solved(&cmd, &label);
+            check_solved(&cmd, &label, degenerate_f32);
         } else if matches!(cmd.report.status, Status::InvalidInput(_)) {
             check_refused(&cmd, &label);
         }
@@ -160,13 +164,13 @@ fn stretched_arm<T: Real>() {
         let z = Vector4::<T>::zeros();
         let cmd = ctl.step(pr, &z, &z, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "q = 0");
-        check_solved(&cmd, "q = 0");
+        check_solved(&cmd, "q = 0", false);
         let qd = Vector4::new(T::c(0.5), T::c(-0.5), T::c(0.25), T::zero());
         let cmd = ctl.step(pr, &z, &qd, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "q = 0 moving");
-        check_solved(&cmd, "q = 0 moving");
+        check_solved(&cmd, "q = 0 moving", false);
         // Closed loop out of the singularity towards the scenario target.
-        closed_loop(&mut ctl, pr, z, &scenario_ref(), 500, "from q = 0");
+        closed_loop(&mut ctl, pr, z, &scenario_ref(), 500, "from q = 0", false);
     }
 }
 
@@ -178,7 +182,7 @@ fn unreachable_target<T: Real>() {
             Vector3::new(T::c(-5.0), T::c(-5.0), T::c(3.0)),
         ] {
             let reference = TcpReference::fixed(target);
-            closed_loop(&mut ctl, pr, q0(), &reference, 2000, "unreachable");
+            closed_loop(&mut ctl, pr, q0(), &reference, 2000, "unreachable", true);
         }
     }
 }
@@ -189,12 +193,20 @@ fn conflicting_tasks<T: Real>() {
         let mut ctl = ArmController::<T>::scenario_a();
         let mut reference = scenario_ref::<T>();
         reference.a = Vector3::new(T::c(1e4), T::c(-1e4), T::c(1e4));
-        closed_loop(&mut ctl, pr, q0(), &reference, 200, "huge xdd_ref");
+        closed_loop(&mut ctl, pr, q0(), &reference, 200, "huge xdd_ref", false);
         // Torque limits far below gravity: the arm falls, every task is violated.
         let mut params = ArmParams::<T>::scenario_a();
         params.tau_max = Vector4::repeat(T::c(0.5));
         let mut weak = ArmController::new(ctl.arm, params);
-        closed_loop(&mut weak, pr, q0(), &scenario_ref(), 1000, "weak motors");
+        closed_loop(
+            &mut weak,
+            pr,
+            q0(),
+            &scenario_ref(),
+            1000,
+            "weak motors",
+            false,
+        );
     }
 }
 
@@ -258,7 +270,7 @@ fn huge_velocities<T: Real>() {
         let qd = Vector4::repeat(T::c(50.0));
         let cmd = ctl.step(pr, &q0(), &qd, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "qd = 50");
-        check_solved(&cmd, &format!("qd = 50, {pr:?}"));
+        check_solved(&cmd, &format!("qd = 50, {pr:?}"), false);
     }
 }
 

@@ -7,10 +7,28 @@ use crate::Real;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct WbcSettings<T> {
-    /// The QP solver's settings, used for every QP.
+    /// The QP solver's settings, used for every QP. Default [`Settings::default`] except
+    /// `singular_tol`: `1e-12` (f64, unchanged) and `1e-7` (f32, where the solver's own
+    /// default is `1e-6`); see [`WbcSettings::regularization`] for why.
     pub qp: Settings<T>,
     /// Regularisation `eps` of every QP: `+ eps ||z||^2` over its free variable (the spec's
-    /// `1e-6`; keeps each QP strictly convex). Default `1e-6`.
+    /// `1e-6`, in both types: it is part of the benchmark). Must be `> 0`: it is what makes
+    /// every formulation QP strictly convex (a level whose rows depend on the levels above,
+    /// e.g. a repeated task or a TCP row at a kinematic singularity, has no other curvature
+    /// in those directions, and its minimiser would not be unique). Default `1e-6`.
+    ///
+    /// The solver takes a Cholesky pivot `<= qp.singular_tol * max(1, max H_ii)` for a
+    /// singular `H` and then runs its slow proximal rounds. A pivot of a formulation QP is
+    /// never below `eps` in exact arithmetic, so the threshold must sit below `eps`: in f64
+    /// `1e-12` is far below. In f32 the solver's default `1e-6` would *equal* `eps` (every
+    /// rank-deficient level taken as singular, proximal rounds converging at a rate
+    /// `rho / (rho + eps) = 0.999` per round, i.e. `IterationLimit`), so the formulations'
+    /// f32 default is `1e-7`: f32 computes a pivot `H_ii - sum l_ik^2` of a matrix with
+    /// `max H_ii ~ 1` to a few unit round-offs (`u = 6e-8`), i.e. about `1e-7`, so a pivot
+    /// of `eps = 1e-6` is resolved and one below `1e-7` is round-off. Unit-weight levels of
+    /// unit-scale rows (the arm's HQP levels, whose rows are projected onto an orthonormal
+    /// basis) keep `max H_ii` near 1; a level with `max H_ii` above ~10 (heavy weights)
+    /// resolves `eps` only when `eps > 1e-7 max H_ii`, which needs a larger `regularization`.
     pub regularization: T,
     /// Rank tolerance: a row `a` counts as independent of the rows eliminated before it (and
     /// is eliminated from the nullspace basis) when its projection `N'a` onto the basis left
@@ -45,7 +63,10 @@ impl<T: Real> WbcSettings<T> {
 impl<T: Real> Default for WbcSettings<T> {
     fn default() -> Self {
         Self {
-            qp: Settings::default(),
+            qp: Settings {
+                singular_tol: T::pick(1e-12, 1e-7),
+                ..Settings::default()
+            },
             regularization: T::c(1e-6),
             rank_tol: T::pick(1e-9, 1e-5),
             infeasible_relax: T::pick(1e-9, 1e-5),
