@@ -26,6 +26,8 @@ use wbc_kernel::tasks::TaskStack;
 use wbc_kernel::Real;
 
 type Stack<T> = TaskStack<T, 3, 8, 1, 4>;
+/// The cold-solve outcome `(status, proximal rounds)` of every level QP of a solve.
+type Levels = Vec<(Status, u32)>;
 
 /// Four levels over `x` in R^3: the row `a = (0.3, 0.7, -0.2)` with target 1, the same row
 /// with target `b2` (a fully dependent level: its projected row is zero up to round-off and
@@ -58,7 +60,7 @@ fn cold<T: Real, const N: usize, const M: usize>(
 
 /// HQP-nullspace on `ts`: the solution, the overall status and every level QP's cold-solve
 /// outcome.
-fn hqp<T: Real>(ts: &Stack<T>) -> (Vec<f64>, Status, Vec<(Status, u32)>) {
+fn hqp<T: Real>(ts: &Stack<T>) -> (Vec<f64>, Status, Levels) {
     let s = WbcSettings::<T>::default();
     let mut h = HqpNullspace::<T, 3, 4, 4, 4>::new();
     let mut levels = Vec::new();
@@ -130,8 +132,8 @@ fn the_solver_default_takes_the_dependent_level_for_singular() {
 
 /// One control step of the arm in f32 and f64 at the state `(q, qd)`: the f32 command and
 /// its statuses, and the f64 command.
-fn arm_step(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], [f64; 8], Vec<(Status, u32)>, Status) {
-    fn run<T: Real>(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], Vec<(Status, u32)>, Status) {
+fn arm_step(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], [f64; 8], Levels, Status) {
+    fn run<T: Real>(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], Levels, Status) {
         let mut ctl = ArmController::<T>::scenario_a();
         let s = ctl.settings.qp;
         let v = |a: [f64; 4]| Vector4::new(T::c(a[0]), T::c(a[1]), T::c(a[2]), T::c(a[3]));
