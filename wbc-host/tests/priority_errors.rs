@@ -156,3 +156,59 @@ fn solves_refuse_mismatched_psi_and_undetermined_variables() {
         ghc.solution()
     );
 }
+
+/// GHC, RHP and the no-priority baseline check the formulation settings first: a bad value
+/// (here `regularization = 0`, which would leave the QPs without strict convexity, and a NaN
+/// `qp.primal_tol`) is `InvalidInput` naming the field, with a zero solution, where the same
+/// stack with the defaults is solved.
+#[test]
+fn solves_refuse_bad_settings_by_name() {
+    use wbc_host::formulation::no_priority::NoPriority;
+    let d = WbcSettings::<f64>::default();
+    let ts = stack(false);
+    let bad = [
+        (
+            "settings.regularization",
+            WbcSettings {
+                regularization: 0.0,
+                ..d
+            },
+        ),
+        (
+            "settings.qp.primal_tol",
+            WbcSettings {
+                qp: wbc_kernel::qp::Settings {
+                    primal_tol: f64::NAN,
+                    ..d.qp
+                },
+                ..d
+            },
+        ),
+    ];
+    let named = |st: Status, field: &str| {
+        matches!(st, Status::InvalidInput(e)
+            if e.field == field && e.kind == InputErrorKind::InvalidSetting)
+    };
+    let mut ghc = Ghc::<f64, 2, 2, 8, 4, 3>::new(2);
+    let mut rhp = Rhp::<f64, 2, 4, 4, 3, 3>::new();
+    let mut none = NoPriority::<f64, 2, 2, 4, 4, 3>::new(2);
+    let (gp, rp) = (
+        GhcPriority::strict(2).unwrap(),
+        RhpPriority::strict(2).unwrap(),
+    );
+    for (field, s) in bad {
+        assert_eq!(ghc.solve(&ts, &gp, &d, false).status, Status::Optimal);
+        let st = ghc.solve(&ts, &gp, &s, false).status;
+        assert!(named(st, field), "GHC {field}: {st:?}");
+        assert!(ghc.solution().iter().all(|v| *v == 0.0));
+        assert_eq!(rhp.solve(&ts, &rp, &d, false).status, Status::Optimal);
+        let st = rhp.solve(&ts, &rp, &s, false).status;
+        assert!(named(st, field), "RHP {field}: {st:?}");
+        assert!(rhp.solution().iter().all(|v| *v == 0.0));
+        let ok = none.solve_clocked(&ts, &d, |_, _| {}, || 0).status;
+        assert_eq!(ok, Status::Optimal);
+        let st = none.solve_clocked(&ts, &s, |_, _| {}, || 0).status;
+        assert!(named(st, field), "no priority {field}: {st:?}");
+        assert!(none.solution().iter().all(|v| *v == 0.0));
+    }
+}

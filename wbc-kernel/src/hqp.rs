@@ -88,8 +88,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs).
     ///
-    /// A level whose QP is refused (`InvalidInput`, `CapacityExceeded`) or fails numerically
-    /// makes that (the first such) the status and the solution zero. Inconsistent hard
+    /// Settings outside their range ([`WbcSettings::validate`]) are refused before anything
+    /// is solved: `InvalidInput` naming the field, solution zero. A level whose QP is refused
+    /// (`InvalidInput`, `CapacityExceeded`) or fails numerically makes that (the first such)
+    /// the status and the solution zero. Inconsistent hard
     /// equalities (a dependent row that `x*` misses), or hard equalities that leave no freedom
     /// and put `x*` outside a hard inequality or bound, make the status `Infeasible`; the
     /// levels are still solved in the nullspace of the independent rows.
@@ -135,6 +137,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         let levels = ts.levels().min(NL);
         rep.clear(ts.levels());
         self.nx = nx;
+        if let Err(e) = s.validate() {
+            self.red.x.fill(T::zero());
+            rep.status = Status::from(e);
+            return;
+        }
         // Level 0: minimum-norm solution of the hard equalities and their nullspace.
         let consistent = self.red.start(ts, s);
         // With no freedom left no level QP checks the hard inequalities: check them here.

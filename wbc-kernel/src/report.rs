@@ -1,6 +1,6 @@
 //! Settings and per-level diagnostics shared by the WQP and HQP formulations.
 
-use crate::qp::{Settings, Status};
+use crate::qp::{InputError, InputErrorKind, Settings, Status};
 use crate::Real;
 
 /// Settings of a multi-task formulation.
@@ -48,7 +48,42 @@ pub struct WbcSettings<T> {
 }
 
 impl<T: Real> WbcSettings<T> {
-    /// Every field zero: `const` storage only; overwrite with [`WbcSettings::default`].
+    /// Checks every field against its documented range and names the first bad one
+    /// ([`InputErrorKind::InvalidSetting`], index 0): the QP settings as
+    /// [`Settings::validate`] does, named `"settings.qp.<name>"`; `regularization` finite and
+    /// `> 0` (the formulations rely on it for strict convexity); `rank_tol` finite, `>= 0`
+    /// and `< 1` (it compares a projection with the row: 1 or more would take every row for
+    /// dependent); `infeasible_relax` and `priority_tol` finite and `>= 0`. Every formulation
+    /// calls it at the start of a solve and returns [`Status::InvalidInput`] naming the field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        self.qp.check(true)?;
+        let (zero, one, max) = (T::zero(), T::one(), T::MAX);
+        let fields = [
+            ("settings.regularization", self.regularization > zero),
+            (
+                "settings.rank_tol",
+                self.rank_tol >= zero && self.rank_tol < one,
+            ),
+            ("settings.infeasible_relax", self.infeasible_relax >= zero),
+            ("settings.priority_tol", self.priority_tol >= zero),
+        ];
+        let values = [
+            self.regularization,
+            self.rank_tol,
+            self.infeasible_relax,
+            self.priority_tol,
+        ];
+        for ((field, ok), v) in fields.into_iter().zip(values) {
+            // `v <= max` is false for NaN and +inf.
+            if !(ok && v <= max) {
+                return Err(InputError::new(field, 0, InputErrorKind::InvalidSetting));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every field zero: `const` storage only (refused by [`WbcSettings::validate`], naming
+    /// `settings.qp.max_iterations`); overwrite with [`WbcSettings::default`].
     pub(crate) const fn zeroed() -> Self {
         Self {
             qp: Settings::zeroed(),

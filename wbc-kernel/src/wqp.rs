@@ -64,12 +64,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
     /// (done by [`Wqp::solve`]; public so that the QP can be exported or inspected). Its
     /// variables are `[u; v]`: the coordinates in the hard equalities' nullspace, then the
     /// slacks. `Ok(false)` when the hard equalities are inconsistent (the QP is still built,
-    /// over the nullspace of the independent ones).
+    /// over the nullspace of the independent ones). Settings outside their range are an
+    /// error naming the field ([`WbcSettings::validate`]).
     pub fn build<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
     ) -> Result<bool, InputError> {
+        s.validate()?;
         self.nx = ts.nx();
         let consistent = self.red.start(ts, s);
         if self.red.basis.dim() + ts.soft_rows() == 0 {

@@ -57,7 +57,11 @@ fn an_unconfigured_controller_refuses_to_step() {
             &TcpReference::fixed(Vector3::zeros()),
             None,
         );
+        // The task stack over no variables refuses the 8-column dynamics rows first.
         assert!(cmd.report.status.is_refused(), "{:?}", cmd.report.status);
+        // And the zeroed settings would be refused by name if a stack got through.
+        let e = ctl.settings.validate().expect_err("zeroed settings");
+        assert_eq!(e.field, "settings.qp.max_iterations", "{e}");
         assert_eq!(cmd.tau, Vector4::zeros());
         assert_eq!(cmd.qdd, Vector4::zeros());
     }

@@ -138,7 +138,8 @@ impl<
     /// reading `clock` around the solve ([`WbcReport::solve_ticks`]).
     ///
     /// The status is the QP's; `Infeasible` also when the hard equalities are inconsistent;
-    /// `InvalidInput` when `psi` does not have one row and column per task (`"Psi"`), when
+    /// `InvalidInput` when a setting is out of range ([`WbcSettings::validate`] names it),
+    /// when `psi` does not have one row and column per task (`"Psi"`), when
     /// the hard equalities do not determine the variables after `np` (`"hard"`,
     /// [`InputErrorKind::RankDeficient`]) or the stack holds bad data;
     /// `CapacityExceeded` when the QP does not fit `NQ x MQ`. Whenever the status zeroes
@@ -227,6 +228,7 @@ impl<
         psi: &GhcPriority<T, NL>,
         s: &WbcSettings<T>,
     ) -> Result<bool, InputError> {
+        s.validate()?;
         let r = ts.levels().min(NL);
         if psi.tasks() != r {
             return Err(InputError::new("Psi", psi.tasks(), InputErrorKind::Length));

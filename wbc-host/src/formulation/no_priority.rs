@@ -77,7 +77,8 @@ impl<
     /// Solves every task alone and combines them; `on_qp(task, qp)` sees each task's QP
     /// before it is solved and `clock` is read around each solve
     /// ([`WbcReport::solve_ticks`]). The status is the first non-optimal task QP's
-    /// (`Optimal` otherwise); a refused QP zeroes `x`.
+    /// (`Optimal` otherwise); a refused QP zeroes `x`, and so do settings out of range
+    /// (`InvalidInput` naming the field, [`WbcSettings::validate`]).
     pub fn solve_clocked<const NR: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -90,6 +91,10 @@ impl<
         rep.clear(r);
         self.x.fill(T::zero());
         self.p.fill(T::zero());
+        if let Err(e) = s.validate() {
+            rep.status = Status::from(e);
+            return rep;
+        }
         let mut status = Status::Optimal;
         match self.space.build(ts, self.np, s) {
             Err(e) => {

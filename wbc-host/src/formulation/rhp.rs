@@ -153,7 +153,8 @@ impl<
     /// `x` not yet fully removed by priority-1 rows (`nullspace_dim`; the hard equalities are
     /// constraints, not part of `P`, so this counts them as free). The status is `Optimal`
     /// when every solved QP was; otherwise the first non-optimal level's. `InvalidInput`
-    /// (`"Psi"`) when `psi` does not have one column per task; a level QP that is refused or
+    /// when a setting is out of range ([`WbcSettings::validate`] names it) or (`"Psi"`) when
+    /// `psi` does not have one column per task; a level QP that is refused or
     /// fails numerically makes that the status and `x` zero.
     pub fn solve_clocked<const NR: usize, const NH: usize>(
         &mut self,
@@ -181,6 +182,10 @@ impl<
             for sv in self.solvers.iter_mut() {
                 sv.clear_working_set();
             }
+        }
+        if let Err(e) = s.validate() {
+            rep.status = Status::from(e);
+            return rep;
         }
         if psi.tasks() != ts.levels() {
             rep.status =

@@ -1,9 +1,11 @@
 //! Every tolerance and limit of the QP solver, in one place.
 
+use super::status::{InputError, InputErrorKind};
 use crate::Real;
 
 /// Settings of [`QpSolver`](super::QpSolver). `Settings::default()` gives the documented
-/// defaults for the scalar type (`f64` and `f32` columns below).
+/// defaults for the scalar type (`f64` and `f32` columns below). Every solve checks them first
+/// ([`Settings::validate`]): a field outside its range is refused by name, never used.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Settings<T> {
@@ -71,9 +73,69 @@ pub struct Settings<T> {
 }
 
 impl<T: Real> Settings<T> {
-    /// Every field zero: `const` storage only (a solve with it is refused, `InvalidInput`:
-    /// `max_abs_input = 0` refuses every input); overwrite with [`Settings::default`] before
-    /// use.
+    /// Checks every field against its documented range; the error names the first bad field
+    /// (`"settings.primal_tol"`, kind [`InputErrorKind::InvalidSetting`], index 0):
+    ///
+    /// * `max_iterations`, `max_prox_rounds`, `refine_passes`: at least 1 (`cycling_guard`
+    ///   may be 0: Bland's rule from the first zero-length step);
+    /// * `primal_tol`, `redundancy_tol`, `symmetry_tol`, `singular_tol`, `prox_tol`,
+    ///   `ray_step_tol`: finite and `>= 0`;
+    /// * `dependency_tol`, `ray_slope_tol`: finite, `>= 0` and `< 1` (they compare a part of a
+    ///   vector with the whole: 1 or more would take every constraint for dependent, or every
+    ///   constraint for parallel to a ray);
+    /// * `prox_rho`, `divergence_limit`, `max_abs_input`: finite and `> 0`;
+    /// * `ray_extrapolation`: finite and `>= 1` (1 disables the extrapolation).
+    ///
+    /// Every solve calls it first and returns [`Status::InvalidInput`](super::Status) naming
+    /// the field; it is a handful of comparisons.
+    pub fn validate(&self) -> Result<(), InputError> {
+        self.check(false)
+    }
+
+    /// [`Settings::validate`]; `nested` names the fields `"settings.qp.<name>"` (the solver
+    /// settings inside a formulation's `WbcSettings`).
+    pub(crate) fn check(&self, nested: bool) -> Result<(), InputError> {
+        macro_rules! require {
+            ($ok:expr, $name:literal) => {
+                if !$ok {
+                    let field = if nested {
+                        concat!("settings.qp.", $name)
+                    } else {
+                        concat!("settings.", $name)
+                    };
+                    return Err(InputError::new(field, 0, InputErrorKind::InvalidSetting));
+                }
+            };
+        }
+        let (zero, one, max) = (T::zero(), T::one(), T::MAX);
+        // `v >= lo && v <= max` is false for NaN and for +inf.
+        let nonneg = |v: T| v >= zero && v <= max;
+        let positive = |v: T| v > zero && v <= max;
+        let fraction = |v: T| v >= zero && v < one;
+        require!(self.max_iterations >= 1, "max_iterations");
+        require!(nonneg(self.primal_tol), "primal_tol");
+        require!(fraction(self.dependency_tol), "dependency_tol");
+        require!(nonneg(self.redundancy_tol), "redundancy_tol");
+        require!(nonneg(self.symmetry_tol), "symmetry_tol");
+        require!(nonneg(self.singular_tol), "singular_tol");
+        require!(positive(self.prox_rho), "prox_rho");
+        require!(nonneg(self.prox_tol), "prox_tol");
+        require!(self.max_prox_rounds >= 1, "max_prox_rounds");
+        require!(positive(self.divergence_limit), "divergence_limit");
+        require!(positive(self.max_abs_input), "max_abs_input");
+        require!(nonneg(self.ray_step_tol), "ray_step_tol");
+        require!(fraction(self.ray_slope_tol), "ray_slope_tol");
+        require!(
+            self.ray_extrapolation >= one && self.ray_extrapolation <= max,
+            "ray_extrapolation"
+        );
+        require!(self.refine_passes >= 1, "refine_passes");
+        Ok(())
+    }
+
+    /// Every field zero: `const` storage only. A solve with it is refused (`InvalidInput`
+    /// naming `settings.max_iterations`, the first field [`Settings::validate`] checks);
+    /// overwrite with [`Settings::default`] before use.
     pub(crate) const fn zeroed() -> Self {
         Self {
             max_iterations: 0,

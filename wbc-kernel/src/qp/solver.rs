@@ -285,7 +285,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let prev_x = self.x;
         self.n = n;
         self.m = m;
-        if let Err(e) = p.validate(s) {
+        if let Err(e) = s.validate().and_then(|()| p.validate(s)) {
             self.q = 0;
             return (e.into(), 0, 0);
         }

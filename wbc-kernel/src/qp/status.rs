@@ -24,6 +24,10 @@ pub enum InputErrorKind {
     /// determine the variables GHC eliminates); `index` names the first variable or row left
     /// undetermined.
     RankDeficient,
+    /// A setting is outside its documented range (a negative, NaN or infinite tolerance, a
+    /// zero limit where zero makes no sense); `field` names it (`"settings.primal_tol"`),
+    /// `index` is 0.
+    InvalidSetting,
 }
 
 /// An input refused before any computation: names the field and the index of the entry.
@@ -57,6 +61,7 @@ impl fmt::Display for InputError {
             InputErrorKind::Length => "has the wrong length or index",
             InputErrorKind::OutOfRange => "is too large in magnitude for the scalar type",
             InputErrorKind::RankDeficient => "is not determined: the rows lack the rank needed",
+            InputErrorKind::InvalidSetting => "is outside the setting's documented range",
         };
         write!(f, "{}[{}] {}", self.field, self.index, what)
     }
