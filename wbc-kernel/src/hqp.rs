@@ -274,11 +274,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             return Status::CapacityExceeded;
         };
         let t0 = clock();
-        let info = if warm {
-            solver.solve_warm(&self.red.qp, &s.qp)
-        } else {
-            solver.solve(&self.red.qp, &s.qp)
-        };
+        // `solve_clocked` validated the settings.
+        let info = solver.solve_prevalidated(&self.red.qp, &s.qp, warm);
         rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
         info.status
     }

@@ -58,26 +58,19 @@ impl<T: Real> WbcSettings<T> {
     pub fn validate(&self) -> Result<(), InputError> {
         self.qp.check(true)?;
         let (zero, one, max) = (T::zero(), T::one(), T::MAX);
-        let fields = [
-            ("settings.regularization", self.regularization > zero),
-            (
-                "settings.rank_tol",
-                self.rank_tol >= zero && self.rank_tol < one,
-            ),
-            ("settings.infeasible_relax", self.infeasible_relax >= zero),
-            ("settings.priority_tol", self.priority_tol >= zero),
-        ];
-        let values = [
-            self.regularization,
-            self.rank_tol,
-            self.infeasible_relax,
-            self.priority_tol,
-        ];
-        for ((field, ok), v) in fields.into_iter().zip(values) {
-            // `v <= max` is false for NaN and +inf.
-            if !(ok && v <= max) {
-                return Err(InputError::new(field, 0, InputErrorKind::InvalidSetting));
-            }
+        let bad = |field| Err(InputError::new(field, 0, InputErrorKind::InvalidSetting));
+        // `v <= max` is false for NaN and +inf.
+        if !(self.regularization > zero && self.regularization <= max) {
+            return bad("settings.regularization");
+        }
+        if !(self.rank_tol >= zero && self.rank_tol < one) {
+            return bad("settings.rank_tol");
+        }
+        if !(self.infeasible_relax >= zero && self.infeasible_relax <= max) {
+            return bad("settings.infeasible_relax");
+        }
+        if !(self.priority_tol >= zero && self.priority_tol <= max) {
+            return bad("settings.priority_tol");
         }
         Ok(())
     }

@@ -148,11 +148,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             (st, 0)
         } else {
             let t0 = clock();
-            let info = if warm {
-                self.solver.solve_warm(&self.red.qp, &s.qp)
-            } else {
-                self.solver.solve(&self.red.qp, &s.qp)
-            };
+            // `build` validated the settings.
+            let info = self.solver.solve_prevalidated(&self.red.qp, &s.qp, warm);
             rep.solve_ticks = clock().wrapping_sub(t0);
             // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();

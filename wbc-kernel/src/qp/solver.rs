@@ -157,7 +157,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.q = 0;
-        self.run(p, s)
+        self.run(p, s, true)
     }
 
     /// Warm solve: starts from the working set the previous solve ended with. Entries that do
@@ -165,7 +165,22 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// the entries before it) are skipped; members whose multiplier comes out negative are
     /// dropped (counted as iterations). With an empty stored set this is [`QpSolver::solve`].
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        self.run(p, s)
+        self.run(p, s, true)
+    }
+
+    /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
+    /// validated already ([`Settings::validate`]): the formulations check their
+    /// `WbcSettings` once per control step instead of once per level QP.
+    pub(crate) fn solve_prevalidated(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        warm: bool,
+    ) -> SolveInfo<T> {
+        if !warm {
+            self.q = 0;
+        }
+        self.run(p, s, false)
     }
 
     /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
@@ -210,8 +225,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (self.n.min(N), self.m.min(M), self.q.min(N))
     }
 
-    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        let (status, iterations, rounds) = self.run_inner(p, s);
+    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
+        let (status, iterations, rounds) = self.run_inner(p, s, check);
         self.finish(p, status, iterations, rounds)
     }
 
@@ -274,7 +289,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    fn run_inner(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> (Status, u32, u32) {
+    /// The solve; `check` validates the settings first (off only when the caller did).
+    fn run_inner(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        check: bool,
+    ) -> (Status, u32, u32) {
         // `n <= N`, `m <= M` (QpProblem::reset); clamped so that the compiler sees it.
         let (n, m) = (p.n().min(N), p.m().min(M));
         // Keep the previous working set for a warm start only if it was for the same sizes.
@@ -285,7 +306,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let prev_x = self.x;
         self.n = n;
         self.m = m;
-        if let Err(e) = s.validate().and_then(|()| p.validate(s)) {
+        let settings = if check { s.validate() } else { Ok(()) };
+        if let Err(e) = settings.and_then(|()| p.validate(s)) {
             self.q = 0;
             return (e.into(), 0, 0);
         }
