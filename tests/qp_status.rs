@@ -13,7 +13,7 @@ use wbc_host::gen::{
     drifting_sequence, infeasible_qp_kind, known_solution, random_qp, InfeasibleKind, KnownSpec,
     RandomQpOptions,
 };
-use wbc_kernel::qp::{InputErrorKind, QpProblem, Settings, Status};
+use wbc_kernel::qp::{CapacityError, InputErrorKind, QpProblem, Settings, Status};
 use wbc_kernel::Real;
 
 const INF: f64 = f64::INFINITY;
@@ -562,8 +562,21 @@ fn invalid_inputs_name_the_field() {
 
 fn capacity<T: Real>() {
     let e = QpProblem::<T, 4, 3>::new(5, 0).expect_err("n > N");
-    assert_eq!((e.field, e.kind), ("n", InputErrorKind::Capacity));
-    assert_eq!(Status::from(e), Status::CapacityExceeded);
+    assert_eq!(
+        (e.field, e.index, e.kind),
+        ("n", 5, InputErrorKind::Capacity)
+    );
+    // The status keeps the error: field and size survive the conversion.
+    let cap = CapacityError {
+        field: "n",
+        size: 5,
+    };
+    assert_eq!(Status::from(e), Status::CapacityExceeded(cap));
+    assert_eq!(Status::from(e).input_error(), Some(e));
+    assert_eq!(
+        Status::from(e).to_string(),
+        "capacity exceeded: n[5] exceeds the compile-time capacity"
+    );
     let e = QpProblem::<T, 4, 3>::new(4, 4).expect_err("m > M");
     assert_eq!((e.field, e.kind), ("m", InputErrorKind::Capacity));
     let e = QpProblem::<T, 4, 3>::new(0, 0).expect_err("n == 0");
@@ -573,7 +586,9 @@ fn capacity<T: Real>() {
     let qp = random_qp(1, N + 1, 0, 0, &RandomQpOptions::default());
     let mut p = empty::<T>();
     let e = qp.fill_kernel(&mut *p).expect_err("n > 64");
-    assert_eq!(Status::from(e), Status::CapacityExceeded);
+    assert_eq!(Status::from(e).input_error(), Some(e));
+    assert!(matches!(Status::from(e), Status::CapacityExceeded(c) if c.field == "n"));
+    assert_eq!((e.field, e.index), ("n", N + 1));
 }
 
 /// `QpProblem::new` with `n > N` or `m > M` reports `Capacity` (status `CapacityExceeded`).

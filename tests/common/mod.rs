@@ -183,7 +183,7 @@ pub fn documented(s: &Status) -> bool {
             | Status::Infeasible
             | Status::Unbounded
             | Status::InvalidInput(_)
-            | Status::CapacityExceeded
+            | Status::CapacityExceeded(_)
             | Status::NumericalFailure
     )
 }

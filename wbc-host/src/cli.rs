@@ -40,7 +40,8 @@
 //! Kernel statuses map to the spec's: `Optimal` → `optimal`, `IterationLimit` →
 //! `iteration_limit`, `Infeasible` → `infeasible`, `Unbounded` → `infeasible` (message
 //! "unbounded (dual infeasible)"), `InvalidInput` → `invalid_input` (e.g. a non-convex `H`),
-//! `CapacityExceeded` and `NumericalFailure` → `unsupported`.
+//! `CapacityExceeded` (message naming the size that does not fit, e.g. `n[200]`) and
+//! `NumericalFailure` → `unsupported`.
 //! A problem the reader refuses gives one `invalid_input` object per selected solver
 //! (`x`, `objective` null, `iterations` 0) and a message on standard error naming the field.
 //!
@@ -65,7 +66,7 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde::Serialize;
-use wbc_kernel::qp::{InputErrorKind, QpProblem, QpSolver, Settings, Status};
+use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 use crate::dense::DenseQp;
 use crate::qpjson::{self, FileEntry};
@@ -232,11 +233,18 @@ pub fn map_kernel_status(s: &Status) -> (&'static str, String, bool) {
         Status::Infeasible => ("infeasible", "infeasible (primal)".into(), false),
         Status::Unbounded => ("infeasible", "unbounded (dual infeasible)".into(), false),
         Status::InvalidInput(e) => ("invalid_input", format!("invalid input: {e}"), false),
-        Status::CapacityExceeded => (
-            "unsupported",
-            format!("exceeds the kernel's capacity ({CLI_MAX_N} variables, {CLI_MAX_M} rows)"),
-            true,
-        ),
+        Status::CapacityExceeded(e) => {
+            let (what, cap) = if e.field == "m" {
+                ("rows", CLI_MAX_M)
+            } else {
+                ("variables", CLI_MAX_N)
+            };
+            let msg = format!(
+                "{} = {} exceeds the kernel's capacity of {cap} {what}",
+                e.field, e.size
+            );
+            ("unsupported", msg, true)
+        }
         Status::NumericalFailure => (
             "unsupported",
             "numerical failure (non-finite intermediate)".into(),
@@ -283,23 +291,7 @@ impl KernelRunner {
         let start = Instant::now();
         if let Err(e) = qp.fill_kernel(&mut *self.problem) {
             let us = start.elapsed().as_secs_f64() * 1e6;
-            let capacity = e.kind == InputErrorKind::Capacity;
-            let (status, message) = if capacity {
-                let (what, cap) = if e.field == "m" {
-                    ("rows", CLI_MAX_M)
-                } else {
-                    ("variables", CLI_MAX_N)
-                };
-                (
-                    "unsupported",
-                    format!(
-                        "{} = {} exceeds the kernel's capacity of {cap} {what}",
-                        e.field, e.index
-                    ),
-                )
-            } else {
-                ("invalid_input", format!("invalid input: {e}"))
-            };
+            let (status, message, capacity) = map_kernel_status(&Status::from(e));
             let rec = record(name, "kernel", status, None, None, 0, us, message);
             return (rec, capacity);
         }
@@ -554,7 +546,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wbc_kernel::qp::InputError;
+    use wbc_kernel::qp::{CapacityError, InputError, InputErrorKind};
 
     #[test]
     fn severity_order_is_2_5_3_4_1() {
@@ -578,6 +570,10 @@ mod tests {
     #[test]
     fn kernel_status_mapping() {
         let e = InputError::new("H", 0, InputErrorKind::NotConvex);
+        let cap = CapacityError {
+            field: "n",
+            size: 200,
+        };
         let cases = [
             (Status::Optimal, "optimal", EXIT_OK),
             (
@@ -588,7 +584,7 @@ mod tests {
             (Status::Infeasible, "infeasible", EXIT_INFEASIBLE),
             (Status::Unbounded, "infeasible", EXIT_INFEASIBLE),
             (Status::InvalidInput(e), "invalid_input", EXIT_INVALID),
-            (Status::CapacityExceeded, "unsupported", EXIT_CAPACITY),
+            (Status::CapacityExceeded(cap), "unsupported", EXIT_CAPACITY),
             (Status::NumericalFailure, "unsupported", EXIT_OTHER),
         ];
         for (s, name, code) in cases {
@@ -604,6 +600,15 @@ mod tests {
         assert!(map_kernel_status(&Status::InvalidInput(e))
             .1
             .contains("H[0]"));
+        // The capacity refusal keeps the field: the message names the size that does not fit.
+        let msg = map_kernel_status(&Status::CapacityExceeded(cap)).1;
+        assert_eq!(
+            msg,
+            "n = 200 exceeds the kernel's capacity of 128 variables"
+        );
+        let cap = InputError::new("m", 600, InputErrorKind::Capacity);
+        let msg = map_kernel_status(&Status::from(cap)).1;
+        assert_eq!(msg, "m = 600 exceeds the kernel's capacity of 512 rows");
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //! may violate the hard bounds), while the first task level takes the iterate. When the
 //! nullspace is empty the remaining levels are skipped.
 
-use crate::qp::{QpProblem, QpSolver, Status};
+use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
 use crate::report::{WbcReport, WbcSettings};
 use crate::tasks::{RowKind, TaskStack};
@@ -271,7 +271,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     ) -> Status {
         // `k < levels <= NL`.
         let Some(solver) = self.solvers.get_mut(k) else {
-            return Status::CapacityExceeded;
+            return Status::from(InputError::new("levels", k, InputErrorKind::Capacity));
         };
         let t0 = clock();
         // `solve_clocked` validated the settings.

@@ -158,7 +158,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         };
         let zeroed = matches!(
             status,
-            Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
+            Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         let nx = self.nx.min(NX);
         if zeroed || !(0..nx).all(|i| self.red.x[i].finite()) {

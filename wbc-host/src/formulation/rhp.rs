@@ -391,7 +391,7 @@ impl<
         rep: &mut WbcReport<T, NK>,
     ) -> Status {
         let Some(solver) = self.solvers.get_mut(k) else {
-            return Status::CapacityExceeded;
+            return Status::from(InputError::new("levels", k, InputErrorKind::Capacity));
         };
         let t0 = clock();
         let info = if warm {

@@ -11,4 +11,4 @@ mod status;
 pub use problem::QpProblem;
 pub use settings::Settings;
 pub use solver::{ActiveConstraint, QpSolver, SolveInfo};
-pub use status::{InputError, InputErrorKind, Status};
+pub use status::{CapacityError, InputError, InputErrorKind, Status};

@@ -240,14 +240,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     ) -> SolveInfo<T> {
         let (n, m, q) = self.sizes();
         let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
-        if !finite && !matches!(status, Status::InvalidInput(_) | Status::CapacityExceeded) {
+        if !finite && !status.is_refused() {
             status = Status::NumericalFailure;
         }
         self.y_bounds.as_mut_slice()[..n].fill(T::zero());
         self.y_rows.as_mut_slice()[..m].fill(T::zero());
         let zeroed = matches!(
             status,
-            Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
+            Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         if zeroed {
             self.x.fill(T::zero());

@@ -69,6 +69,35 @@ impl fmt::Display for InputError {
 
 impl core::error::Error for InputError {}
 
+/// A size that does not fit a compile-time capacity: the payload of
+/// [`Status::CapacityExceeded`]. It is an [`InputError`] of kind [`InputErrorKind::Capacity`]
+/// without the kind (implied), so that [`Status`] keeps the size of an `InputError` (the
+/// unit variants live in the niche of `InputError::kind`; a second full `InputError` payload
+/// would need a separate tag, measured +3.7 % instructions per WQP step on the Cortex-M4F).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct CapacityError {
+    /// The size that does not fit, in the exchange format's names (`"n"`, `"m"`) or a
+    /// formulation's (`"levels"`, `"tasks"`, `"nx"`, ...).
+    pub field: &'static str,
+    /// Its value (the `index` of the `InputError`).
+    pub size: usize,
+}
+
+impl From<CapacityError> for InputError {
+    fn from(e: CapacityError) -> Self {
+        InputError::new(e.field, e.size, InputErrorKind::Capacity)
+    }
+}
+
+impl fmt::Display for CapacityError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        InputError::from(*self).fmt(f)
+    }
+}
+
+impl core::error::Error for CapacityError {}
+
 /// The outcome of [`QpSolver::solve`](super::QpSolver::solve).
 ///
 /// What the returned `x` guarantees in each case:
@@ -100,8 +129,9 @@ pub enum Status {
     Unbounded,
     /// The input was refused before solving; the error names the field.
     InvalidInput(InputError),
-    /// The problem does not fit the compile-time capacities.
-    CapacityExceeded,
+    /// The problem does not fit the compile-time capacities; the error names the size that
+    /// does not fit (`field`, e.g. `"n"`, `"m"`, `"levels"`) and its value.
+    CapacityExceeded(CapacityError),
     /// Finite input produced a non-finite intermediate (extreme scaling); `x` is zeroed.
     NumericalFailure,
 }
@@ -121,7 +151,17 @@ impl Status {
     }
     /// `true` when the input was refused ([`Status::InvalidInput`] or [`Status::CapacityExceeded`]).
     pub fn is_refused(&self) -> bool {
-        matches!(self, Status::InvalidInput(_) | Status::CapacityExceeded)
+        matches!(self, Status::InvalidInput(_) | Status::CapacityExceeded(_))
+    }
+    /// The input error of a refusal ([`Status::InvalidInput`], or [`Status::CapacityExceeded`]
+    /// as an error of kind [`InputErrorKind::Capacity`]), naming the field; `None` for every
+    /// other status.
+    pub fn input_error(&self) -> Option<InputError> {
+        match self {
+            Status::InvalidInput(e) => Some(*e),
+            Status::CapacityExceeded(e) => Some(InputError::from(*e)),
+            _ => None,
+        }
     }
     /// A short lowercase name, the one the exchange format prints (`unbounded`,
     /// `capacity_exceeded` and `numerical_failure` are the kernel's own refinements).
@@ -133,16 +173,21 @@ impl Status {
             Status::Infeasible => "infeasible",
             Status::Unbounded => "unbounded",
             Status::InvalidInput(_) => "invalid_input",
-            Status::CapacityExceeded => "capacity_exceeded",
+            Status::CapacityExceeded(_) => "capacity_exceeded",
             Status::NumericalFailure => "numerical_failure",
         }
     }
 }
 
 impl From<InputError> for Status {
+    /// [`Status::CapacityExceeded`] for an error of kind [`InputErrorKind::Capacity`],
+    /// [`Status::InvalidInput`] otherwise; both keep the error.
     fn from(e: InputError) -> Self {
         if e.kind == InputErrorKind::Capacity {
-            Status::CapacityExceeded
+            Status::CapacityExceeded(CapacityError {
+                field: e.field,
+                size: e.index,
+            })
         } else {
             Status::InvalidInput(e)
         }
@@ -153,6 +198,7 @@ impl fmt::Display for Status {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Status::InvalidInput(e) => write!(f, "invalid input: {e}"),
+            Status::CapacityExceeded(e) => write!(f, "capacity exceeded: {e}"),
             s => f.write_str(s.name()),
         }
     }
