@@ -177,7 +177,7 @@ fn violation_ok<T: Real>(p: &QpProblem<T, N, M>, x: &[T], s: &Settings<T>) -> Re
         viol <= tol * (na + b) + 4.0 * n as f64 * u * mag
     };
     for j in 0..n {
-        let (lo, hi) = p.var_bounds(j);
+        let (lo, hi) = p.var_bounds(j).unwrap();
         let v = x[j].to_f64();
         if !side_ok(v, lo.to_f64(), hi.to_f64(), 1.0, v.abs()) {
             return Err(format!("bound {j}: x = {v}, bounds [{lo:?}, {hi:?}]"));
@@ -185,7 +185,7 @@ fn violation_ok<T: Real>(p: &QpProblem<T, N, M>, x: &[T], s: &Settings<T>) -> Re
     }
     for i in 0..p.m() {
         let row = p.row(i);
-        let (lo, hi) = p.row_bounds(i);
+        let (lo, hi) = p.row_bounds(i).unwrap();
         let v: f64 = row
             .iter()
             .zip(x)

@@ -157,13 +157,13 @@ impl DenseQp {
             for j in 0..n {
                 q.h.push(p.hessian()[(i, j)].to_f64());
             }
-            let (lo, hi) = p.var_bounds(i);
+            let (lo, hi) = p.var_bounds(i).expect("i < n is a variable");
             q.lb.push(lo.to_f64());
             q.ub.push(hi.to_f64());
         }
         for r in 0..m {
             q.a.extend(p.row(r).iter().map(|v| v.to_f64()));
-            let (lo, hi) = p.row_bounds(r);
+            let (lo, hi) = p.row_bounds(r).expect("r < m is a row");
             q.bl.push(lo.to_f64());
             q.bu.push(hi.to_f64());
         }

@@ -48,7 +48,7 @@ fn min_norm_dynamics(ts: &ArmTasks<f64>) -> Vector8<f64> {
     let mut b = Vector4::zeros();
     for r in 0..4 {
         a.row_mut(r).copy_from_slice(ts.hard_row(r));
-        b[r] = ts.hard_bounds(r).0;
+        b[r] = ts.hard_bounds(r).unwrap().0;
     }
     let aat: Matrix4<f64> = a * a.transpose();
     a.transpose() * aat.cholesky().expect("A A' is positive definite").solve(&b)

@@ -157,7 +157,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             let rows = ts.level_rows(k);
             let soft_rows = || {
                 rows.clone()
-                    .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
+                    .filter(|&r| ts.row_kind(r) == Some(RowKind::SoftInequality))
             };
             let soft_here = soft_rows().count();
             let r_dim = self.red.basis.dim();
@@ -235,7 +235,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             // N <- N null(A_k N) over the level's equality rows.
             let mut rank = 0u8;
             for r in rows {
-                if ts.task_row_info(r).0 == RowKind::Equality
+                if ts.row_kind(r) == Some(RowKind::Equality)
                     && self.red.basis.eliminate(ts.task_row(r), s.rank_tol, None)
                 {
                     rank += 1;

@@ -13,6 +13,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::qp::{InputError, InputErrorKind};
 use crate::scalar::zero_matrix;
 use crate::Real;
 
@@ -29,11 +30,12 @@ pub struct NullspaceBasis<T: Real, const NX: usize> {
 }
 
 impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
-    /// The full space: `N = I_nx` (`nx` is clamped to `NX`).
-    pub fn identity(nx: usize) -> Self {
+    /// The full space: `N = I_nx`; `nx > NX` is an error naming `"nx"` (kind
+    /// [`InputErrorKind::Capacity`]).
+    pub fn identity(nx: usize) -> Result<Self, InputError> {
         let mut b = Self::zeroed();
-        b.reset(nx);
-        b
+        b.reset(nx)?;
+        Ok(b)
     }
 
     /// The basis of a zero-dimensional space (`nx = 0`), all zero: `const` storage for a
@@ -46,8 +48,19 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         }
     }
 
-    /// Resets to `N = I_nx` (`nx` is clamped to `NX`).
-    pub fn reset(&mut self, nx: usize) {
+    /// Resets to `N = I_nx`; `nx > NX` is an error naming `"nx"` (kind
+    /// [`InputErrorKind::Capacity`]) and leaves the basis unchanged.
+    pub fn reset(&mut self, nx: usize) -> Result<(), InputError> {
+        if nx > NX {
+            return Err(InputError::new("nx", nx, InputErrorKind::Capacity));
+        }
+        self.reset_within(nx);
+        Ok(())
+    }
+
+    /// [`NullspaceBasis::reset`] for a size the caller knows to be `<= NX` (a `TaskStack`'s
+    /// `nx`); clamped to `NX` only so that the compiler sees it.
+    pub(crate) fn reset_within(&mut self, nx: usize) {
         let nx = nx.min(NX);
         for (i, c) in self.n.data.0.iter_mut().enumerate() {
             *c = [T::zero(); NX];
@@ -78,19 +91,29 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
             .unwrap_or(&mut [])
     }
 
-    /// Entry `N[i][j]`, `i < nx`, `j < r` (zero outside).
-    pub fn get(&self, i: usize, j: usize) -> T {
+    /// Entry `N[i][j]`; `None` outside `i < nx`, `j < r`.
+    pub fn get(&self, i: usize, j: usize) -> Option<T> {
         match self.columns().get(j) {
-            Some(c) if i < self.nx => c.get(i).copied().unwrap_or(T::zero()),
-            _ => T::zero(),
+            Some(c) if i < self.nx => c.get(i).copied(),
+            _ => None,
         }
     }
 
-    /// `out[..r] = N[i][..r]`, row `i` of the basis (zero for `i >= nx`).
-    pub fn row(&self, i: usize, out: &mut SVector<T, NX>) {
-        for (o, c) in out.iter_mut().zip(self.columns()) {
-            *o = c.get(i).copied().unwrap_or(T::zero());
+    /// `out[..r] = N[i][..r]`, row `i` of the basis, and entries `r..` of `out` zero (as
+    /// [`NullspaceBasis::project`]); `i >= nx` is an error naming `"row"` at index `i` (kind
+    /// [`InputErrorKind::Length`]), `out` untouched.
+    pub fn row(&self, i: usize, out: &mut SVector<T, NX>) -> Result<(), InputError> {
+        if i >= self.nx {
+            return Err(InputError::new("row", i, InputErrorKind::Length));
         }
+        let mut cols = self.columns().iter();
+        for o in out.iter_mut() {
+            *o = match cols.next() {
+                Some(c) => c.get(i).copied().unwrap_or(T::zero()),
+                None => T::zero(),
+            };
+        }
+        Ok(())
     }
 
     /// `out[..r] = N' a` for a row `a` of length `nx`.

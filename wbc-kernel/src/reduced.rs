@@ -71,10 +71,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     ) -> bool {
         let nx = ts.nx();
         self.x.fill(T::zero());
-        self.basis.reset(nx);
+        // `nx <= NX` (TaskStack): nothing is clamped.
+        self.basis.reset_within(nx);
         let mut dependent = false;
         for r in 0..ts.hard_rows() {
-            let (lo, hi) = ts.hard_bounds(r);
+            let Ok((lo, hi)) = ts.hard_bounds(r) else {
+                continue;
+            };
             if lo == hi {
                 let c = ts.hard_row(r);
                 let e = lo - dot(c, self.x.as_slice());
@@ -86,7 +89,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         }
         let xmax = self.x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         (0..ts.hard_rows()).all(|r| {
-            let (lo, hi) = ts.hard_bounds(r);
+            let Ok((lo, hi)) = ts.hard_bounds(r) else {
+                return true;
+            };
             let c = ts.hard_row(r);
             let norm = dot(c, c).root();
             lo != hi
@@ -108,14 +113,16 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             v >= lo - tol * (scale + lo.abs()) && v <= hi + tol * (scale + hi.abs())
         };
         let rows_ok = (0..ts.hard_rows()).all(|r| {
-            let (lo, hi) = ts.hard_bounds(r);
+            let Ok((lo, hi)) = ts.hard_bounds(r) else {
+                return true;
+            };
             let c = ts.hard_row(r);
             lo == hi || inside(dot(c, self.x.as_slice()), lo, hi, dot(c, c).root())
         });
         rows_ok
             && (0..ts.nx().min(NX)).all(|j| {
-                let (lo, hi) = ts.bounds(j);
-                inside(self.x[j], lo, hi, T::one())
+                ts.bounds(j)
+                    .is_ok_and(|(lo, hi)| inside(self.x[j], lo, hi, T::one()))
             })
     }
 
@@ -141,16 +148,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // `nx <= NX` (TaskStack); clamped so that the compiler sees it.
         let nx = ts.nx().min(NX);
         let r = self.basis.dim();
-        let soft = |i: &usize| ts.task_row_info(*i).0 == RowKind::SoftInequality;
+        let soft = |i: &usize| ts.row_kind(*i) == Some(RowKind::SoftInequality);
         let soft_here = carry.rows.clone().filter(soft).count();
         let soft_frozen = carry.frozen.clone().filter(soft).count();
-        let hard_ineq = (0..ts.hard_rows()).filter(|&i| {
-            let (lo, hi) = ts.hard_bounds(i);
-            lo != hi
-        });
+        let hard_ineq = (0..ts.hard_rows()).filter(|&i| !ts.hard_is_equality(i));
         let finite_bounds = (0..nx).filter(|&j| {
-            let (lo, hi) = ts.bounds(j);
-            lo.finite() || hi.finite()
+            ts.bounds(j)
+                .is_ok_and(|(lo, hi)| lo.finite() || hi.finite())
         });
         let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.count();
         if r + soft_here > NQ || m > MQ {
@@ -177,7 +181,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         let mut col = r;
         for i in carry.rows.clone() {
             let a = ts.task_row(i);
-            let (kind, w, lo, hi) = ts.task_row_info(i);
+            let (kind, w, lo, hi) = ts.task_row_info(i)?;
             self.basis.project(a, &mut self.ahat);
             let ax = dot(a, xsl);
             match kind {
@@ -219,7 +223,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // Soft rows of higher levels, with their slacks frozen (16d).
         let mut ordinal = 0;
         for i in carry.frozen.clone() {
-            let (kind, _, lo, hi) = ts.task_row_info(i);
+            let (kind, _, lo, hi) = ts.task_row_info(i)?;
             if kind != RowKind::SoftInequality {
                 continue;
             }
@@ -242,7 +246,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         }
         for i in hard_ineq {
             let c = ts.hard_row(i);
-            let (lo, hi) = ts.hard_bounds(i);
+            let (lo, hi) = ts.hard_bounds(i)?;
             self.basis.project(c, &mut self.ahat);
             let (l, h) = interval(lo, hi, dot(c, xsl));
             self.prune_projected(dot(c, c), s.rank_tol);
@@ -251,12 +255,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             row += 1;
         }
         for (j, &xj) in xsl.iter().enumerate() {
-            let (lo, hi) = ts.bounds(j);
+            let (lo, hi) = ts.bounds(j)?;
             if !(lo.finite() || hi.finite()) {
                 continue;
             }
             let (l, h) = interval(lo, hi, xj);
-            self.basis.row(j, &mut self.ahat);
+            self.basis.row(j, &mut self.ahat)?;
             self.prune_projected(T::one(), s.rank_tol);
             self.set_projected_row(row, r)?;
             self.qp.set_row_bounds(row, l, h)?;
@@ -296,9 +300,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
 
     /// Row `row` of the QP's `A`, columns `0..r`, from `ahat`.
     fn set_projected_row(&mut self, row: usize, r: usize) -> Result<(), InputError> {
+        let n = self.qp.n();
         let dst = self.qp.row_mut(row);
         if dst.len() < r {
-            return Err(InputError::new("A", row, InputErrorKind::Length));
+            // The flat index of the row's first entry.
+            return Err(InputError::new("A", row * n, InputErrorKind::Length));
         }
         dst[..r].copy_from_slice(&self.ahat.as_slice()[..r]);
         Ok(())
@@ -318,7 +324,9 @@ pub(crate) fn soft_distance<
     r: usize,
     x: &[T],
 ) -> T {
-    let (_, _, lo, hi) = ts.task_row_info(r);
+    let Ok((_, _, lo, hi)) = ts.task_row_info(r) else {
+        return T::zero();
+    };
     let ax = dot(ts.task_row(r), x);
     if ax < lo {
         lo - ax

@@ -367,10 +367,23 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
     }
 
-    /// Kind, weight and `(lo, hi)` of task row `r` (`lo == hi == b` for an equality row).
-    pub fn task_row_info(&self, r: usize) -> (RowKind, T, T, T) {
-        let r = r.min(NR.saturating_sub(1));
-        (self.kind[r], self.w[r], self.lo[r], self.hi[r])
+    /// Kind of task row `r`; `None` when `r` is not a task row (`r >= task_rows()`).
+    pub fn row_kind(&self, r: usize) -> Option<RowKind> {
+        self.kind.get(r).copied().filter(|_| r < self.rows)
+    }
+
+    /// Kind, weight and `(lo, hi)` of task row `r` (`lo == hi == b` for an equality row);
+    /// `r >= task_rows()` is an error naming `"task_rows"` at index `r`.
+    pub fn task_row_info(&self, r: usize) -> Result<(RowKind, T, T, T), InputError> {
+        match (
+            self.kind.get(r),
+            self.w.get(r),
+            self.lo.get(r),
+            self.hi.get(r),
+        ) {
+            (Some(&k), Some(&w), Some(&lo), Some(&hi)) if r < self.rows => Ok((k, w, lo, hi)),
+            _ => Err(InputError::new("task_rows", r, InputErrorKind::Length)),
+        }
     }
 
     /// Hard row `r` (length `nx`).
@@ -381,16 +394,28 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
     }
 
-    /// Bounds `(lo, hi)` of hard row `r`.
-    pub fn hard_bounds(&self, r: usize) -> (T, T) {
-        let r = r.min(NH.saturating_sub(1));
-        (self.hl[r], self.hu[r])
+    /// Bounds `(lo, hi)` of hard row `r`; `r >= hard_rows()` is an error naming `"hard"` at
+    /// index `r`.
+    pub fn hard_bounds(&self, r: usize) -> Result<(T, T), InputError> {
+        match (self.hl.get(r), self.hu.get(r)) {
+            (Some(&lo), Some(&hi)) if r < self.hard => Ok((lo, hi)),
+            _ => Err(InputError::new("hard", r, InputErrorKind::Length)),
+        }
     }
 
-    /// Simple bounds `(lo, hi)` of variable `j`.
-    pub fn bounds(&self, j: usize) -> (T, T) {
-        let j = j.min(NX - 1);
-        (self.lb[j], self.ub[j])
+    /// `true` when hard row `r` is an equality (`lo == hi`); `false` for an inequality and
+    /// when `r` is not a hard row.
+    pub fn hard_is_equality(&self, r: usize) -> bool {
+        self.hard_bounds(r).is_ok_and(|(lo, hi)| lo == hi)
+    }
+
+    /// Simple bounds `(lo, hi)` of variable `j`; `j >= nx` is an error naming `"bounds"` at
+    /// index `j` (as [`TaskStack::set_bounds`]).
+    pub fn bounds(&self, j: usize) -> Result<(T, T), InputError> {
+        match (self.lb.get(j), self.ub.get(j)) {
+            (Some(&lo), Some(&hi)) if j < self.nx => Ok((lo, hi)),
+            _ => Err(InputError::new("bounds", j, InputErrorKind::Length)),
+        }
     }
 
     /// `sum_rows w (a'x - b)^2` over the equality rows of level `k` plus `w d^2` over its soft

@@ -184,7 +184,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             l.residual = ts.level_residual(k, xs);
             let mut sl = T::zero();
             for row in ts.level_rows(k) {
-                if ts.task_row_info(row).0 == RowKind::SoftInequality {
+                if ts.row_kind(row) == Some(RowKind::SoftInequality) {
                     let v = if r + ns == 0 || zeroed {
                         soft_distance(ts, row, xs)
                     } else {

@@ -71,3 +71,93 @@ fn capacity_refusals_keep_the_field() {
 fn status_needs_no_tag() {
     assert_eq!(size_of::<Status>(), size_of::<InputError>());
 }
+
+/// `QpProblem`'s indexed accessors answer only for entries of the used block: an index at or
+/// beyond `m` (`n`) is an error naming the field, also where the storage has room (the entries
+/// there are not part of the problem) and where it has none (`M = 0`, which used to panic).
+/// In range they return the entry. `set_row` reports the flat index of the row's first entry,
+/// or the offending length, as the `InputError` doc promises.
+#[test]
+fn qp_accessors_refuse_out_of_range_indices() {
+    use wbc_kernel::qp::QpProblem;
+    let mut p = QpProblem::<f64, 4, 3>::new(2, 2).unwrap();
+    p.set_row(1, &[3.0, 4.0], -1.0, 2.0).unwrap();
+    p.set_var_bounds(1, -5.0, 5.0).unwrap();
+    assert_eq!(p.row_bounds(1), Ok((-1.0, 2.0)));
+    assert_eq!(p.var_bounds(1), Ok((-5.0, 5.0)));
+    assert_eq!(p.a(1, 1), Ok(4.0));
+    fn len<V>(field: &'static str, index: usize) -> Result<V, InputError> {
+        Err(InputError::new(field, index, InputErrorKind::Length))
+    }
+    // Inside the capacity, outside the problem (m = 2 < M = 3, n = 2 < N = 4).
+    assert_eq!(p.row_bounds(2), len("bl", 2));
+    assert_eq!(p.var_bounds(2), len("lb", 2));
+    assert_eq!(p.a(2, 0), len("A", 4));
+    assert_eq!(p.a(0, 2), len("A", 2));
+    // Beyond the capacity.
+    assert_eq!(p.row_bounds(usize::MAX), len("bl", usize::MAX));
+    assert_eq!(p.var_bounds(7), len("lb", 7));
+    // No rows at all: M = 0.
+    let q = QpProblem::<f64, 2, 0>::new(2, 0).unwrap();
+    assert_eq!(q.row_bounds(0), len("bl", 0));
+    assert_eq!(q.var_bounds(0), Ok((f64::NEG_INFINITY, f64::INFINITY)));
+    // set_row: a row out of range names its first entry's flat index (row 2 of n = 2: 4); a
+    // slice of the wrong length names the length.
+    assert_eq!(p.set_row(2, &[1.0, 1.0], 0.0, 1.0), len("A", 4));
+    assert_eq!(p.set_row(0, &[1.0, 1.0, 1.0], 0.0, 1.0), len("A", 3));
+    assert_eq!(p.set_a(1, 2, 1.0), len("A", 4));
+}
+
+/// `TaskStack`'s row accessors: in range the row's data, out of range (beyond the rows added,
+/// whatever the capacity, including a capacity of zero hard rows, which used to panic) an
+/// error naming the field; `row_kind` and `hard_is_equality` answer `None` / `false` there.
+#[test]
+fn task_stack_accessors_refuse_out_of_range_indices() {
+    use wbc_kernel::tasks::RowKind;
+    let len = |field, index| InputError::new(field, index, InputErrorKind::Length);
+    let ts = two_levels();
+    assert_eq!(
+        ts.task_row_info(2),
+        Ok((RowKind::SoftInequality, 1.0, -1.0, 1.0))
+    );
+    assert_eq!(ts.row_kind(0), Some(RowKind::Equality));
+    assert_eq!(ts.task_row_info(3), Err(len("task_rows", 3)));
+    assert_eq!(ts.row_kind(3), None);
+    // No hard row added (capacity 1), and a capacity of none.
+    assert_eq!(ts.hard_bounds(0), Err(len("hard", 0)));
+    assert!(!ts.hard_is_equality(0));
+    let none = TaskStack::<f64, 2, 1, 0, 1>::new(2).unwrap();
+    assert_eq!(none.hard_bounds(0), Err(len("hard", 0)));
+    // Bounds: nx = 1 of capacity 2 (the second variable is not part of the stack).
+    let mut one = TaskStack::<f64, 2, 1, 0, 1>::new(1).unwrap();
+    one.set_bounds(0, -2.0, 3.0).unwrap();
+    assert_eq!(one.bounds(0), Ok((-2.0, 3.0)));
+    assert_eq!(one.bounds(1), Err(len("bounds", 1)));
+    assert_eq!(one.set_bounds(1, 0.0, 1.0), Err(len("bounds", 1)));
+}
+
+/// `NullspaceBasis`: a size above the capacity is an error (it used to be clamped to `NX`), an
+/// entry or row outside the basis is `None` / an error (they used to read as zero).
+#[test]
+fn nullspace_basis_refuses_out_of_range() {
+    use nalgebra::SVector;
+    use wbc_kernel::nullspace::NullspaceBasis;
+    assert_eq!(
+        NullspaceBasis::<f64, 3>::identity(4).err(),
+        Some(InputError::new("nx", 4, InputErrorKind::Capacity))
+    );
+    let mut b = NullspaceBasis::<f64, 3>::identity(2).unwrap();
+    assert_eq!(b.dim(), 2);
+    assert_eq!(b.get(1, 1), Some(1.0));
+    assert_eq!(b.get(2, 0), None, "row 2 is outside nx = 2");
+    assert_eq!(b.get(0, 2), None, "column 2 is outside r = 2");
+    let mut out = SVector::<f64, 3>::repeat(7.0);
+    b.row(1, &mut out).unwrap();
+    assert_eq!(out, SVector::<f64, 3>::new(0.0, 1.0, 0.0));
+    assert_eq!(
+        b.row(2, &mut out),
+        Err(InputError::new("row", 2, InputErrorKind::Length))
+    );
+    assert!(b.reset(4).is_err());
+    assert_eq!(b.dim(), 2, "a refused reset leaves the basis unchanged");
+}

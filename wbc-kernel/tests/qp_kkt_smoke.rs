@@ -72,7 +72,7 @@ fn random_problems_satisfy_kkt() {
                 g += p.hessian()[(i, k)] * x[k];
             }
             for r in 0..m {
-                g += p.a(r, i) * yr[r];
+                g += p.a(r, i).unwrap() * yr[r];
             }
             assert!(g.abs() < 1e-8, "case {case}: stationarity {g}");
         }
@@ -84,7 +84,7 @@ fn random_problems_satisfy_kkt() {
         // Sign and complementarity.
         for r in 0..m {
             let ax: f64 = p.row(r).iter().zip(x).map(|(a, x)| a * x).sum();
-            let (lo, hi) = p.row_bounds(r);
+            let (lo, hi) = p.row_bounds(r).unwrap();
             if yr[r] > 1e-12 {
                 assert!(
                     (ax - hi).abs() < 1e-8,
@@ -99,7 +99,7 @@ fn random_problems_satisfy_kkt() {
             }
         }
         for j in 0..n {
-            let (lo, hi) = p.var_bounds(j);
+            let (lo, hi) = p.var_bounds(j).unwrap();
             assert!(
                 yb[j] <= 1e-12 || (x[j] - hi).abs() < 1e-8,
                 "case {case}: bound {j}"

@@ -122,7 +122,8 @@ fn measure_nops() -> u32 {
     elapsed(t0, t1)
 }
 
-/// Writes a QP as one line of numbers (format in the README):
+/// Writes a QP as one line of numbers (format in the README; every index is within `n`, `m`,
+/// so the accessors' NaN fallbacks for an out-of-range index never print):
 /// `n N m M H <n*n row-major> f <n> A <m*n row-major> bl <m> bu <m> lb <n> ub <n>`.
 struct QpLine<'a>(&'a QpProblem<f32, 8, 16>);
 
@@ -144,24 +145,24 @@ impl defmt::Format for QpLine<'_> {
         defmt::write!(fmt, " A");
         for i in 0..m {
             for j in 0..n {
-                defmt::write!(fmt, " {=f32}", p.a(i, j));
+                defmt::write!(fmt, " {=f32}", p.a(i, j).unwrap_or(f32::NAN));
             }
         }
         defmt::write!(fmt, " bl");
         for i in 0..m {
-            defmt::write!(fmt, " {=f32}", p.row_bounds(i).0);
+            defmt::write!(fmt, " {=f32}", p.row_bounds(i).map_or(f32::NAN, |b| b.0));
         }
         defmt::write!(fmt, " bu");
         for i in 0..m {
-            defmt::write!(fmt, " {=f32}", p.row_bounds(i).1);
+            defmt::write!(fmt, " {=f32}", p.row_bounds(i).map_or(f32::NAN, |b| b.1));
         }
         defmt::write!(fmt, " lb");
         for j in 0..n {
-            defmt::write!(fmt, " {=f32}", p.var_bounds(j).0);
+            defmt::write!(fmt, " {=f32}", p.var_bounds(j).map_or(f32::NAN, |b| b.0));
         }
         defmt::write!(fmt, " ub");
         for j in 0..n {
-            defmt::write!(fmt, " {=f32}", p.var_bounds(j).1);
+            defmt::write!(fmt, " {=f32}", p.var_bounds(j).map_or(f32::NAN, |b| b.1));
         }
     }
 }

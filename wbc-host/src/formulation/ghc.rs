@@ -245,7 +245,7 @@ impl<
             let count = descending(row, |j| row[j] > T::zero(), &mut order);
             for &j in &order[..count] {
                 for rr in ts.level_rows(j) {
-                    if ts.task_row_info(rr).0 != RowKind::Equality {
+                    if ts.row_kind(rr) != Some(RowKind::Equality) {
                         continue;
                     }
                     let a = ts.task_row(rr);
@@ -259,7 +259,7 @@ impl<
             self.strict[i] = self.basis.strict_count();
             let has_rows = ts
                 .level_rows(i)
-                .any(|rr| ts.task_row_info(rr).0 == RowKind::Equality);
+                .any(|rr| ts.row_kind(rr) == Some(RowKind::Equality));
             if has_rows && !self.basis.spans_all_strictly() {
                 self.offset[i] = n;
                 n += np;
@@ -273,21 +273,19 @@ impl<
         // Soft rows weighted by their task's activation 1 - Psi_kk.
         let activation = |k: usize| T::one() - psi.get(k, k);
         let weighted_soft = |rr: usize, k: usize| {
-            let (kind, w, _, _) = ts.task_row_info(rr);
-            kind == RowKind::SoftInequality && w * activation(k) > T::zero()
+            ts.task_row_info(rr).is_ok_and(|(kind, w, _, _)| {
+                kind == RowKind::SoftInequality && w * activation(k) > T::zero()
+            })
         };
         let mut soft = 0;
         for k in 0..r {
             soft += ts.level_rows(k).filter(|&rr| weighted_soft(rr, k)).count();
         }
-        let hard_ineq = (0..ts.hard_rows()).filter(|&h| {
-            let (lo, hi) = ts.hard_bounds(h);
-            lo != hi
-        });
+        let hard_ineq = (0..ts.hard_rows()).filter(|&h| !ts.hard_is_equality(h));
         let nx = ts.nx().min(NX);
         let finite_bounds = (0..nx).filter(|&j| {
-            let (lo, hi) = ts.bounds(j);
-            lo.finite() || hi.finite()
+            ts.bounds(j)
+                .is_ok_and(|(lo, hi)| lo.finite() || hi.finite())
         });
         let peq = self.space.p_equalities().count();
         let m = peq + hard_ineq.clone().count() + finite_bounds.clone().count() + soft;
@@ -309,7 +307,7 @@ impl<
                 continue;
             }
             for rr in ts.level_rows(i) {
-                let (kind, w, b, _) = ts.task_row_info(rr);
+                let (kind, w, b, _) = ts.task_row_info(rr)?;
                 if kind != RowKind::Equality {
                     continue;
                 }
@@ -343,14 +341,14 @@ impl<
             row += 1;
         }
         for h in hard_ineq {
-            let (lo, hi) = ts.hard_bounds(h);
+            let (lo, hi) = ts.hard_bounds(h)?;
             let g0 = self.space.map_row(ts.hard_row(h), &mut g);
             self.projected_row(row, &g, r, s.rank_tol)?;
             self.qp.set_row_bounds(row, lo - g0, hi - g0)?;
             row += 1;
         }
         for j in finite_bounds {
-            let (lo, hi) = ts.bounds(j);
+            let (lo, hi) = ts.bounds(j)?;
             let g0 = self.space.variable_row(j, &mut g);
             self.projected_row(row, &g, r, s.rank_tol)?;
             self.qp.set_row_bounds(row, lo - g0, hi - g0)?;
@@ -362,7 +360,7 @@ impl<
                 if !weighted_soft(rr, k) {
                     continue;
                 }
-                let (_, w, lo, hi) = ts.task_row_info(rr);
+                let (_, w, lo, hi) = ts.task_row_info(rr)?;
                 let g0 = self.space.map_row(ts.task_row(rr), &mut g);
                 self.projected_row(row, &g, r, s.rank_tol)?;
                 self.qp.set_a(row, col, T::one())?;
@@ -438,7 +436,9 @@ pub(crate) fn soft_violation<
 ) -> T {
     let mut acc = T::zero();
     for rr in ts.level_rows(k) {
-        let (kind, _, lo, hi) = ts.task_row_info(rr);
+        let Ok((kind, _, lo, hi)) = ts.task_row_info(rr) else {
+            continue;
+        };
         if kind != RowKind::SoftInequality {
             continue;
         }

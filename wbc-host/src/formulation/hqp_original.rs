@@ -100,7 +100,7 @@ impl HqpOriginal {
             }
             let soft_rows: Vec<usize> = ts
                 .level_rows(k)
-                .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
+                .filter(|&r| ts.row_kind(r) == Some(RowKind::SoftInequality))
                 .collect();
             if status == Status::Optimal {
                 xs.copy_from_slice(&z[..nx]);
@@ -110,7 +110,9 @@ impl HqpOriginal {
             } else {
                 fallback = true;
                 for &r in &soft_rows {
-                    let (_, _, lo, hi) = ts.task_row_info(r);
+                    let Ok((_, _, lo, hi)) = ts.task_row_info(r) else {
+                        continue;
+                    };
                     let ax = dot(ts.task_row(r), &xs);
                     vstar.push(if ax < lo {
                         lo - ax
@@ -218,7 +220,7 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     let soft: Vec<usize> = rows
         .iter()
         .copied()
-        .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
+        .filter(|&r| ts.row_kind(r) == Some(RowKind::SoftInequality))
         .collect();
     let n = nx + soft.len();
     let mut q = DenseQp {
@@ -253,7 +255,9 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     let mut si = 0;
     for &r in &rows {
         let a = ts.task_row(r);
-        let (kind, w, lo, hi) = ts.task_row_info(r);
+        let Ok((kind, w, lo, hi)) = ts.task_row_info(r) else {
+            continue;
+        };
         match kind {
             RowKind::Equality => {
                 for i in 0..nx {
@@ -277,7 +281,9 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     // Hard rows (10c).
     for r in 0..ts.hard_rows() {
         let c = ts.hard_row(r);
-        let (lo, hi) = ts.hard_bounds(r);
+        let Ok((lo, hi)) = ts.hard_bounds(r) else {
+            continue;
+        };
         if lo == hi {
             push_row(&mut q, c, None, lo, hi);
         } else {
@@ -290,7 +296,9 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     for lk in 0..k {
         for r in ts.level_rows(lk) {
             let a = ts.task_row(r);
-            let (kind, _, lo, hi) = ts.task_row_info(r);
+            let Ok((kind, _, lo, hi)) = ts.task_row_info(r) else {
+                continue;
+            };
             let v = dot(a, xs);
             match kind {
                 RowKind::Equality => push_row(&mut q, a, None, v, v),
@@ -303,7 +311,9 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
         }
     }
     for j in 0..nx {
-        let (lo, hi) = ts.bounds(j);
+        let Ok((lo, hi)) = ts.bounds(j) else {
+            continue;
+        };
         let (l, h) = if lo.is_finite() || hi.is_finite() {
             wide(lo, hi, xs[j])
         } else {

@@ -85,7 +85,7 @@ impl<T: Real, const NX: usize, const NH: usize> JointSpace<T, NX, NH> {
         // The hard equality rows, copied.
         let mut neq = 0;
         for r in 0..ts.hard_rows() {
-            let (lo, hi) = ts.hard_bounds(r);
+            let (lo, hi) = ts.hard_bounds(r)?;
             if lo != hi || neq >= NH {
                 continue;
             }

@@ -135,8 +135,9 @@ impl<
         self.space.lift(&self.p.as_slice()[..np], &mut self.x);
         let nx = self.space.nx().min(NX);
         for j in 0..nx {
-            let (lo, hi) = ts.bounds(j);
-            self.x[j] = self.x[j].larger(lo).smaller(hi);
+            if let Ok((lo, hi)) = ts.bounds(j) {
+                self.x[j] = self.x[j].larger(lo).smaller(hi);
+            }
         }
         if !(0..nx).all(|j| self.x[j].finite()) && !status.is_refused() {
             status = Status::NumericalFailure;
@@ -163,7 +164,7 @@ impl<
         let np = self.np.min(NX);
         let soft = ts
             .level_rows(k)
-            .filter(|&rr| ts.task_row_info(rr).0 == RowKind::SoftInequality)
+            .filter(|&rr| ts.row_kind(rr) == Some(RowKind::SoftInequality))
             .count();
         let n = np + soft;
         if n > NQ || soft > MQ {
@@ -173,7 +174,7 @@ impl<
         let mut g = [T::zero(); NX];
         let mut row = 0;
         for rr in ts.level_rows(k) {
-            let (kind, w, lo, hi) = ts.task_row_info(rr);
+            let (kind, w, lo, hi) = ts.task_row_info(rr)?;
             let g0 = self.space.map_row(ts.task_row(rr), &mut g);
             match kind {
                 RowKind::Equality => {

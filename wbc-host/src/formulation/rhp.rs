@@ -256,7 +256,7 @@ impl<
             let mut ahat = [T::zero(); NX];
             for &j in &order[..count] {
                 for rr in ts.level_rows(j) {
-                    if ts.task_row_info(rr).0 != RowKind::Equality {
+                    if ts.row_kind(rr) != Some(RowKind::Equality) {
                         continue;
                     }
                     let a = ts.task_row(rr);
@@ -337,7 +337,7 @@ impl<
         let mut col = nx;
         for &j in order {
             for rr in ts.level_rows(j) {
-                if ts.task_row_info(rr).0 != RowKind::SoftInequality {
+                if ts.row_kind(rr) != Some(RowKind::SoftInequality) {
                     continue;
                 }
                 let o = soft_ordinal(ts, rr);
@@ -360,7 +360,9 @@ impl<
         let nx = self.nx.min(NX);
         for &j in order {
             for rr in ts.level_rows(j) {
-                let (kind, _, lo, hi) = ts.task_row_info(rr);
+                let Ok((kind, _, lo, hi)) = ts.task_row_info(rr) else {
+                    continue;
+                };
                 if kind != RowKind::SoftInequality {
                     continue;
                 }
@@ -416,7 +418,7 @@ impl<
         let r = ts.levels().min(NL);
         let soft_rows = |j: usize| {
             ts.level_rows(j)
-                .filter(|&rr| ts.task_row_info(rr).0 == RowKind::SoftInequality)
+                .filter(|&rr| ts.row_kind(rr) == Some(RowKind::SoftInequality))
         };
         let soft_here: usize = order.iter().map(|&j| soft_rows(j).count()).sum();
         let mut frozen = 0;
@@ -435,8 +437,8 @@ impl<
         }
         let finite_bounds = (0..nx)
             .filter(|&j| {
-                let (lo, hi) = ts.bounds(j);
-                lo.finite() || hi.finite()
+                ts.bounds(j)
+                    .is_ok_and(|(lo, hi)| lo.finite() || hi.finite())
             })
             .count();
         let n = nx + soft_here;
@@ -464,7 +466,7 @@ impl<
         for &j in order {
             let lam = self.lam[j];
             for rr in ts.level_rows(j) {
-                let (kind, w, b, _) = ts.task_row_info(rr);
+                let (kind, w, b, _) = ts.task_row_info(rr)?;
                 if kind != RowKind::Equality {
                     continue;
                 }
@@ -487,7 +489,7 @@ impl<
         let mut row = 0;
         for hr in 0..ts.hard_rows() {
             let c = ts.hard_row(hr);
-            let (lo, hi) = ts.hard_bounds(hr);
+            let (lo, hi) = ts.hard_bounds(hr)?;
             self.project_row(c, &mut ahat);
             Self::prune(&mut ahat, c, s.rank_tol);
             let v = row_dot(c, xsl);
@@ -501,7 +503,7 @@ impl<
             row += 1;
         }
         for j in 0..nx {
-            let (lo, hi) = ts.bounds(j);
+            let (lo, hi) = ts.bounds(j)?;
             if !(lo.finite() || hi.finite()) {
                 continue;
             }
@@ -519,7 +521,7 @@ impl<
         for &j in order {
             let lam = self.lam[j];
             for rr in soft_rows(j) {
-                let (_, w, lo, hi) = ts.task_row_info(rr);
+                let (_, w, lo, hi) = ts.task_row_info(rr)?;
                 let c = ts.task_row(rr);
                 let v = row_dot(c, xsl);
                 let lo_b = if v < lo {
@@ -552,7 +554,7 @@ impl<
                 if !self.solved_soft.get(o).copied().unwrap_or(false) {
                     continue;
                 }
-                let (_, _, lo, hi) = ts.task_row_info(rr);
+                let (_, _, lo, hi) = ts.task_row_info(rr)?;
                 let vs = self.vstar[o];
                 let c = ts.task_row(rr);
                 let (l, h) = interval(lo - vs, hi - vs, row_dot(c, xsl));
@@ -571,9 +573,11 @@ impl<
     }
 
     fn set_row(&mut self, row: usize, a: &[T; NX], nx: usize) -> Result<(), InputError> {
+        let n = self.qp.n();
         let dst = self.qp.row_mut(row);
         if dst.len() < nx {
-            return Err(InputError::new("A", row, InputErrorKind::Length));
+            // The flat index of the row's first entry.
+            return Err(InputError::new("A", row * n, InputErrorKind::Length));
         }
         dst[..nx].copy_from_slice(&a[..nx]);
         Ok(())
@@ -597,7 +601,7 @@ fn soft_ordinal<T: Real, const NX: usize, const NR: usize, const NH: usize, cons
     rr: usize,
 ) -> usize {
     (0..rr)
-        .filter(|&q| ts.task_row_info(q).0 == RowKind::SoftInequality)
+        .filter(|&q| ts.row_kind(q) == Some(RowKind::SoftInequality))
         .count()
 }
 

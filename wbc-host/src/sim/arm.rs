@@ -475,7 +475,9 @@ fn task_losses<T: Real>(ts: &ArmTasks<T>, x: &[T]) -> [f64; 5] {
         let mut sq = 0.0;
         let mut last = 0.0;
         for r in ts.level_rows(k) {
-            let (kind, _, b, _) = ts.task_row_info(r);
+            let Ok((kind, _, b, _)) = ts.task_row_info(r) else {
+                continue;
+            };
             if kind != RowKind::Equality {
                 continue;
             }

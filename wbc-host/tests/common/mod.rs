@@ -23,19 +23,19 @@ pub fn restack(src: &ArmTasks<f64>, levels: impl IntoIterator<Item = usize>) -> 
     let mut out = ArmTasks::<f64>::with_full_width();
     for r in 0..src.hard_rows() {
         let c = SMatrix::<f64, 1, 8>::from_row_slice(src.hard_row(r));
-        let (lo, hi) = src.hard_bounds(r);
+        let (lo, hi) = src.hard_bounds(r).unwrap();
         out.add_hard(&c, &Vector1::new(lo), &Vector1::new(hi))
             .unwrap();
     }
     for j in 0..src.nx() {
-        let (lo, hi) = src.bounds(j);
+        let (lo, hi) = src.bounds(j).unwrap();
         out.set_bounds(j, lo, hi).unwrap();
     }
     for l in levels {
         out.begin_level().unwrap();
         for r in src.level_rows(l) {
             let a = SMatrix::<f64, 1, 8>::from_row_slice(src.task_row(r));
-            let (_, w, b, _) = src.task_row_info(r);
+            let (_, w, b, _) = src.task_row_info(r).unwrap();
             out.add_task(&a, &Vector1::new(b), w).unwrap();
         }
     }

@@ -150,9 +150,15 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     }
 
     /// Sets row `i` of `A` (`a.len() == n`) and its bounds `bl[i] = lo`, `bu[i] = hi`.
+    /// Errors name `"A"` with kind [`InputErrorKind::Length`]: for `i >= m` the index is the
+    /// flat (row-major) index `i * n` of the row's first entry; for `a.len() != n` it is the
+    /// offending length `a.len()`.
     pub fn set_row(&mut self, i: usize, a: &[T], lo: T, hi: T) -> Result<(), InputError> {
-        if i >= self.m || a.len() != self.n {
-            return Err(InputError::new("A", i, InputErrorKind::Length));
+        if i >= self.m {
+            return Err(InputError::new("A", i * self.n, InputErrorKind::Length));
+        }
+        if a.len() != self.n {
+            return Err(InputError::new("A", a.len(), InputErrorKind::Length));
         }
         for (j, &v) in a.iter().enumerate() {
             self.at[(j, i)] = v;
@@ -162,7 +168,8 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         Ok(())
     }
 
-    /// Sets entry `A[i][j]`.
+    /// Sets entry `A[i][j]`; out of range (`i >= m` or `j >= n`) is an error naming `"A"` at
+    /// the flat index `i * n + j`.
     pub fn set_a(&mut self, i: usize, j: usize, v: T) -> Result<(), InputError> {
         // `n <= N`, `m <= M` (reset); clamped so that the compiler sees it.
         if i >= self.m.min(M) || j >= self.n.min(N) {
@@ -172,12 +179,13 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         Ok(())
     }
 
-    /// Entry `A[i][j]` (zero outside the used block).
-    pub fn a(&self, i: usize, j: usize) -> T {
-        if i < self.m && j < self.n {
-            self.at[(j, i)]
+    /// Entry `A[i][j]`; out of range (`i >= m` or `j >= n`) is an error naming `"A"` at the
+    /// flat index `i * n + j`, as [`QpProblem::set_a`].
+    pub fn a(&self, i: usize, j: usize) -> Result<T, InputError> {
+        if i < self.m.min(M) && j < self.n.min(N) {
+            Ok(at(&self.at, j, i))
         } else {
-            T::zero()
+            Err(InputError::new("A", i * self.n + j, InputErrorKind::Length))
         }
     }
 
@@ -220,17 +228,20 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         Ok(())
     }
 
-    /// Row bounds `(bl[i], bu[i])`.
-    pub fn row_bounds(&self, i: usize) -> (T, T) {
-        (
-            self.bl[i.min(M.saturating_sub(1))],
-            self.bu[i.min(M.saturating_sub(1))],
-        )
+    /// Row bounds `(bl[i], bu[i])`; `i >= m` is an error naming `"bl"` at index `i`.
+    pub fn row_bounds(&self, i: usize) -> Result<(T, T), InputError> {
+        match (self.bl.get(i), self.bu.get(i)) {
+            (Some(&lo), Some(&hi)) if i < self.m => Ok((lo, hi)),
+            _ => Err(InputError::new("bl", i, InputErrorKind::Length)),
+        }
     }
 
-    /// Variable bounds `(lb[j], ub[j])`.
-    pub fn var_bounds(&self, j: usize) -> (T, T) {
-        (self.lb[j.min(N - 1)], self.ub[j.min(N - 1)])
+    /// Variable bounds `(lb[j], ub[j])`; `j >= n` is an error naming `"lb"` at index `j`.
+    pub fn var_bounds(&self, j: usize) -> Result<(T, T), InputError> {
+        match (self.lb.get(j), self.ub.get(j)) {
+            (Some(&lo), Some(&hi)) if j < self.n => Ok((lo, hi)),
+            _ => Err(InputError::new("lb", j, InputErrorKind::Length)),
+        }
     }
 
     /// `1/2 x'Hx + f'x` over the leading `n` entries of `x` (missing entries count as zero).
