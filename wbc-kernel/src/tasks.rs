@@ -187,7 +187,9 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Adds the equality task `min w ||A x - b||^2` to the current level. `A` may have fewer
     /// columns than `nx`: the missing trailing columns are zero (a task on `qdd` in
-    /// `x = [qdd; tau]` passes `J` alone).
+    /// `x = [qdd; tau]` passes `J` alone). The weight must be finite (else
+    /// [`InputErrorKind::NonFinite`]) and `>= 0` (else [`InputErrorKind::NegativeWeight`]);
+    /// either error names `"weight"` at the index of the task's first row.
     pub fn add_task<R: Dim, C: Dim, S: Storage<T, R, C>, R2: Dim, S2: Storage<T, R2, U1>>(
         &mut self,
         a: &Matrix<T, R, C, S>,
@@ -201,7 +203,8 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
     }
 
     /// Adds the soft inequality `lo <= C x + v <= hi`, `min w ||v||^2` to the current level
-    /// (`-inf` / `+inf` for a free side).
+    /// (`-inf` / `+inf` for a free side). The weight is checked as in
+    /// [`TaskStack::add_task`].
     pub fn add_soft_inequality<
         R: Dim,
         C: Dim,
@@ -246,11 +249,18 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
                 InputErrorKind::Capacity,
             ));
         }
-        if !weight.finite() || weight < T::zero() {
+        if !weight.finite() {
             return Err(InputError::new(
                 "weight",
                 self.rows,
                 InputErrorKind::NonFinite,
+            ));
+        }
+        if weight < T::zero() {
+            return Err(InputError::new(
+                "weight",
+                self.rows,
+                InputErrorKind::NegativeWeight,
             ));
         }
         for i in 0..a.nrows() {

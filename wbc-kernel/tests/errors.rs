@@ -161,3 +161,49 @@ fn nullspace_basis_refuses_out_of_range() {
     assert!(b.reset(4).is_err());
     assert_eq!(b.dim(), 2, "a refused reset leaves the basis unchanged");
 }
+
+/// A negative task weight is refused with its own kind (it used to be reported `NonFinite`),
+/// naming `"weight"` at the task's first row, for equality tasks and soft inequalities, and
+/// through the arm controller's weighted priority; a non-finite weight stays `NonFinite`, and
+/// zero (also `-0.0`) is a valid weight.
+#[test]
+fn negative_weights_have_their_own_kind() {
+    use nalgebra::{Vector3, Vector4};
+    use wbc_kernel::arm4_control::{ArmController, Priority, TcpReference};
+    let mut ts = two_levels();
+    let a = Matrix1x2::new(1.0, 1.0);
+    let b = Vector1::new(0.0);
+    let weight = |kind| Err(InputError::new("weight", 3, kind));
+    assert_eq!(
+        ts.add_task(&a, &b, -1.0),
+        weight(InputErrorKind::NegativeWeight)
+    );
+    let (lo, hi) = (Vector1::new(-1.0), Vector1::new(1.0));
+    assert_eq!(
+        ts.add_soft_inequality(&a, &lo, &hi, -1e-300),
+        weight(InputErrorKind::NegativeWeight)
+    );
+    assert_eq!(
+        ts.add_task(&a, &b, f64::NAN),
+        weight(InputErrorKind::NonFinite)
+    );
+    assert_eq!(
+        ts.add_task(&a, &b, f64::NEG_INFINITY),
+        weight(InputErrorKind::NonFinite)
+    );
+    assert_eq!(ts.task_rows(), 3, "nothing was added");
+    assert!(ts.add_task(&a, &b, -0.0).is_ok());
+    let e = InputError::new("weight", 0, InputErrorKind::NegativeWeight);
+    assert_eq!(e.to_string(), "weight[0] is a negative weight");
+    // The controller's WQP weights go through the same check: the x task (row 0) weighs -1.
+    let mut ctl = ArmController::<f64>::scenario_a();
+    let q = Vector4::new(1.0, -0.5, -0.5, -0.5);
+    let r = TcpReference::fixed(Vector3::new(0.6, 0.9, 0.0));
+    let w = Priority::Weighted([-1.0, 100.0, 10.0, 1.0, 0.0]);
+    let cmd = ctl.step(w, &q, &Vector4::zeros(), &r, None);
+    assert_eq!(
+        cmd.report.status,
+        Status::InvalidInput(InputError::new("weight", 0, InputErrorKind::NegativeWeight))
+    );
+    assert_eq!(cmd.tau, Vector4::zeros());
+}

@@ -28,6 +28,9 @@ pub enum InputErrorKind {
     /// zero limit where zero makes no sense); `field` names it (`"settings.primal_tol"`),
     /// `index` is 0.
     InvalidSetting,
+    /// A task weight is negative: it would reward the task's residual instead of penalising
+    /// it (and make the QP non-convex). `index` is the first task row it would weigh.
+    NegativeWeight,
 }
 
 /// An input refused before any computation: names the field and the index of the entry.
@@ -62,6 +65,7 @@ impl fmt::Display for InputError {
             InputErrorKind::OutOfRange => "is too large in magnitude for the scalar type",
             InputErrorKind::RankDeficient => "is not determined: the rows lack the rank needed",
             InputErrorKind::InvalidSetting => "is outside the setting's documented range",
+            InputErrorKind::NegativeWeight => "is a negative weight",
         };
         write!(f, "{}[{}] {}", self.field, self.index, what)
     }
