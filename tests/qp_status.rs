@@ -251,6 +251,99 @@ fn warm_start_beats_cold_start() {
     both!(warm_start);
 }
 
+fn seeded_warm_start<T: Real>() -> u32 {
+    use wbc_kernel::qp::ActiveConstraint;
+    // Warm and cold x agree to rounding (as in `warm_start`): 1e-8 (f64) / 1e-3 (f32).
+    let tol = if T::SINGLE { 1e-3 } else { 1e-8 };
+    let mut worst_seeded = 0;
+    for (seed, n, m_eq, m_ineq) in [(1u64, 8, 1, 6), (2, 20, 3, 15), (3, 40, 5, 30)] {
+        let qp = random_qp(1200 + seed, n, m_eq, m_ineq, &RandomQpOptions::default());
+        let p = load::<T>(&qp);
+        let s = Settings::default();
+        let cold = solve::<T>(&qp);
+        assert_eq!(cold.info.status, Status::Optimal, "seed {seed}");
+        let mut first = solver::<T>();
+        first.solve(&p, &s);
+        let optimal: Vec<ActiveConstraint> = first.working_set().to_vec();
+        assert!(
+            optimal.len() >= 2,
+            "seed {seed}: a problem with active constraints"
+        );
+        assert!(
+            cold.info.iterations as usize >= optimal.len(),
+            "a cold solve adds each member"
+        );
+
+        // The optimal working set, seeded into a fresh solver.
+        let mut seeded = solver::<T>();
+        seeded.set_working_set(&p, &optimal).unwrap();
+        assert_eq!(seeded.working_set(), &optimal[..]);
+        let info = seeded.solve_warm(&p, &s);
+        let w = read(&seeded, info);
+        assert_eq!(w.info.status, Status::Optimal, "seed {seed}");
+        let e = rel_err(&w.x, &cold.x);
+        assert!(e <= tol, "seed {seed}: seeded and cold x differ by {e:.2e}");
+        worst_seeded = worst_seeded.max(w.info.iterations);
+
+        // A nonsense seed: every variable's upper bound and every row's lower side, the
+        // unbounded ones among them included (skipped), plus a duplicate.
+        let m = qp.m;
+        let mut junk: Vec<ActiveConstraint> = (0..n)
+            .map(|j| ActiveConstraint {
+                id: j as u32,
+                upper: true,
+            })
+            .chain((0..m).map(|i| ActiveConstraint {
+                id: (n + i) as u32,
+                upper: false,
+            }))
+            .take(N)
+            .collect();
+        junk.push(junk[0]);
+        junk.truncate(N);
+        let mut nonsense = solver::<T>();
+        nonsense.set_working_set(&p, &junk).unwrap();
+        let info = nonsense.solve_warm(&p, &s);
+        let w = read(&nonsense, info);
+        assert_eq!(w.info.status, Status::Optimal, "seed {seed}: nonsense seed");
+        let e = rel_err(&w.x, &cold.x);
+        assert!(
+            e <= tol,
+            "seed {seed}: nonsense-seeded x differs by {e:.2e}"
+        );
+
+        // Refused seeds leave the stored set as it was.
+        let bad = ActiveConstraint {
+            id: (n + m) as u32,
+            upper: false,
+        };
+        let e = seeded.set_working_set(&p, &[optimal[0], bad]).unwrap_err();
+        assert_eq!(
+            (e.field, e.index, e.kind),
+            ("working_set", 1, InputErrorKind::Length)
+        );
+        let too_many = vec![optimal[0]; N + 1];
+        let e = seeded.set_working_set(&p, &too_many).unwrap_err();
+        assert_eq!(
+            (e.field, e.index, e.kind),
+            ("working_set", N + 1, InputErrorKind::Capacity)
+        );
+    }
+    worst_seeded
+}
+
+/// `set_working_set` + `solve_warm`: seeding the optimal working set of a cold solve reaches
+/// the same solution with no working-set change (every member's multiplier is non-negative
+/// and nothing else is violated; measured 0 on every problem, both types), a nonsense seed
+/// (all upper bounds and lower row sides, unbounded sides and a duplicate included) still
+/// converges to the same optimum, and seeds with an id out of range or more entries than the
+/// capacity are refused by name.
+#[test]
+fn seeded_working_set_warm_start() {
+    assert_eq!(seeded_warm_start::<f64>(), 0);
+    assert_eq!(seeded_warm_start::<f32>(), 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Semidefinite H.
 // ---------------------------------------------------------------------------------------------

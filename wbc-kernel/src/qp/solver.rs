@@ -160,10 +160,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.run(p, s, true)
     }
 
-    /// Warm solve: starts from the working set the previous solve ended with. Entries that do
-    /// not fit the new problem (index out of range, side now unbounded, normal dependent on
-    /// the entries before it) are skipped; members whose multiplier comes out negative are
-    /// dropped (counted as iterations). With an empty stored set this is [`QpSolver::solve`].
+    /// Warm solve: starts from the working set the previous solve ended with, or the one
+    /// given to [`QpSolver::set_working_set`] since. Entries that do not fit the new problem
+    /// (index out of range, side now unbounded, normal dependent on the entries before it)
+    /// are skipped; members whose multiplier comes out negative are dropped (counted as
+    /// iterations). With an empty stored set this is [`QpSolver::solve`]. For a semidefinite
+    /// `H` the proximal rounds start from the last solution.
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.run(p, s, true)
     }
@@ -205,7 +207,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    /// The working set the last solve ended with (the warm start of the next `solve_warm`).
+    /// The working set the last solve ended with, or the seed given to
+    /// [`QpSolver::set_working_set`] since (the warm start of the next `solve_warm`).
     pub fn working_set(&self) -> &[ActiveConstraint] {
         &self.act[..self.q.min(N)]
     }
@@ -213,6 +216,45 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Empties the stored working set, so the next `solve_warm` is a cold solve.
     pub fn clear_working_set(&mut self) {
         self.q = 0;
+    }
+
+    /// Seeds the working set of the next [`QpSolver::solve_warm`] on `p` (as DAQP's `sense`
+    /// flags do): `ws` lists constraints believed active at the solution, in any order, each
+    /// with the side that is active (`upper` is ignored for an equality). The warm solve then
+    /// installs them as it installs the previous solve's working set: it skips entries that
+    /// do not fit (a side that is unbounded, a normal dependent on the entries before it, a
+    /// second entry for the same constraint, entries beyond the `n`-th independent one) and
+    /// drops members whose multiplier comes out negative, so any seed reaches the optimum;
+    /// the optimal working set reaches it with no iteration.
+    ///
+    /// Errors, leaving the stored working set unchanged: an `id` outside `0..n + m`
+    /// (`"working_set"` at the entry's index, [`InputErrorKind::Length`]) and more entries
+    /// than the capacity `N` (`"working_set"` at the length, [`InputErrorKind::Capacity`]).
+    /// The seed is for `p`'s sizes: a warm solve of a problem of other sizes starts cold.
+    /// (Until that solve the stored set may hold more than `n` entries.)
+    pub fn set_working_set(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        ws: &[ActiveConstraint],
+    ) -> Result<(), InputError> {
+        if ws.len() > N {
+            return Err(InputError::new(
+                "working_set",
+                ws.len(),
+                InputErrorKind::Capacity,
+            ));
+        }
+        let (n, m) = (p.n().min(N), p.m().min(M));
+        if let Some(k) = ws.iter().position(|c| c.id as usize >= n + m) {
+            return Err(InputError::new("working_set", k, InputErrorKind::Length));
+        }
+        for (dst, c) in self.act.iter_mut().zip(ws) {
+            *dst = *c;
+        }
+        self.q = ws.len();
+        self.n = n;
+        self.m = m;
+        Ok(())
     }
 
     // ----------------------------------------------------------------------------------------
