@@ -419,7 +419,10 @@ impl<T: Real> ArmController<T> {
             Priority::Weighted(_) => {
                 self.wqp
                     .solve_clocked(&self.tasks, &self.settings, warm, clock, &mut out.report);
-                on_qp(0, self.wqp.qp());
+                // The QP of this cycle (none when its build was refused).
+                if let Some(qp) = self.wqp.qp() {
+                    on_qp(0, qp);
+                }
                 self.wqp.solution()
             }
             Priority::Nullspace => {

@@ -35,6 +35,8 @@ pub struct HqpNullspace<T: Real, const NX: usize, const NQ: usize, const MQ: usi
     red: Reduced<T, NX, NQ, MQ>,
     solvers: [QpSolver<T, NQ, MQ>; NL],
     nx: usize,
+    /// `true` when the last solve built a level QP: `red.qp` is the last one.
+    built: bool,
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize> Default
@@ -54,6 +56,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             red: Reduced::new(),
             solvers: [QpSolver::<T, NQ, MQ>::BLANK; NL],
             nx: 0,
+            built: false,
         }
     }
 
@@ -68,10 +71,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         self.solvers.get(k).map(|s| s.solution()).unwrap_or(&[])
     }
 
-    /// The QP of the level solved last (after [`HqpNullspace::solve_with`], the QP of every
-    /// level is passed to its callback).
-    pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {
-        &self.red.qp
+    /// The QP of the level solved last in the last solve (after
+    /// [`HqpNullspace::solve_with`], the QP of every level is passed to its callback); `None`
+    /// when the last solve built no level QP (refused settings, no freedom left).
+    pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
+        self.built.then_some(&self.red.qp)
     }
 
     /// Solves the hierarchy of `ts`; `warm` starts each level from that level's working set
@@ -137,6 +141,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         let levels = ts.levels().min(NL);
         rep.clear(ts.levels());
         self.nx = nx;
+        self.built = false;
         if let Err(e) = s.validate() {
             self.red.x.fill(T::zero());
             rep.status = Status::from(e);
@@ -179,6 +184,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             };
             let mut lev_status = match self.red.build(ts, s, &carry, T::zero()) {
                 Ok(()) => {
+                    self.built = true;
                     on_qp(k, &self.red.qp);
                     self.solve_level(k, s, warm, &mut clock, rep)
                 }

@@ -138,6 +138,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     ///
     /// (objective halved as `1/2 z'Hz + f'z`). With `carry.clamp` every interval except the
     /// carried soft rows' is widened to contain `u = 0`; `relax` widens all of them.
+    ///
+    /// With nothing free (`basis.dim() == 0` and no soft row carried) the QP has one dummy
+    /// variable with curvature `eps` that no row touches: every constraint is a zero row
+    /// whose interval says whether `x*` satisfies it, so the QP still records the cycle (it
+    /// is solved by `z = 0`).
     pub fn build<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -157,14 +162,16 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 .is_ok_and(|(lo, hi)| lo.finite() || hi.finite())
         });
         let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.count();
-        if r + soft_here > NQ || m > MQ {
+        // One dummy variable when nothing is free (a QP has at least one variable).
+        let nz = (r + soft_here).max(1);
+        if nz > NQ || m > MQ {
             return Err(InputError::new(
                 "levels",
                 carry.level,
                 InputErrorKind::Capacity,
             ));
         }
-        self.qp.reset(r + soft_here, m)?;
+        self.qp.reset(nz, m)?;
         let xs = self.x;
         let xsl = &xs.as_slice()[..nx];
         let clamp = carry.clamp;
@@ -268,7 +275,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         }
         // Regularise the diagonal and mirror the lower triangle into the upper one.
         let h = &mut self.qp.hessian_mut().data.0;
-        for p in 0..(r + soft_here).min(NQ) {
+        for p in 0..nz.min(NQ) {
             let (left, right) = h.split_at_mut(p);
             if let Some(cp) = right.first_mut() {
                 for (q, cq) in left.iter().enumerate() {

@@ -42,6 +42,8 @@ pub struct Wqp<T: Real, const NX: usize, const NQ: usize, const MQ: usize> {
     red: Reduced<T, NX, NQ, MQ>,
     solver: QpSolver<T, NQ, MQ>,
     nx: usize,
+    /// `true` when the last build succeeded: `red.qp` is its QP.
+    built: bool,
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Default for Wqp<T, NX, NQ, MQ> {
@@ -57,27 +59,28 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             red: Reduced::new(),
             solver: QpSolver::new(),
             nx: 0,
+            built: false,
         }
     }
 
     /// Takes the hard equalities of `ts` out and writes the reduced WQP into the internal QP
     /// (done by [`Wqp::solve`]; public so that the QP can be exported or inspected). Its
     /// variables are `[u; v]`: the coordinates in the hard equalities' nullspace, then the
-    /// slacks. `Ok(false)` when the hard equalities are inconsistent (the QP is still built,
-    /// over the nullspace of the independent ones). Settings outside their range are an
-    /// error naming the field ([`WbcSettings::validate`]).
+    /// slacks. When the hard equalities leave nothing free and there is no soft row, it is a
+    /// QP of one dummy variable (curvature `eps`, no row touches it) whose rows, all zero,
+    /// carry the interval of every hard inequality and bound at `x*`: the QP of this build,
+    /// never the previous one. `Ok(false)` when the hard equalities are inconsistent (the QP
+    /// is still built, over the nullspace of the independent ones). Settings outside their
+    /// range are an error naming the field ([`WbcSettings::validate`]).
     pub fn build<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
     ) -> Result<bool, InputError> {
+        self.built = false;
         s.validate()?;
         self.nx = ts.nx();
         let consistent = self.red.start(ts, s);
-        if self.red.basis.dim() + ts.soft_rows() == 0 {
-            // Nothing left to choose (x = x*): there is no QP to build.
-            return Ok(consistent);
-        }
         let carry = Carry {
             rows: 0..ts.task_rows(),
             frozen: 0..0,
@@ -85,6 +88,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             level: 0,
         };
         self.red.build(ts, s, &carry, T::zero())?;
+        self.built = true;
         Ok(consistent)
     }
 
@@ -139,7 +143,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         let r = self.red.basis.dim();
         let ns = ts.soft_rows();
         let (status, iterations) = if r + ns == 0 {
-            // Nothing left to choose: x = x*, feasible or not.
+            // Nothing left to choose: x = x*, feasible or not (checked as HQP-nullspace
+            // checks it). The dummy QP is solved all the same (by z = 0), so that
+            // `qp_solution` is the solution of this cycle's `qp`.
+            self.solver.solve_prevalidated(&self.red.qp, &s.qp, false);
             let st = if self.red.hard_feasible(ts, s) {
                 Status::Optimal
             } else {
@@ -209,9 +216,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         self.solver.solution()
     }
 
-    /// The reduced QP of the last build (for export and replay): variables `[u; v]`, see
-    /// [`Wqp::build`].
-    pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {
-        &self.red.qp
+    /// The reduced QP of the last build (for export and replay): variables `[u; v]`, or the
+    /// one dummy variable when nothing was free, see [`Wqp::build`]. `None` when the last
+    /// build was refused (or before the first): there is no QP of that cycle, and an earlier
+    /// one is never handed out for it.
+    pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
+        self.built.then_some(&self.red.qp)
     }
 }

@@ -243,13 +243,13 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
             status.name(),
             cmd.report.iterations
         );
-        if algo_is_wqp(algo) && k == 0 {
+        if let (true, 0, Some(qp)) = (algo_is_wqp(algo), k, ctrl.wqp().qp()) {
             // The replay line: the first WQP cycle's QP and the kernel's solution of it.
             defmt::println!(
                 "qp {=str} cycle {=u32} level 0 {}",
                 algo.name(),
                 k,
-                QpLine(ctrl.wqp().qp())
+                QpLine(qp)
             );
             defmt::println!(
                 "sol {=str} cycle {=u32} level 0 x {}",

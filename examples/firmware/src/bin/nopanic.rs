@@ -33,7 +33,7 @@ fn run(priority: Priority<f32>, cycles: u32) -> bool {
     for _ in 0..cycles {
         let cmd = ctrl.step(priority, &q, &qd, &reference, None);
         // The replay path of the firmware (step_with and the exported QPs) too.
-        let _ = black_box(ctrl.wqp().qp().n());
+        let _ = black_box(ctrl.wqp().qp().map_or(0, |qp| qp.n()));
         ok &= cmd.report.status == Status::Optimal;
         let model = arm.model(&q, &qd);
         let qdd = model
