@@ -13,7 +13,7 @@ use wbc_host::gen::{
     drifting_sequence, infeasible_qp_kind, known_solution, random_qp, InfeasibleKind, KnownSpec,
     RandomQpOptions,
 };
-use wbc_kernel::qp::{InputErrorKind, QpProblem, Settings, Status};
+use wbc_kernel::qp::{CapacityError, InputErrorKind, QpProblem, Settings, Status};
 use wbc_kernel::Real;
 
 const INF: f64 = f64::INFINITY;
@@ -201,11 +201,7 @@ fn iteration_limit_is_reported() {
 fn warm_start<T: Real>() {
     // Agreement of warm and cold x: both are exact active-set solutions of the same problem,
     // so they differ by rounding only: 1e-8 (f64) / 1e-3 (f32) relative.
-    let tol = if T::EPSILON.to_f64() > 1e-10 {
-        1e-3
-    } else {
-        1e-8
-    };
+    let tol = if T::SINGLE { 1e-3 } else { 1e-8 };
     let (mut sum_warm, mut sum_cold, mut steps, mut not_worse) = (0u64, 0u64, 0usize, 0usize);
     for (seed, n) in [(1u64, 10usize), (2, 25), (3, 40), (4, 60)] {
         let seq = drifting_sequence(700 + seed, n, 40);
@@ -255,6 +251,99 @@ fn warm_start_beats_cold_start() {
     both!(warm_start);
 }
 
+fn seeded_warm_start<T: Real>() -> u32 {
+    use wbc_kernel::qp::ActiveConstraint;
+    // Warm and cold x agree to rounding (as in `warm_start`): 1e-8 (f64) / 1e-3 (f32).
+    let tol = if T::SINGLE { 1e-3 } else { 1e-8 };
+    let mut worst_seeded = 0;
+    for (seed, n, m_eq, m_ineq) in [(1u64, 8, 1, 6), (2, 20, 3, 15), (3, 40, 5, 30)] {
+        let qp = random_qp(1200 + seed, n, m_eq, m_ineq, &RandomQpOptions::default());
+        let p = load::<T>(&qp);
+        let s = Settings::default();
+        let cold = solve::<T>(&qp);
+        assert_eq!(cold.info.status, Status::Optimal, "seed {seed}");
+        let mut first = solver::<T>();
+        first.solve(&p, &s);
+        let optimal: Vec<ActiveConstraint> = first.working_set().to_vec();
+        assert!(
+            optimal.len() >= 2,
+            "seed {seed}: a problem with active constraints"
+        );
+        assert!(
+            cold.info.iterations as usize >= optimal.len(),
+            "a cold solve adds each member"
+        );
+
+        // The optimal working set, seeded into a fresh solver.
+        let mut seeded = solver::<T>();
+        seeded.set_working_set(&p, &optimal).unwrap();
+        assert_eq!(seeded.working_set(), &optimal[..]);
+        let info = seeded.solve_warm(&p, &s);
+        let w = read(&seeded, info);
+        assert_eq!(w.info.status, Status::Optimal, "seed {seed}");
+        let e = rel_err(&w.x, &cold.x);
+        assert!(e <= tol, "seed {seed}: seeded and cold x differ by {e:.2e}");
+        worst_seeded = worst_seeded.max(w.info.iterations);
+
+        // A nonsense seed: every variable's upper bound and every row's lower side, the
+        // unbounded ones among them included (skipped), plus a duplicate.
+        let m = qp.m;
+        let mut junk: Vec<ActiveConstraint> = (0..n)
+            .map(|j| ActiveConstraint {
+                id: j as u32,
+                upper: true,
+            })
+            .chain((0..m).map(|i| ActiveConstraint {
+                id: (n + i) as u32,
+                upper: false,
+            }))
+            .take(N)
+            .collect();
+        junk.push(junk[0]);
+        junk.truncate(N);
+        let mut nonsense = solver::<T>();
+        nonsense.set_working_set(&p, &junk).unwrap();
+        let info = nonsense.solve_warm(&p, &s);
+        let w = read(&nonsense, info);
+        assert_eq!(w.info.status, Status::Optimal, "seed {seed}: nonsense seed");
+        let e = rel_err(&w.x, &cold.x);
+        assert!(
+            e <= tol,
+            "seed {seed}: nonsense-seeded x differs by {e:.2e}"
+        );
+
+        // Refused seeds leave the stored set as it was.
+        let bad = ActiveConstraint {
+            id: (n + m) as u32,
+            upper: false,
+        };
+        let e = seeded.set_working_set(&p, &[optimal[0], bad]).unwrap_err();
+        assert_eq!(
+            (e.field, e.index, e.kind),
+            ("working_set", 1, InputErrorKind::Length)
+        );
+        let too_many = vec![optimal[0]; N + 1];
+        let e = seeded.set_working_set(&p, &too_many).unwrap_err();
+        assert_eq!(
+            (e.field, e.index, e.kind),
+            ("working_set", N + 1, InputErrorKind::Capacity)
+        );
+    }
+    worst_seeded
+}
+
+/// `set_working_set` + `solve_warm`: seeding the optimal working set of a cold solve reaches
+/// the same solution with no working-set change (every member's multiplier is non-negative
+/// and nothing else is violated; measured 0 on every problem, both types), a nonsense seed
+/// (all upper bounds and lower row sides, unbounded sides and a duplicate included) still
+/// converges to the same optimum, and seeds with an id out of range or more entries than the
+/// capacity are refused by name.
+#[test]
+fn seeded_working_set_warm_start() {
+    assert_eq!(seeded_warm_start::<f64>(), 0);
+    assert_eq!(seeded_warm_start::<f32>(), 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Semidefinite H.
 // ---------------------------------------------------------------------------------------------
@@ -265,7 +354,7 @@ fn warm_start_beats_cold_start() {
 /// `2e-11`. f32: `1e-3` (f32 rounding of data of size ~10 and `prox_tol = 1e-6` through a
 /// Hessian of norm ~5; observed `6e-6` where the solver converges).
 fn obj_tol<T: Real>() -> f64 {
-    if T::EPSILON.to_f64() > 1e-10 {
+    if T::SINGLE {
         1e-3
     } else {
         1e-9
@@ -278,7 +367,7 @@ fn obj_tol<T: Real>() -> f64 {
 /// margin (observed `5e-14`); primal `2 primal_tol` as for the definite case. f32: `1e-3`
 /// and `2e-4` (observed `1e-6` and `4e-6` where the solver converges).
 fn kkt_tol<T: Real>() -> (f64, f64) {
-    if T::EPSILON.to_f64() > 1e-10 {
+    if T::SINGLE {
         (1e-3, 2e-4)
     } else {
         (1e-9, 2e-9)
@@ -543,11 +632,7 @@ fn refused<T: Real>() {
         );
     }
     // A magnitude whose square overflows is out of range (1e200 in f64, 1e20 in f32).
-    let big = if T::EPSILON.to_f64() > 1e-10 {
-        1e20
-    } else {
-        1e200
-    };
+    let big = if T::SINGLE { 1e20 } else { 1e200 };
     let mut qp = valid();
     qp.f[2] = big;
     let r = solve::<T>(&qp);
@@ -570,8 +655,21 @@ fn invalid_inputs_name_the_field() {
 
 fn capacity<T: Real>() {
     let e = QpProblem::<T, 4, 3>::new(5, 0).expect_err("n > N");
-    assert_eq!((e.field, e.kind), ("n", InputErrorKind::Capacity));
-    assert_eq!(Status::from(e), Status::CapacityExceeded);
+    assert_eq!(
+        (e.field, e.index, e.kind),
+        ("n", 5, InputErrorKind::Capacity)
+    );
+    // The status keeps the error: field and size survive the conversion.
+    let cap = CapacityError {
+        field: "n",
+        size: 5,
+    };
+    assert_eq!(Status::from(e), Status::CapacityExceeded(cap));
+    assert_eq!(Status::from(e).input_error(), Some(e));
+    assert_eq!(
+        Status::from(e).to_string(),
+        "capacity exceeded: n[5] exceeds the compile-time capacity"
+    );
     let e = QpProblem::<T, 4, 3>::new(4, 4).expect_err("m > M");
     assert_eq!((e.field, e.kind), ("m", InputErrorKind::Capacity));
     let e = QpProblem::<T, 4, 3>::new(0, 0).expect_err("n == 0");
@@ -581,7 +679,9 @@ fn capacity<T: Real>() {
     let qp = random_qp(1, N + 1, 0, 0, &RandomQpOptions::default());
     let mut p = empty::<T>();
     let e = qp.fill_kernel(&mut *p).expect_err("n > 64");
-    assert_eq!(Status::from(e), Status::CapacityExceeded);
+    assert_eq!(Status::from(e).input_error(), Some(e));
+    assert!(matches!(Status::from(e), Status::CapacityExceeded(c) if c.field == "n"));
+    assert_eq!((e.field, e.index), ("n", N + 1));
 }
 
 /// `QpProblem::new` with `n > N` or `m > M` reports `Capacity` (status `CapacityExceeded`).

@@ -20,7 +20,7 @@
 //! may violate the hard bounds), while the first task level takes the iterate. When the
 //! nullspace is empty the remaining levels are skipped.
 
-use crate::qp::{QpProblem, QpSolver, Status};
+use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
 use crate::report::{WbcReport, WbcSettings};
 use crate::tasks::{RowKind, TaskStack};
@@ -35,6 +35,8 @@ pub struct HqpNullspace<T: Real, const NX: usize, const NQ: usize, const MQ: usi
     red: Reduced<T, NX, NQ, MQ>,
     solvers: [QpSolver<T, NQ, MQ>; NL],
     nx: usize,
+    /// `true` when the last solve built a level QP: `red.qp` is the last one.
+    built: bool,
 }
 
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize> Default
@@ -54,6 +56,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             red: Reduced::new(),
             solvers: [QpSolver::<T, NQ, MQ>::BLANK; NL],
             nx: 0,
+            built: false,
         }
     }
 
@@ -68,10 +71,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         self.solvers.get(k).map(|s| s.solution()).unwrap_or(&[])
     }
 
-    /// The QP of the level solved last (after [`HqpNullspace::solve_with`], the QP of every
-    /// level is passed to its callback).
-    pub fn qp(&self) -> &QpProblem<T, NQ, MQ> {
-        &self.red.qp
+    /// The QP of the level solved last in the last solve (after
+    /// [`HqpNullspace::solve_with`], the QP of every level is passed to its callback); `None`
+    /// when the last solve built no level QP (refused settings, no freedom left).
+    pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
+        self.built.then_some(&self.red.qp)
     }
 
     /// Solves the hierarchy of `ts`; `warm` starts each level from that level's working set
@@ -88,8 +92,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs).
     ///
-    /// A level whose QP is refused (`InvalidInput`, `CapacityExceeded`) or fails numerically
-    /// makes that (the first such) the status and the solution zero. Inconsistent hard
+    /// Settings outside their range ([`WbcSettings::validate`]) are refused before anything
+    /// is solved: `InvalidInput` naming the field, solution zero. A level whose QP is refused
+    /// (`InvalidInput`, `CapacityExceeded`) or fails numerically makes that (the first such)
+    /// the status and the solution zero. Inconsistent hard
     /// equalities (a dependent row that `x*` misses), or hard equalities that leave no freedom
     /// and put `x*` outside a hard inequality or bound, make the status `Infeasible`; the
     /// levels are still solved in the nullspace of the independent rows.
@@ -135,6 +141,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         let levels = ts.levels().min(NL);
         rep.clear(ts.levels());
         self.nx = nx;
+        self.built = false;
+        if let Err(e) = s.validate() {
+            self.red.x.fill(T::zero());
+            rep.status = Status::from(e);
+            return;
+        }
         // Level 0: minimum-norm solution of the hard equalities and their nullspace.
         let consistent = self.red.start(ts, s);
         // With no freedom left no level QP checks the hard inequalities: check them here.
@@ -150,7 +162,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             let rows = ts.level_rows(k);
             let soft_rows = || {
                 rows.clone()
-                    .filter(|&r| ts.task_row_info(r).0 == RowKind::SoftInequality)
+                    .filter(|&r| ts.row_kind(r) == Some(RowKind::SoftInequality))
             };
             let soft_here = soft_rows().count();
             let r_dim = self.red.basis.dim();
@@ -172,6 +184,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             };
             let mut lev_status = match self.red.build(ts, s, &carry, T::zero()) {
                 Ok(()) => {
+                    self.built = true;
                     on_qp(k, &self.red.qp);
                     self.solve_level(k, s, warm, &mut clock, rep)
                 }
@@ -228,7 +241,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             // N <- N null(A_k N) over the level's equality rows.
             let mut rank = 0u8;
             for r in rows {
-                if ts.task_row_info(r).0 == RowKind::Equality
+                if ts.row_kind(r) == Some(RowKind::Equality)
                     && self.red.basis.eliminate(ts.task_row(r), s.rank_tol, None)
                 {
                     rank += 1;
@@ -264,14 +277,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     ) -> Status {
         // `k < levels <= NL`.
         let Some(solver) = self.solvers.get_mut(k) else {
-            return Status::CapacityExceeded;
+            return Status::from(InputError::new("levels", k, InputErrorKind::Capacity));
         };
         let t0 = clock();
-        let info = if warm {
-            solver.solve_warm(&self.red.qp, &s.qp)
-        } else {
-            solver.solve(&self.red.qp, &s.qp)
-        };
+        // `solve_clocked` validated the settings.
+        let info = solver.solve_prevalidated(&self.red.qp, &s.qp, warm);
         rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
         info.status
     }

@@ -55,9 +55,6 @@ pub struct SolveInfo<T> {
     pub active: u32,
 }
 
-/// Refinement passes at most per call of `refine`.
-const REFINE_PASSES: usize = 4;
-
 /// Outcome of the inner loop.
 enum Inner {
     Optimal,
@@ -160,15 +157,32 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.q = 0;
-        self.run(p, s)
+        self.run(p, s, true)
     }
 
-    /// Warm solve: starts from the working set the previous solve ended with. Entries that do
-    /// not fit the new problem (index out of range, side now unbounded, normal dependent on
-    /// the entries before it) are skipped; members whose multiplier comes out negative are
-    /// dropped (counted as iterations). With an empty stored set this is [`QpSolver::solve`].
+    /// Warm solve: starts from the working set the previous solve ended with, or the one
+    /// given to [`QpSolver::set_working_set`] since. Entries that do not fit the new problem
+    /// (index out of range, side now unbounded, normal dependent on the entries before it)
+    /// are skipped; members whose multiplier comes out negative are dropped (counted as
+    /// iterations). With an empty stored set this is [`QpSolver::solve`]. For a semidefinite
+    /// `H` the proximal rounds start from the last solution.
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        self.run(p, s)
+        self.run(p, s, true)
+    }
+
+    /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
+    /// validated already ([`Settings::validate`]): the formulations check their
+    /// `WbcSettings` once per control step instead of once per level QP.
+    pub(crate) fn solve_prevalidated(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        warm: bool,
+    ) -> SolveInfo<T> {
+        if !warm {
+            self.q = 0;
+        }
+        self.run(p, s, false)
     }
 
     /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
@@ -193,7 +207,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    /// The working set the last solve ended with (the warm start of the next `solve_warm`).
+    /// The working set the last solve ended with, or the seed given to
+    /// [`QpSolver::set_working_set`] since (the warm start of the next `solve_warm`).
     pub fn working_set(&self) -> &[ActiveConstraint] {
         &self.act[..self.q.min(N)]
     }
@@ -201,6 +216,45 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Empties the stored working set, so the next `solve_warm` is a cold solve.
     pub fn clear_working_set(&mut self) {
         self.q = 0;
+    }
+
+    /// Seeds the working set of the next [`QpSolver::solve_warm`] on `p` (as DAQP's `sense`
+    /// flags do): `ws` lists constraints believed active at the solution, in any order, each
+    /// with the side that is active (`upper` is ignored for an equality). The warm solve then
+    /// installs them as it installs the previous solve's working set: it skips entries that
+    /// do not fit (a side that is unbounded, a normal dependent on the entries before it, a
+    /// second entry for the same constraint, entries beyond the `n`-th independent one) and
+    /// drops members whose multiplier comes out negative, so any seed reaches the optimum;
+    /// the optimal working set reaches it with no iteration.
+    ///
+    /// Errors, leaving the stored working set unchanged: an `id` outside `0..n + m`
+    /// (`"working_set"` at the entry's index, [`InputErrorKind::Length`]) and more entries
+    /// than the capacity `N` (`"working_set"` at the length, [`InputErrorKind::Capacity`]).
+    /// The seed is for `p`'s sizes: a warm solve of a problem of other sizes starts cold.
+    /// (Until that solve the stored set may hold more than `n` entries.)
+    pub fn set_working_set(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        ws: &[ActiveConstraint],
+    ) -> Result<(), InputError> {
+        if ws.len() > N {
+            return Err(InputError::new(
+                "working_set",
+                ws.len(),
+                InputErrorKind::Capacity,
+            ));
+        }
+        let (n, m) = (p.n().min(N), p.m().min(M));
+        if let Some(k) = ws.iter().position(|c| c.id as usize >= n + m) {
+            return Err(InputError::new("working_set", k, InputErrorKind::Length));
+        }
+        for (dst, c) in self.act.iter_mut().zip(ws) {
+            *dst = *c;
+        }
+        self.q = ws.len();
+        self.n = n;
+        self.m = m;
+        Ok(())
     }
 
     // ----------------------------------------------------------------------------------------
@@ -213,8 +267,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (self.n.min(N), self.m.min(M), self.q.min(N))
     }
 
-    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        let (status, iterations, rounds) = self.run_inner(p, s);
+    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
+        let (status, iterations, rounds) = self.run_inner(p, s, check);
         self.finish(p, status, iterations, rounds)
     }
 
@@ -228,14 +282,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     ) -> SolveInfo<T> {
         let (n, m, q) = self.sizes();
         let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
-        if !finite && !matches!(status, Status::InvalidInput(_) | Status::CapacityExceeded) {
+        if !finite && !status.is_refused() {
             status = Status::NumericalFailure;
         }
         self.y_bounds.as_mut_slice()[..n].fill(T::zero());
         self.y_rows.as_mut_slice()[..m].fill(T::zero());
         let zeroed = matches!(
             status,
-            Status::InvalidInput(_) | Status::CapacityExceeded | Status::NumericalFailure
+            Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         if zeroed {
             self.x.fill(T::zero());
@@ -277,7 +331,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    fn run_inner(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> (Status, u32, u32) {
+    /// The solve; `check` validates the settings first (off only when the caller did).
+    fn run_inner(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        check: bool,
+    ) -> (Status, u32, u32) {
         // `n <= N`, `m <= M` (QpProblem::reset); clamped so that the compiler sees it.
         let (n, m) = (p.n().min(N), p.m().min(M));
         // Keep the previous working set for a warm start only if it was for the same sizes.
@@ -288,7 +348,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let prev_x = self.x;
         self.n = n;
         self.m = m;
-        if let Err(e) = p.validate(s) {
+        let settings = if check { s.validate() } else { Ok(()) };
+        if let Err(e) = settings.and_then(|()| p.validate(s)) {
             self.q = 0;
             return (e.into(), 0, 0);
         }
@@ -389,7 +450,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // it meets, or certify unboundedness when nothing blocks it.
             let mut same = true;
             for i in 0..n {
-                if (step[i] - prev_step[i]).abs() > T::c(1e-6) * dmax {
+                if (step[i] - prev_step[i]).abs() > s.ray_step_tol * dmax {
                     same = false;
                 }
             }
@@ -430,7 +491,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if !self.in_ws_bound[jx] && d[jx].abs() > T::c(1e-9) * dn {
+            if !self.in_ws_bound[jx] && d[jx].abs() > s.ray_slope_tol * dn {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
@@ -444,7 +505,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 ad += ak * dk;
                 ax += ak * xk;
             }
-            if ad.abs() > T::c(1e-9) * dn * self.row_norm[i] {
+            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] {
                 consider(ax, ad, p.bl[i], p.bu[i]);
             }
         }
@@ -468,7 +529,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if hd <= hscale && fd < T::zero() {
             None
         } else {
-            Some(T::c(1e6))
+            Some(s.ray_extrapolation)
         }
     }
 
@@ -555,7 +616,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
         // removes noise below the tolerance, which the proximal rounds' stopping test needs);
         // later ones only while the set does not hold yet.
-        for pass in 0..REFINE_PASSES {
+        for pass in 0..s.refine_passes {
             let mut holds = true;
             for k in 0..q {
                 let c = self.act[k];
