@@ -13,8 +13,11 @@
 //! * huge velocities (1e3 .. 1e300 rad/s, beyond the squared-overflow range of each type);
 //! * a seeded random sweep mixing all of the above.
 //!
-//! What is asserted on every step: `report.status` is not `Unsolved` and has a non-empty name;
-//! `tau` and `qdd` are finite; `|tau_i| <= tau_max_i`. A non-finite state or reference gives
+//! What is asserted on every step: `report.status` is not `Unsolved`; `tau` and `qdd` are
+//! finite; `|tau_i| <= tau_max_i` (which the controller's final clamp guarantees whatever the
+//! solve did). Where a step must be `Optimal`, the QP's own torque, before that clamp, is
+//! checked too: it keeps the bounds to the solver's feasibility tolerance and the clamp leaves
+//! it as it is. A non-finite state or reference gives
 //! `Status::InvalidInput` with zero torques (the model and the task targets are not finite,
 //! and `build_tasks` refuses them by field). After any refused step the controller is usable
 //! again.
@@ -69,7 +72,6 @@ fn q0<T: Real>() -> Vector4<T> {
 fn check_cmd<T: Real>(cmd: &ArmCommand<T>, tau_max: &Vector4<T>, what: &str) {
     let st = cmd.report.status;
     assert_ne!(st, Status::Unsolved, "{what}: no status");
-    assert!(!st.name().is_empty(), "{what}");
     for i in 0..4 {
         assert!(
             cmd.tau[i].finite() && cmd.qdd[i].finite(),
@@ -96,8 +98,20 @@ fn check_refused<T: Real>(cmd: &ArmCommand<T>, what: &str) {
 }
 
 /// A finite, moderate input: `Optimal`; with `degenerate_f32`, in f32 `Optimal` or
-/// `Infeasible` (the unreachable targets' exception, see the module docs).
-fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str, degenerate_f32: bool) {
+/// `Infeasible` (the unreachable targets' exception, see the module docs). An optimal step's
+/// QP solution `[qdd; tau]` (before the controller's clamp) keeps `|tau_i| <= tau_max_i` to
+/// the solver's own bound tolerance `primal_tol * (1 + tau_max_i)` (a bound row has norm 1;
+/// doubled, as the reduced QP checks the bound on a row of `Z`, not on `tau` itself) plus
+/// `4 eps ||x||_inf`, the round-off of the reconstruction `x = x0 + Z z` of the nullspace
+/// methods (a sum of eight products: a few ulps of the largest entry; in f32 at `qd = 50`,
+/// where `||x|| ~ 5e4`, that is the larger term). The command is that solution.
+fn check_solved<T: Real>(
+    ctl: &ArmController<T>,
+    pr: Priority<T>,
+    cmd: &ArmCommand<T>,
+    what: &str,
+    degenerate_f32: bool,
+) {
     let st = cmd.report.status;
     if T::SINGLE && degenerate_f32 {
         assert!(
@@ -106,6 +120,31 @@ fn check_solved<T: Real>(cmd: &ArmCommand<T>, what: &str, degenerate_f32: bool) 
         );
     } else {
         assert_eq!(st, Status::Optimal, "{what}");
+    }
+    if st != Status::Optimal {
+        return;
+    }
+    let x = match pr {
+        Priority::Weighted(_) => ctl.wqp().solution(),
+        Priority::Nullspace => ctl.hqp().solution(),
+    };
+    assert_eq!(x.len(), 8, "{what}: solution length");
+    let primal_tol = ctl.settings.qp.primal_tol.to_f64();
+    let x_max = x.iter().fold(0.0f64, |a, v| a.max(v.to_f64().abs()));
+    let round_off = 4.0 * T::EPSILON.to_f64() * x_max;
+    for i in 0..4 {
+        let (tau, lim) = (x[4 + i].to_f64(), ctl.params.tau_max[i].to_f64());
+        let tol = 2.0 * primal_tol * (1.0 + lim) + round_off;
+        assert!(
+            tau.abs() <= lim + tol,
+            "{what}: the QP's tau_{i} = {tau:e} breaks the bound {lim:e}; |x| = {x_max:e}"
+        );
+        assert!(
+            (cmd.tau[i].to_f64() - tau).abs() <= tol,
+            "{what}: the clamp moved tau_{i} from {tau:e} to {:e}",
+            cmd.tau[i].to_f64()
+        );
+        assert_eq!(cmd.qdd[i], x[i], "{what}: qdd_{i} is not the solution's");
     }
 }
 
@@ -138,7 +177,7 @@ fn closed_loop<T: Real>(
         let moderate =
             (0..4).all(|i| qd[i].to_f64().abs() <= MODERATE && q[i].to_f64().abs() <= MODERATE);
         if moderate {
-            check_solved(&cmd, &label, degenerate_f32);
+            check_solved(ctl, pr, &cmd, &label, degenerate_f32);
         } else if matches!(cmd.report.status, Status::InvalidInput(_)) {
             check_refused(&cmd, &label);
         }
@@ -164,11 +203,11 @@ fn stretched_arm<T: Real>() {
         let z = Vector4::<T>::zeros();
         let cmd = ctl.step(pr, &z, &z, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "q = 0");
-        check_solved(&cmd, "q = 0", false);
+        check_solved(&ctl, pr, &cmd, "q = 0", false);
         let qd = Vector4::new(T::c(0.5), T::c(-0.5), T::c(0.25), T::zero());
         let cmd = ctl.step(pr, &z, &qd, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "q = 0 moving");
-        check_solved(&cmd, "q = 0 moving", false);
+        check_solved(&ctl, pr, &cmd, "q = 0 moving", false);
         // Closed loop out of the singularity towards the scenario target.
         closed_loop(&mut ctl, pr, z, &scenario_ref(), 500, "from q = 0", false);
     }
@@ -270,7 +309,7 @@ fn huge_velocities<T: Real>() {
         let qd = Vector4::repeat(T::c(50.0));
         let cmd = ctl.step(pr, &q0(), &qd, &scenario_ref(), None);
         check_cmd(&cmd, &tm, "qd = 50");
-        check_solved(&cmd, &format!("qd = 50, {pr:?}"), false);
+        check_solved(&ctl, pr, &cmd, &format!("qd = 50, {pr:?}"), false);
     }
 }
 
