@@ -300,3 +300,73 @@ fn table_names_the_run_length_and_f32_refuses_the_f64_reference() {
     ]);
     assert_eq!(r.code, 2);
 }
+
+/// `--f32` runs every algorithm it accepts (all but the f64 HQP-original references) in both
+/// scenarios with every cycle optimal (exit 0, `non_optimal_cycles` 0: since the formulations'
+/// f32 `singular_tol` sits below the regularisation, no level QP falls into proximal rounds).
+/// Against the same run in f64, the methods whose result the tasks determine (WQP, the strict
+/// hierarchies HQP-nullspace and RHP, and RHP's transitions) end within 1e-3 (m, rad) in every
+/// static error and in `q_final`: the precision at which the README's tables print them. GHC
+/// and no-priority are checked for optimality only: part of their answer is set by the
+/// `eps = 1e-6` regularisation alone (GHC's lower tasks act through its task copies, and each
+/// of no-priority's single-task QPs leaves a nullspace that only `eps` decides), which f32
+/// resolves to a few ulps of 1; their f32 runs differ from f64 by about 2e-3 (GHC) and 5e-2
+/// (no-priority), printed below.
+#[test]
+fn f32_runs_every_accepted_algorithm_and_agrees_with_f64() {
+    let (d32, d64) = (tmp_dir(), tmp_dir());
+    for (dir, extra) in [(&d32, Some("--f32")), (&d64, None)] {
+        let mut args = vec!["sim", "--scenario", "both", "--all", "--out"];
+        args.push(dir.to_str().unwrap());
+        args.extend(extra);
+        let r = wbc(&args);
+        assert_eq!(r.code, 0, "{args:?}: {}{}", r.stdout, r.stderr);
+        let note = format!("{}{}", r.stdout, r.stderr);
+        assert_eq!(
+            note.contains("--f32 leaves out hqp-original"),
+            extra.is_some(),
+            "{note}"
+        );
+    }
+    let runs = [
+        ("fixed", "wqp1", true),
+        ("fixed", "wqp2", true),
+        ("fixed", "hqp-nullspace", true),
+        ("fixed", "rhp", true),
+        ("fixed", "ghc", false),
+        ("fixed", "no-priority", false),
+        ("transition", "wqp1", true),
+        ("transition", "rhp1", true),
+        ("transition", "rhp2", true),
+        ("transition", "ghc", false),
+    ];
+    for (scenario, algo, compared) in runs {
+        let (s32, s64) = (
+            summary(&d32.join(scenario).join(algo)),
+            summary(&d64.join(scenario).join(algo)),
+        );
+        let what = format!("{scenario}/{algo}");
+        assert_eq!(s32["scalar"], "f32", "{what}");
+        assert_eq!(s64["scalar"], "f64", "{what}");
+        assert_eq!(s32["non_optimal_cycles"], 0, "{what}");
+        assert_eq!(s32["cycles"], 10_000, "{what}");
+        let mut worst = 0.0f64;
+        for key in ["dx", "dy", "dtheta", "posture_norm"] {
+            let (a, b) = (&s32["static_error"][key], &s64["static_error"][key]);
+            worst = worst.max((a.as_f64().unwrap() - b.as_f64().unwrap()).abs());
+        }
+        let (q32, q64) = (
+            s32["q_final"].as_array().unwrap(),
+            s64["q_final"].as_array().unwrap(),
+        );
+        for (a, b) in q32.iter().zip(q64) {
+            worst = worst.max((a.as_f64().unwrap() - b.as_f64().unwrap()).abs());
+        }
+        println!("{what}: f32 - f64 at most {worst:.1e}");
+        if compared {
+            assert!(worst <= 1e-3, "{what}: f32 and f64 differ by {worst:e}");
+        }
+    }
+    // The f64 references are left out of the f32 run, and say so.
+    assert!(!d32.join("fixed").join("hqp-original").exists());
+}
