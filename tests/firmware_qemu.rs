@@ -275,7 +275,7 @@ fn firmware_matches_host_kernel_under_qemu() {
         assert!(fw.len() >= 10, "{name}: only {} cycles", fw.len());
         let opts = SimOptions {
             steps: fw.len(),
-            dt: 1e-3,
+            ..SimOptions::default()
         };
         let host = run_kernel::<f32>(ScenarioId::Fixed, algo, &opts, |_, _, _| {})
             .expect("a kernel algorithm");

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! wbc sim --scenario fixed|transition|both (--algo NAME | --all) --out DIR
-//!         [--plot] [--export-qps FILE.jsonl] [--steps N] [--f32]
+//!         [--plot] [--export-qps FILE.jsonl] [--steps N] [--max-iter K] [--f32]
 //! ```
 //!
 //! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json` and prints the summary;
@@ -66,6 +66,10 @@ pub struct SimArgs {
     /// Control cycles (default 10 000 = 10 s).
     #[arg(long, default_value_t = 10_000)]
     pub steps: usize,
+    /// Working-set changes allowed per QP of the kernel's solver (default 1000): what an
+    /// iteration budget does to the closed loop. A QP that needs more ends `IterationLimit`.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_iter: Option<u32>,
     /// Run the controllers and the plant in `f32` (the microcontroller path). HQP-original is
     /// a host reference in `f64` only: refused with `--algo`, left out with `--all`.
     #[arg(long)]
@@ -140,6 +144,7 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
     }
     let opts = SimOptions {
         steps: args.steps,
+        max_iterations: args.max_iter,
         ..SimOptions::default()
     };
     let mut export = match &args.export_qps {

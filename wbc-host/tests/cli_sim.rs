@@ -370,3 +370,61 @@ fn f32_runs_every_accepted_algorithm_and_agrees_with_f64() {
     // The f64 references are left out of the f32 run, and say so.
     assert!(!d32.join("fixed").join("hqp-original").exists());
 }
+
+/// Non-optimal cycles make `wbc sim` exit 1: RHP with an iteration budget of one working-set
+/// change per QP cannot solve the first cycles (cold, the torque bounds of several levels to
+/// install), which end `IterationLimit`. The count in the message, `non_optimal_cycles` and
+/// the trajectory's `status` column agree, and each of those cycles used exactly the budget.
+/// The same run without the cap exits 0.
+#[test]
+fn non_optimal_cycles_exit_1_and_are_counted() {
+    let (capped, free) = (tmp_dir(), tmp_dir());
+    let run = |dir: &Path, cap: Option<&str>| {
+        let mut args = vec!["sim", "--algo", "rhp", "--steps", "50", "--out"];
+        args.push(dir.to_str().unwrap());
+        if let Some(k) = cap {
+            args.extend(["--max-iter", k]);
+        }
+        wbc(&args)
+    };
+    let r = run(&capped, Some("1"));
+    assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
+    let s = summary(&capped);
+    let bad = s["non_optimal_cycles"].as_u64().unwrap();
+    assert!(bad > 0);
+    assert!(
+        r.stderr
+            .contains(&format!("{bad} of 50 cycles of rhp in scenario fixed")),
+        "{}",
+        r.stderr
+    );
+    let csv = std::fs::read_to_string(capped.join("trajectory.csv")).unwrap();
+    let cols: Vec<&str> = CSV_HEADER.split(',').collect();
+    let idx = |c: &str| cols.iter().position(|h| *h == c).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 51);
+    let flagged: Vec<&Vec<&str>> = rows[..50]
+        .iter()
+        .filter(|r| r[idx("status")] != "optimal")
+        .collect();
+    assert_eq!(flagged.len() as u64, bad);
+    for r in flagged {
+        assert_eq!(r[idx("status")], "iteration_limit");
+        assert_eq!(r[idx("iterations")], "1");
+    }
+    assert_eq!(
+        rows[50][idx("status")],
+        "unsolved",
+        "the final state has no command"
+    );
+    let r = run(&free, None);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(summary(&free)["non_optimal_cycles"], 0);
+    // The budget is at least one change.
+    let r = run(&free, Some("0"));
+    assert_eq!(r.code, 2);
+}

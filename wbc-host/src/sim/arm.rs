@@ -44,6 +44,10 @@ pub struct SimOptions {
     pub steps: usize,
     /// Control period (1 ms).
     pub dt: f64,
+    /// Working-set changes allowed per QP (`WbcSettings::qp.max_iterations`); `None` keeps
+    /// the default (1000). A small cap shows what a firmware's iteration budget does to
+    /// the closed loop: a QP that needs more ends `IterationLimit` with its last iterate.
+    pub max_iterations: Option<u32>,
 }
 
 impl Default for SimOptions {
@@ -51,7 +55,20 @@ impl Default for SimOptions {
         Self {
             steps: 10_000,
             dt: 1e-3,
+            max_iterations: None,
         }
+    }
+}
+
+impl SimOptions {
+    /// The formulation settings of a run: the defaults for `T` with
+    /// [`SimOptions::max_iterations`] applied.
+    pub fn wbc_settings<T: Real>(&self) -> WbcSettings<T> {
+        let mut s = WbcSettings::<T>::default();
+        if let Some(k) = self.max_iterations {
+            s.qp.max_iterations = k;
+        }
+        s
     }
 }
 
@@ -522,6 +539,7 @@ pub fn run_arm<T: Real>(
         return Ok(run_hqp_original(sc, backend, opts, obs));
     }
     let mut ctl = ArmControl::<T>::new(sc, algo)?;
+    ctl.set_settings(opts.wbc_settings());
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
         // Tag every QP with its cycle.
         let mut o = obs
@@ -609,6 +627,15 @@ impl<T: Real> ArmControl<T> {
         if let Controller::Kernel { ctl, .. } = &mut self.ctl {
             let (arm, params) = (ctl.arm, ctl.params);
             ctl.configure(arm, params);
+            ctl.settings = self.settings;
+        }
+    }
+
+    /// The formulation settings of every later step (default: `WbcSettings::default()`).
+    pub fn set_settings(&mut self, settings: WbcSettings<T>) {
+        self.settings = settings;
+        if let Controller::Kernel { ctl, .. } = &mut self.ctl {
+            ctl.settings = settings;
         }
     }
 
@@ -635,7 +662,7 @@ pub fn run_hqp_original(
     mut obs: Option<&mut QpObserver>,
 ) -> SimResult {
     let params = sc.params::<f64>();
-    let settings = WbcSettings::<f64>::default();
+    let settings = opts.wbc_settings::<f64>();
     let mut ts = ArmTasks::<f64>::with_full_width();
     let mut hqp = HqpOriginal::new(backend);
     let algo = match backend {
@@ -696,6 +723,7 @@ pub fn run_kernel<T: Real>(
             algo.name()
         )));
     };
+    ctl.settings = opts.wbc_settings();
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
         let mut out = wbc_kernel::arm4_control::ArmCommand {
             qdd: Vector4::zeros(),

@@ -165,8 +165,9 @@ loss_x,loss_y,loss_theta,loss_posture,loss_limit,build_us,solve_us,iterations,st
 
 /// Writes `trajectory.csv` (columns [`CSV_HEADER`]: state, command, TCP and its reference,
 /// the joint limit's activation and target, the acceleration loss per task, the step's
-/// build and solve time, the QP iterations and the solve status) and `summary.json` into
-/// `dir` (created if missing).
+/// build and solve time, the QP iterations and the solve status; one row per cycle, then a
+/// last row with the final state, which has no command: zero torques, status `unsolved`)
+/// and `summary.json` into `dir` (created if missing).
 pub fn write_outputs(dir: &Path, r: &SimResult) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut w = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectory.csv"))?);
