@@ -25,7 +25,7 @@ use crate::dense::DenseQp;
 // ---------------------------------------------------------------------------------------------
 
 /// A standard normal sample (Box-Muller; one of the pair is discarded for simplicity).
-fn normal(rng: &mut SmallRng) -> f64 {
+pub(crate) fn normal(rng: &mut SmallRng) -> f64 {
     // `random::<f64>()` is in [0, 1): shift to (0, 1] so the logarithm is finite.
     let u1 = 1.0 - rng.random::<f64>();
     let u2 = rng.random::<f64>();
@@ -33,27 +33,27 @@ fn normal(rng: &mut SmallRng) -> f64 {
 }
 
 /// Uniform in `[lo, hi)`.
-fn uniform(rng: &mut SmallRng, lo: f64, hi: f64) -> f64 {
+pub(crate) fn uniform(rng: &mut SmallRng, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * rng.random::<f64>()
 }
 
 /// Log-uniform in `[lo, hi)` (`0 < lo < hi`).
-fn log_uniform(rng: &mut SmallRng, lo: f64, hi: f64) -> f64 {
+pub(crate) fn log_uniform(rng: &mut SmallRng, lo: f64, hi: f64) -> f64 {
     (uniform(rng, lo.ln(), hi.ln())).exp()
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn norm(a: &[f64]) -> f64 {
+pub(crate) fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
 /// A Haar-distributed random orthogonal `k x k` matrix, row-major, orthonormal *columns*:
 /// Gram-Schmidt of a Gaussian matrix (with one re-orthogonalisation pass, so the columns are
 /// orthonormal to working precision), which is the QR factor with positive `diag(R)`.
-fn random_orthogonal(rng: &mut SmallRng, k: usize) -> Vec<f64> {
+pub(crate) fn random_orthogonal(rng: &mut SmallRng, k: usize) -> Vec<f64> {
     let mut cols: Vec<Vec<f64>> = Vec::with_capacity(k);
     for _ in 0..k {
         let mut v: Vec<f64> = (0..k).map(|_| normal(rng)).collect();
@@ -84,7 +84,7 @@ fn random_orthogonal(rng: &mut SmallRng, k: usize) -> Vec<f64> {
 /// eigenvalues log-spaced at random in `[cond^-1/2, cond^1/2]`, the two ends always included
 /// (for `n >= 2`), so the 2-norm condition number is `cond` (up to rounding) and the
 /// eigenvalues have geometric mean near 1. Exactly symmetric (the upper triangle is mirrored).
-fn spd_with_cond(rng: &mut SmallRng, n: usize, cond: f64) -> Vec<f64> {
+pub(crate) fn spd_with_cond(rng: &mut SmallRng, n: usize, cond: f64) -> Vec<f64> {
     let u = random_orthogonal(rng, n);
     let half = 0.5 * cond.ln();
     let s: Vec<f64> = (0..n)
@@ -112,14 +112,14 @@ fn spd_with_cond(rng: &mut SmallRng, n: usize, cond: f64) -> Vec<f64> {
     h
 }
 
-fn mat_vec(a: &[f64], rows: usize, cols: usize, x: &[f64]) -> Vec<f64> {
+pub(crate) fn mat_vec(a: &[f64], rows: usize, cols: usize, x: &[f64]) -> Vec<f64> {
     (0..rows)
         .map(|i| dot(&a[i * cols..(i + 1) * cols], x))
         .collect()
 }
 
 /// `1/2 x'Hx + f'x`.
-fn objective(qp: &DenseQp, x: &[f64]) -> f64 {
+pub(crate) fn objective(qp: &DenseQp, x: &[f64]) -> f64 {
     let hx = mat_vec(&qp.h, qp.n, qp.n, x);
     0.5 * dot(x, &hx) + dot(&qp.f, x)
 }

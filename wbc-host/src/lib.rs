@@ -14,5 +14,6 @@ pub mod cli_sim;
 pub mod dense;
 pub mod formulation;
 pub mod gen;
+pub mod gen_hard;
 pub mod qpjson;
 pub mod sim;
