@@ -12,7 +12,7 @@
 //! | [`HardClass::Inconsistent`] | the same systems, every variable boxed, one right-hand side moved by `1e-3..1e-1` of the row's scale (`three_rows`: `b2`; `cluster`: along a vector `u` with `C'u = 0`) | infeasible: `u'A x = u'b` is impossible on the box, with a margin of at least `1e3` (certified by the generator) |
 //! | [`HardClass::ObjectiveScaling`] | a well-posed box QP (base 0: `min 1/2 x'x - x1 - x2`, `x1 + x2 <= 2/3`, `0 <= x <= 1`, `x* = (1/3, 1/3)`; bases 1..7 random, built backwards) with `H` and `f` multiplied by `10^k`, `k = -20..=20` | optimal; the same `x*` for every `k`, objective `10^k q*` |
 //! | [`HardClass::Scaling`] | a known-solution QP with variables scaled `x = D y` (`D = 10^e`, `e` in `-3..=3`), rows scaled by `10^s` (`s` in `-6..=6`), or both | optimal; `y* = D^-1 x*` (compared in the units of `x`), the objective unchanged |
-//! | [`HardClass::Lp`] | `H = 0`: Klee-Minty cubes `n = 10..=18` (the `5^n` form and the `eps` form, variables and rows permuted, rows scaled by powers of two); random LPs with a degenerate optimal vertex (`n` independent active constraints with non-zero multipliers plus `1..=10` active ones with zero multiplier); unbounded LPs (a ray `d` that every constraint allows, `c'd < 0`); vertex LPs whose solution lies at `|x| = 2e12..1e14` (bounds there) | `5^n` cube: `x* = 5^n e_n`, objective `-5^n`; `eps` cube: `x* = e_n`, objective `-1`; degenerate and far vertices: `x*` unique (the multipliers are non-zero on `n` independent constraints) and the objective; the rays: unbounded |
+//! | [`HardClass::Lp`] | `H = 0`: Klee-Minty cubes `n = 10..=18` (the `5^n` form and the `eps` form, variables and rows permuted, rows scaled by powers of two); random LPs with a degenerate optimal vertex (`n` independent active constraints with non-zero multipliers plus `1..=10` active ones with zero multiplier); unbounded LPs (a ray `d` that every constraint allows, `c'd < 0`); vertex LPs whose solution lies at `|x| = 2e12..1e14` (bounds there) | `5^n` cube: `x* = 5^n e_n`, objective `-5^n`; `eps` cube: objective `-1` at `x* = e_n` (unique, but its multipliers shrink like `eps^(n-j)`, so `x` is not judged); degenerate and far vertices: `x*` unique (the multipliers are non-zero on `n` independent constraints) and the objective; the rays: unbounded |
 //! | [`HardClass::IllConditioned`] | positive definite `H`: diagonal with entries `1e6` and `1e-6` (and between, `n <= 20`), no constraints; `H = 1e-12 M` (`cond M <= 10`) with every variable boxed at `|x| <= 1e2..1e6`; `cond(H) = 1e6..1e12` with random constraints | optimal; `x* = -H^-1 f` (diagonal, exact to rounding), or built backwards from a KKT point |
 //! | [`HardClass::Semidefinite`] | `H` with eigenvalue `1e-8` along one or two directions and a box; `H = h h'` (rank 1) with one equality; `H = J'J` of rank `1..n-1` with a box | optimal (every problem has a KKT point, built backwards, so the objective is bounded below); the objective; `x*` only for the weak-curvature kind, where `H` is still positive definite |
 //!
@@ -112,9 +112,11 @@ pub struct HardQp {
 ///   the other classes.
 /// * `Lp`: yes (the data are integers, powers of two or `O(1)` multiples of `1e14`, within
 ///   `f32`'s range; rounding moves the vertex by `u32` relative).
-/// * `IllConditioned`: only the `H = 1e-12 M` kind (`cond M <= 10`). With `cond(H)` up to
-///   `1e12`, far above `1 / u32 ~ 1.7e7`, the `f32`-rounded data do not determine `x*` to any
-///   digit.
+/// * `IllConditioned`: no. With `cond(H)` up to `1e12`, far above `1 / u32 ~ 1.7e7`, the
+///   `f32`-rounded data do not determine `x*` to any digit; and in the `H = 1e-12 M` kind the
+///   interior components are fixed by gradients of `1e-12 |x|` against an `f` of `O(1)`, so a
+///   point whose gradient is right to `f32` precision (`u32 |f|`) may be off by `6e-8 / 1e-12`
+///   in them.
 /// * `Semidefinite`: only the rank-deficient `J'J` kind with every variable boxed. The
 ///   `1e-8` curvature of the weak kind is below the `f32` rounding of `O(1)` entries, and
 ///   the rank-1 kind has no box, so its `f32`-rounded `H` (indefinite by about `u32 |H|`)
@@ -1033,9 +1035,13 @@ fn klee_minty(n: usize, form: u32, seed: u64) -> HardQp {
         ub,
     };
     debug_assert_eq!(qp.objective(&x), objective);
+    // The eps form's multipliers at x* shrink like eps^(n - j) (down to 1e-17 here), so a
+    // solver's dual tolerance accepts nearby vertices whose objective differs by less than
+    // that: x* is unique in exact arithmetic but not within any tolerance, and only the
+    // objective and feasibility are judged.
     HardQp {
         qp,
-        known: optimal(x, objective, true, 1.0, true),
+        known: optimal(x, objective, form == 0, 1.0, true),
     }
 }
 
@@ -1117,6 +1123,11 @@ fn vertex_lp(
 
 /// Class 5, degenerate vertex: `n = 2..=20`, [`vertex_lp`] around `x` in `[-1, 1]^n` with
 /// `1..=min(n, 10)` degenerate rows and up to `min(n, 40 - rows)` inactive rows.
+///
+/// `x*` satisfies every constraint to rounding (`1e-16` relative), but with more than `n`
+/// constraints through one point (a degenerate equality among them) the rounded data's exact
+/// feasible set can be empty by that much: the truth here is feasibility within tolerance,
+/// which every solver's `primal_tol` grants.
 fn degenerate_lp(seed: u64) -> HardQp {
     let n = 2 + (seed % 19) as usize;
     let mut rng = SmallRng::seed_from_u64(0x5100 + seed);
@@ -1364,7 +1375,7 @@ fn tiny_h(seed: u64) -> HardQp {
     );
     HardQp {
         qp,
-        known: optimal(x, q, true, cond, true),
+        known: optimal(x, q, true, cond, false),
     }
 }
 

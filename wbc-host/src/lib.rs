@@ -4,8 +4,9 @@
 //! solver ([`formulation`]: HQP in constraint form (eq. 10), GHC (eqs. 18-20), RHP
 //! (eqs. 21-28), the "no priority" baseline, the priority matrices), the arm's closed-loop
 //! simulations of both scenarios with their tables and figures ([`sim`]), the dense QP exchange
-//! format ([`qpjson`], [`dense`]), the Clarabel cross-check backend ([`clarabel_qp`]) and the
-//! `wbc` command-line tool ([`cli`], [`cli_sim`]).
+//! format ([`qpjson`], [`dense`]), the Clarabel cross-check backend ([`clarabel_qp`]), the seeded
+//! test problems ([`gen`], and the hard classes of issue 10 in [`gen_hard`] with their judge
+//! [`hard_check`]) and the `wbc` command-line tool ([`cli`], [`cli_sim`]).
 
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
@@ -15,5 +16,6 @@ pub mod dense;
 pub mod formulation;
 pub mod gen;
 pub mod gen_hard;
+pub mod hard_check;
 pub mod qpjson;
 pub mod sim;
