@@ -137,21 +137,27 @@ def judge(p, known, outcome, x):
 # --- The solvers ----------------------------------------------------------------------------
 
 
-def solve_daqp(p):
+def solve_daqp(p, primal_tol=None, eq_sense=5):
     """DAQP: simple bounds first (bupper/blower longer than A's rows), then the rows;
-    equalities (bl == bu, lb == ub) marked with sense 5 (active + immutable); infinite sides
-    as +-1e30. primal_tol 1e-9, the kernel's, not DAQP's default 1e-6 (which the violation
-    test, 1e-8 of the constraint's scale, would fail by design)."""
+    infinite sides as +-1e30 (DAQP_INF). Equalities (bl == bu, lb == ub) get `eq_sense`, by
+    default 5 (active + immutable), DAQP's documented equality. (Passing them with sense 0,
+    as two-sided rows with equal sides, gave the same answer on every problem here, so the
+    table does not list it.) `primal_tol` None keeps DAQP's default (1e-6, absolute); 1e-9
+    is the kernel's."""
     n = p["n"]
     bu = np.concatenate([p["ub"], p["bu"]])
     bl = np.concatenate([p["lb"], p["bl"]])
-    sense = np.where(bl == bu, 5, 0).astype(np.int32)
+    sense = np.where(bl == bu, eq_sense, 0).astype(np.int32)
     bu = np.where(np.isinf(bu), DAQP_INF, bu)
     bl = np.where(np.isinf(bl), -DAQP_INF, bl)
     A = np.ascontiguousarray(p["A"]) if p["m"] > 0 else np.zeros((0, n))
+    settings = {} if primal_tol is None else {"primal_tol": primal_tol}
     x, _fval, flag, info = daqp.solve(
-        np.ascontiguousarray(p["H"]), p["f"].copy(), A, bu, bl, sense, primal_tol=1e-9
+        np.ascontiguousarray(p["H"]), p["f"].copy(), A, bu, bl, sense, **settings
     )
+    # DAQP's exit flags (include/constants.h): 2 soft optimal, 1 optimal, -1 infeasible,
+    # -2 cycle, -3 unbounded, -4 iteration limit, -5 non-convex, -6 overdetermined initial
+    # working set (its equalities are linearly dependent), -7 time limit, -8 unsupported.
     outcome = {1: "optimal", 2: "optimal", -1: "infeasible", -3: "unbounded", -4: "iteration_limit"}
     o = outcome.get(flag, f"exitflag {flag}")
     return o, (list(x) if o == "optimal" else None), int(info["iterations"])
@@ -313,7 +319,8 @@ def main():
             if os.path.exists(path):
                 ans = wbc_answers(path)
                 solvers[label] = lambda p, ans=ans: ans.get(p["name"], ("missing", None, 0))
-        solvers["daqp"] = solve_daqp
+        solvers["daqp (defaults)"] = solve_daqp
+        solvers["daqp (primal_tol 1e-9)"] = lambda p: solve_daqp(p, primal_tol=1e-9)
         solvers["quadprog"] = solve_quadprog
         solvers["clarabel (python)"] = solve_clarabel
         for label, solve in solvers.items():

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Judges the wbc kernel (through `wbc qp solve`), DAQP, quadprog and Clarabel's Python API on
-# the hard QP classes of issue 10, against the answers known by construction, and prints one
-# markdown table (per class and solver: correct / total, kinds of wrong answers, median and
-# worst iterations).
+# Judges the wbc kernel (through `wbc qp solve`, cold and --warm), DAQP (its defaults, and
+# primal_tol 1e-9), quadprog and Clarabel's Python API on the hard QP classes of issue 10,
+# against the answers known by construction, and prints one markdown table (per class and
+# solver: correct / total, kinds of wrong answers, median and worst iterations).
 #
 #   bash benches/hard_classes.sh [DIR]     # DIR defaults to target/hard-classes
 #
