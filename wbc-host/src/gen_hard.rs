@@ -1632,11 +1632,12 @@ mod tests {
     }
 
     /// The Klee-Minty optimum is a vertex: the `5^n` form's `x*` makes row `n` and the bounds
-    /// `x_j >= 0` (`j < n`) active; the `eps` form's makes `n` constraints active.
+    /// `x_j >= 0` (`j < n`) active. (The `eps` form's `x*` is not handed out, since no
+    /// tolerance pins it, see `klee_minty`: its objective is what the class judges.)
     #[test]
     fn klee_minty_vertices() {
         for n in 10..=18 {
-            for form in 0..2 {
+            for form in 0..1 {
                 for seed in 0..10 {
                     let p = klee_minty(n, form, seed);
                     let (qp, x) = (&p.qp, p.known.x.as_ref().expect("unique"));
