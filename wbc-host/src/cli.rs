@@ -6,9 +6,14 @@
 //!
 //! `FILE` is a `.json` document with one problem or a `.jsonl` file with one per line (see
 //! [`crate::qpjson`] for what is accepted); `-` reads standard input, as one JSON document
-//! when it is one and else as one problem per line (labels `stdin`, `stdin:LINE`). For every
-//! problem and every selected solver one JSON object is printed on its own line of standard
-//! output, in the order kernel, clarabel (the spec's result shape, see [`SolveRecord`]):
+//! when it is one and else as one problem per line (labels `stdin`, `stdin:LINE`). An input
+//! without a problem (empty, or only blank lines) is an error: `wbc: FILE: no problems ...` on
+//! standard error, nothing on standard output, exit 2 (`standard input: no problems ...` for
+//! `-`).
+//!
+//! For every problem and every selected solver one JSON object is printed on its own line of
+//! standard output, in the order kernel, clarabel (the spec's result shape, see
+//! [`SolveRecord`]):
 //!
 //! ```text
 //! {"name":"simple","solver":"kernel","status":"optimal","x":[1.0,2.0],"objective":-3.5,
@@ -53,7 +58,7 @@
 //! | code | meaning |
 //! |---|---|
 //! | 0 | every problem optimal for every selected solver |
-//! | 2 | invalid input: unreadable file, malformed JSON, a field the reader refuses, or a solver's `invalid_input` (such as the kernel's non-convex `H`); also a command-line usage error |
+//! | 2 | invalid input: unreadable file, a file without problems, malformed JSON, a field the reader refuses, or a solver's `invalid_input` (such as the kernel's non-convex `H`); also a command-line usage error |
 //! | 5 | some problem exceeds the kernel's capacity ([`CLI_MAX_N`] variables, [`CLI_MAX_M`] rows); only when the kernel is selected |
 //! | 3 | some problem infeasible (or unbounded) |
 //! | 4 | some problem hit the iteration limit |

@@ -34,6 +34,8 @@
 //! * **Numbers** must be finite JSON numbers. A number too large for `f64` (`1e999`) is an
 //!   error naming its position; so are strings (`"NaN"`, `"Infinity"`, `"1.5"`), booleans,
 //!   objects, and `null` where a bound is not allowed.
+//! * **Empty input**: [`parse_bytes`] and [`parse_file`] refuse an input with no problem in it
+//!   (empty, or only whitespace and blank lines) with the message `SOURCE: no problems`.
 //!
 //! Sizes are not checked against any solver's capacity; that is the caller's business.
 //!
@@ -561,6 +563,7 @@ pub struct FileEntry {
 
 /// Splits the text of a `.jsonl` file into problems: one per non-blank line (lines holding
 /// only whitespace are skipped; `\r\n` endings are accepted). Errors carry their 1-based line.
+/// Text without a problem gives no entries (the file readers make that an error).
 pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
     text.split('\n')
         .enumerate()
@@ -574,7 +577,8 @@ pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
 
 /// Reads a problem file: `.jsonl` (extension, case-insensitive) is one problem per line via
 /// [`parse_jsonl`]; anything else is one JSON document via [`parse_problem`]. The outer error
-/// is for a file that cannot be read or is not UTF-8; per-problem errors are in the entries.
+/// is for a file that cannot be read, is not UTF-8, or holds no problem (see [`parse_bytes`]);
+/// per-problem errors are in the entries.
 pub fn parse_file(path: &Path) -> Result<Vec<FileEntry>, QpFormatError> {
     let bytes = std::fs::read(path)
         .map_err(|e| QpFormatError::at("", format!("cannot read {}: {e}", path.display())))?;
@@ -587,7 +591,9 @@ pub fn parse_file(path: &Path) -> Result<Vec<FileEntry>, QpFormatError> {
 
 /// Problems from bytes read elsewhere (standard input): `source` names them in messages;
 /// `jsonl` says whether they are one problem per line, `None` decides from the text (one JSON
-/// document, possibly over several lines, or else one problem per line).
+/// document, possibly over several lines, or else one problem per line). Bytes that are not
+/// UTF-8, and bytes with no problem in them (nothing, or only whitespace and blank lines:
+/// `SOURCE: no problems`), are an error.
 pub fn parse_bytes(
     bytes: &[u8],
     source: &str,
@@ -603,6 +609,11 @@ pub fn parse_bytes(
             ));
         }
     };
+    if text.trim().is_empty() {
+        return Err(QpFormatError::message(format!(
+            "{source}: no problems (the input is empty or holds only blank lines)"
+        )));
+    }
     let jsonl = jsonl.unwrap_or_else(|| {
         serde_json::from_str::<serde::de::IgnoredAny>(text).is_err()
             && text.lines().filter(|l| !l.trim().is_empty()).count() > 1
@@ -834,5 +845,22 @@ mod tests {
         let text = to_json(&qp);
         assert!(!text.contains("lb"), "{text}");
         assert_eq!(parse_problem(&text), Ok(qp));
+    }
+
+    #[test]
+    fn input_without_problems_is_an_error() {
+        let inputs: [&[u8]; 3] = [b"", b"\n", b"  \n\r\n\t\n"];
+        for bytes in inputs {
+            for jsonl in [Some(true), Some(false), None] {
+                let err = parse_bytes(bytes, "in.jsonl", jsonl).expect_err("no problems");
+                assert!(
+                    err.to_string().starts_with("in.jsonl: no problems"),
+                    "{bytes:?} {jsonl:?}: {err}"
+                );
+            }
+        }
+        // One problem among blank lines is enough.
+        let e = parse_bytes(format!("\n\n{SIMPLE_LINE}\n\n").as_bytes(), "f", Some(true));
+        assert_eq!(e.expect("one problem").len(), 1);
     }
 }

@@ -287,6 +287,34 @@ fn kernel_invalid_input_exits_2() {
     assert!(r.stderr.contains("f[2]"), "{}", r.stderr);
 }
 
+/// An input with no problem in it is an error, not a silent success.
+#[test]
+fn input_without_problems_exits_2() {
+    for (bytes, ext) in [
+        (&b""[..], "jsonl"),
+        (b"\n\n   \r\n\n", "jsonl"),
+        (b"", "json"),
+    ] {
+        let path = tmp_path(ext);
+        std::fs::write(&path, bytes).expect("write");
+        let r = run_path(&path, &[]);
+        assert_eq!(r.code, 2, "{bytes:?} .{ext}: {}", r.stdout);
+        let want = format!("wbc: {}: no problems", path.display());
+        assert!(r.stderr.starts_with(&want), "{}", r.stderr);
+        assert!(r.stdout.is_empty(), "{}", r.stdout);
+    }
+    for input in [&b""[..], b"\n \n"] {
+        let r = solve_stdin(input);
+        assert_eq!(r.code, 2, "{input:?}");
+        assert!(
+            r.stderr.starts_with("wbc: standard input: no problems"),
+            "{}",
+            r.stderr
+        );
+        assert!(r.stdout.is_empty());
+    }
+}
+
 #[test]
 fn unknown_and_duplicate_keys_exit_2() {
     expect_invalid(&simple_with("Ub", "[1, 1, 1]"), &["Ub: unknown key"]);
@@ -475,31 +503,40 @@ fn usage_errors_exit_2() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("--max-iter"));
 }
 
+/// `wbc qp solve -` with `input` on standard input.
+fn solve_stdin(input: &[u8]) -> Run {
+    use std::io::Write as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run wbc");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input)
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("wait");
+    let run = Run {
+        code: out.status.code().expect("exited normally, not by a signal"),
+        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
+        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
+    };
+    assert!(
+        !run.stderr.contains("panicked"),
+        "wbc panicked: {}",
+        run.stderr
+    );
+    run
+}
+
 /// `-` reads standard input: one JSON document (over several lines), or one problem per line.
 #[test]
 fn dash_reads_standard_input() {
-    use std::io::Write as _;
-    let solve = |input: &str| {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wbc"))
-            .args(["qp", "solve", "-"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("run wbc");
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        Run {
-            code: out.status.code().unwrap(),
-            stdout: String::from_utf8(out.stdout).unwrap(),
-            stderr: String::from_utf8(out.stderr).unwrap(),
-        }
-    };
+    let solve = |input: &str| solve_stdin(input.as_bytes());
     // SIMPLE as written spans several lines: one document.
     let r = solve(SIMPLE);
     assert_eq!(r.code, 0, "{}", r.stderr);
