@@ -5,11 +5,11 @@
 //! ```
 //!
 //! `FILE` is a `.json` document with one problem or a `.jsonl` file with one per line (see
-//! [`crate::qpjson`] for what is accepted); `-` reads standard input, as one JSON document
-//! when it is one and else as one problem per line (labels `stdin`, `stdin:LINE`). An input
-//! without a problem (empty, or only blank lines) is an error: `wbc: FILE: no problems ...` on
-//! standard error, nothing on standard output, exit 2 (`standard input: no problems ...` for
-//! `-`).
+//! [`crate::qpjson`] for what is accepted; a leading UTF-8 byte-order mark is skipped); `-`
+//! reads standard input, as one JSON document when it is one and else as one problem per line
+//! (labels `stdin`, `stdin:LINE`). An input without a problem (empty, or only blank lines) is
+//! an error: `wbc: FILE: no problems ...` on standard error, nothing on standard output, exit
+//! 2 (`standard input: no problems ...` for `-`).
 //!
 //! For every problem and every selected solver one JSON object is printed on its own line of
 //! standard output, in the order kernel, clarabel (the spec's result shape, see

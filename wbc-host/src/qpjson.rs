@@ -34,6 +34,10 @@
 //! * **Numbers** must be finite JSON numbers. A number too large for `f64` (`1e999`) is an
 //!   error naming its position; so are strings (`"NaN"`, `"Infinity"`, `"1.5"`), booleans,
 //!   objects, and `null` where a bound is not allowed.
+//! * **Byte-order mark**: one UTF-8 byte-order mark (`EF BB BF`, U+FEFF) at the very start of
+//!   the input is skipped, as editors on Windows write it. Anywhere else (at the start of a
+//!   later `.jsonl` line, say, after concatenating files) it is refused with a message that
+//!   names it.
 //! * **Empty input**: [`parse_bytes`] and [`parse_file`] refuse an input with no problem in it
 //!   (empty, or only whitespace and blank lines) with the message `SOURCE: no problems`.
 //!
@@ -535,10 +539,32 @@ fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
     })
 }
 
-/// Parses one problem from the text of a `.json` document (or one `.jsonl` line), validating
-/// everything listed in the [module documentation](self).
-pub fn parse_problem(text: &str) -> Result<DenseQp, QpFormatError> {
+/// The UTF-8 byte-order mark, U+FEFF (bytes `EF BB BF`).
+const BOM: char = '\u{feff}';
+
+/// `text` without one leading byte-order mark.
+fn strip_bom(text: &str) -> &str {
+    text.strip_prefix(BOM).unwrap_or(text)
+}
+
+/// One document or `.jsonl` line whose leading byte-order mark (if the input had one) is gone:
+/// a byte-order mark where JSON expects a value is refused by name, not as serde_json's
+/// "expected value".
+fn parse_checked(text: &str) -> Result<DenseQp, QpFormatError> {
+    if text.trim_start().starts_with(BOM) {
+        return Err(QpFormatError::message(
+            "unexpected byte-order mark (U+FEFF): one is allowed only at the very start of \
+             the input",
+        ));
+    }
     problem_from_node(&parse_node(text)?)
+}
+
+/// Parses one problem from the text of a `.json` document (or one `.jsonl` line), validating
+/// everything listed in the [module documentation](self). One leading byte-order mark is
+/// skipped.
+pub fn parse_problem(text: &str) -> Result<DenseQp, QpFormatError> {
+    parse_checked(strip_bom(text))
 }
 
 /// [`parse_problem`] on raw bytes: invalid UTF-8 is an error, not a panic.
@@ -562,15 +588,17 @@ pub struct FileEntry {
 }
 
 /// Splits the text of a `.jsonl` file into problems: one per non-blank line (lines holding
-/// only whitespace are skipped; `\r\n` endings are accepted). Errors carry their 1-based line.
-/// Text without a problem gives no entries (the file readers make that an error).
+/// only whitespace are skipped; `\r\n` endings are accepted; one byte-order mark at the start
+/// of the text is skipped). Errors carry their 1-based line. Text without a problem gives no
+/// entries (the file readers make that an error).
 pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
-    text.split('\n')
+    strip_bom(text)
+        .split('\n')
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| FileEntry {
             line: Some(i + 1),
-            problem: parse_problem(l).map_err(|e| e.on_line(i + 1)),
+            problem: parse_checked(l).map_err(|e| e.on_line(i + 1)),
         })
         .collect()
 }
@@ -591,16 +619,16 @@ pub fn parse_file(path: &Path) -> Result<Vec<FileEntry>, QpFormatError> {
 
 /// Problems from bytes read elsewhere (standard input): `source` names them in messages;
 /// `jsonl` says whether they are one problem per line, `None` decides from the text (one JSON
-/// document, possibly over several lines, or else one problem per line). Bytes that are not
-/// UTF-8, and bytes with no problem in them (nothing, or only whitespace and blank lines:
-/// `SOURCE: no problems`), are an error.
+/// document, possibly over several lines, or else one problem per line). One leading UTF-8
+/// byte-order mark is skipped. Bytes that are not UTF-8, and bytes with no problem in them
+/// (nothing, or only whitespace and blank lines: `SOURCE: no problems`), are an error.
 pub fn parse_bytes(
     bytes: &[u8],
     source: &str,
     jsonl: Option<bool>,
 ) -> Result<Vec<FileEntry>, QpFormatError> {
     let text = match std::str::from_utf8(bytes) {
-        Ok(t) => t,
+        Ok(t) => strip_bom(t),
         Err(e) => {
             let bad = e.valid_up_to();
             return Err(QpFormatError::at(
@@ -623,7 +651,7 @@ pub fn parse_bytes(
     } else {
         Ok(vec![FileEntry {
             line: None,
-            problem: parse_problem(text),
+            problem: parse_checked(text),
         }])
     }
 }
@@ -847,9 +875,60 @@ mod tests {
         assert_eq!(parse_problem(&text), Ok(qp));
     }
 
+    const BOM_BYTES: &[u8] = b"\xef\xbb\xbf";
+
+    fn with_bom(text: &str) -> Vec<u8> {
+        [BOM_BYTES, text.as_bytes()].concat()
+    }
+
+    #[test]
+    fn leading_byte_order_mark_is_skipped() {
+        let plain = parse_problem(SIMPLE).expect("valid");
+        assert_eq!(
+            parse_problem(&format!("\u{feff}{SIMPLE}")),
+            Ok(plain.clone())
+        );
+        assert_eq!(parse_problem_bytes(&with_bom(SIMPLE)), Ok(plain.clone()));
+        // A .json document, a .jsonl file, and standard input (jsonl: None) both ways.
+        for jsonl in [Some(false), None] {
+            let e = parse_bytes(&with_bom(SIMPLE), "x.json", jsonl).expect("readable");
+            assert_eq!(e.len(), 1);
+            assert_eq!(e[0].problem, Ok(plain.clone()), "{jsonl:?}");
+        }
+        let two = format!("{SIMPLE_LINE}\n{SIMPLE_LINE}\n");
+        for jsonl in [Some(true), None] {
+            let e = parse_bytes(&with_bom(&two), "x.jsonl", jsonl).expect("readable");
+            assert_eq!(e.len(), 2, "{jsonl:?}");
+            assert!(e.iter().all(|e| e.problem.is_ok()), "{e:?}");
+            assert_eq!(e[0].line, Some(1));
+        }
+        // After the mark the document is judged as usual.
+        let e = parse_bytes(&with_bom("{}"), "x.json", Some(false)).expect("readable");
+        let err = e[0].problem.clone().expect_err("n missing");
+        assert_eq!(err.path, "n", "{err}");
+    }
+
+    #[test]
+    fn byte_order_mark_elsewhere_is_refused_by_name() {
+        // Two files concatenated: the second one's mark starts line 2.
+        let text = format!("{SIMPLE_LINE}\n\u{feff}{SIMPLE_LINE}\n");
+        let e = parse_jsonl(&text);
+        assert!(e[0].problem.is_ok());
+        let err = e[1].problem.clone().expect_err("mark on line 2");
+        assert_eq!(err.line, Some(2));
+        assert!(err.message.contains("byte-order mark (U+FEFF)"), "{err}");
+        // Two marks at the start: the first is skipped, the second refused.
+        let err = parse_problem(&format!("\u{feff}\u{feff}{SIMPLE}")).expect_err("two marks");
+        assert!(err.message.contains("byte-order mark"), "{err}");
+        // A mark inside a string is just a character.
+        let text = format!(r#"{{"name":"a{BOM}b","n":1,"H":[[1]],"f":[0]}}"#);
+        let qp = parse_problem(&text).expect("a string may hold U+FEFF");
+        assert_eq!(qp.name.as_deref(), Some("a\u{feff}b"));
+    }
+
     #[test]
     fn input_without_problems_is_an_error() {
-        let inputs: [&[u8]; 3] = [b"", b"\n", b"  \n\r\n\t\n"];
+        let inputs: [&[u8]; 5] = [b"", b"\n", b"  \n\r\n\t\n", BOM_BYTES, b"\xef\xbb\xbf\n\n"];
         for bytes in inputs {
             for jsonl in [Some(true), Some(false), None] {
                 let err = parse_bytes(bytes, "in.jsonl", jsonl).expect_err("no problems");

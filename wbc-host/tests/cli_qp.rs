@@ -287,6 +287,40 @@ fn kernel_invalid_input_exits_2() {
     assert!(r.stderr.contains("f[2]"), "{}", r.stderr);
 }
 
+/// A leading UTF-8 byte-order mark is skipped in a .json file, a .jsonl file and on stdin.
+#[test]
+fn leading_byte_order_mark_is_accepted() {
+    let bom = b"\xef\xbb\xbf";
+    let json = [&bom[..], SIMPLE.as_bytes()].concat();
+    let one = SIMPLE.replace('\n', " ");
+    let jsonl = [&bom[..], format!("{one}\n{one}\n").as_bytes()].concat();
+    let runs = [
+        run_bytes(&json, "json", &[]),
+        run_bytes(&jsonl, "jsonl", &[]),
+        solve_stdin(&json),
+        solve_stdin(&jsonl),
+    ];
+    for (k, r) in runs.iter().enumerate() {
+        assert_eq!(r.code, 0, "run {k}: {}", r.stderr);
+        let recs = r.records();
+        assert_eq!(recs.len(), if k % 2 == 0 { 1 } else { 2 }, "run {k}");
+        for rec in &recs {
+            for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+                assert!((got - want).abs() <= 1e-9, "run {k}: {rec}");
+            }
+        }
+    }
+    // A mark at the start of a later line (concatenated files) is refused by name.
+    let text = [&jsonl[..], &bom[..], one.as_bytes(), b"\n"].concat();
+    let r = run_bytes(&text, "jsonl", &[]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("line 3: unexpected byte-order mark"),
+        "{}",
+        r.stderr
+    );
+}
+
 /// An input with no problem in it is an error, not a silent success.
 #[test]
 fn input_without_problems_exits_2() {
@@ -294,6 +328,7 @@ fn input_without_problems_exits_2() {
         (&b""[..], "jsonl"),
         (b"\n\n   \r\n\n", "jsonl"),
         (b"", "json"),
+        (b"\xef\xbb\xbf\n", "jsonl"),
     ] {
         let path = tmp_path(ext);
         std::fs::write(&path, bytes).expect("write");

@@ -1,7 +1,8 @@
 //! Property tests of the exchange-format reader: whatever it is fed (arbitrary bytes, strings,
 //! JSON-like token soup, mutated valid documents, valid documents with a field replaced by an
 //! arbitrary JSON value) it returns `Ok` or a [`QpFormatError`] and never panics; every `Ok`
-//! satisfies the format's invariants; and writing then reading a valid problem is lossless.
+//! satisfies the format's invariants; a leading UTF-8 byte-order mark changes no outcome; and
+//! writing then reading a valid problem is lossless.
 
 use proptest::prelude::*;
 use serde_json::Value;
@@ -283,6 +284,23 @@ proptest! {
                     "error names {root:?}: {e}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_changes_nothing(
+        qp in valid_problem(),
+        muts in prop::collection::vec(mutation(), 0..3),
+    ) {
+        let mut bytes = to_json(&qp).into_bytes();
+        for m in &muts {
+            apply(&mut bytes, m);
+        }
+        let plain = parse_problem_bytes(&bytes);
+        let marked = parse_problem_bytes(&[b"\xef\xbb\xbf", &bytes[..]].concat());
+        prop_assert_eq!(plain.is_ok(), marked.is_ok(), "{:?} / {:?}", plain, marked);
+        if let (Ok(a), Ok(b)) = (&plain, &marked) {
+            prop_assert_eq!(a, b);
         }
     }
 
