@@ -52,6 +52,11 @@
 //! `NumericalFailure` → `unsupported`.
 //! A problem the reader refuses gives one `invalid_input` object per selected solver
 //! (`x`, `objective` null, `iterations` 0) and a message on standard error naming the field.
+//! A problem whose `H` is indefinite within the reader's tolerance
+//! ([`PSD_TOL`](crate::qpjson::PSD_TOL); beyond it the reader refuses it, the message giving
+//! the smallest eigenvalue) is solved, and every result's message ends with the reader's
+//! warning (`optimal; warning: H is not positive semidefinite: smallest eigenvalue -5e-7
+//! ...`), which also goes to standard error once.
 //!
 //! # Exit status
 //!
@@ -506,9 +511,21 @@ pub fn run_solve(args: &SolveArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
                 continue;
             }
         };
+        // A warning about the problem (an H indefinite within tolerance) goes on standard error
+        // once and into every result's message.
+        if let Some(w) = &entry.warning {
+            let _ = writeln!(err, "wbc: {file}: {name}: {w}");
+        }
+        let warn = |mut rec: SolveRecord| {
+            if let Some(w) = &entry.warning {
+                rec.message = format!("{}; {w}", rec.message);
+            }
+            rec
+        };
         let mut kernel_rec = None;
         if let Some(k) = kernel.as_mut() {
             let (rec, capacity) = k.solve(qp, &name);
+            let rec = warn(rec);
             if rec.status == "invalid_input" || capacity {
                 let _ = writeln!(err, "wbc: {file}: {name}: kernel: {}", rec.message);
             }
@@ -517,7 +534,7 @@ pub fn run_solve(args: &SolveArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
             kernel_rec = Some(rec);
         }
         if use_clarabel {
-            let rec = clarabel_record(qp, &name, args.max_iter);
+            let rec = warn(clarabel_record(qp, &name, args.max_iter));
             if rec.status == "invalid_input" {
                 let _ = writeln!(err, "wbc: {file}: {name}: clarabel: {}", rec.message);
             }

@@ -21,9 +21,7 @@
 //! * `n` (required): an integer `>= 1` written without fraction or exponent (`3`, not `3.0`).
 //! * `H` (required): `n` arrays of `n` finite numbers, symmetric within
 //!   [`SYMMETRY_TOL`]` * (1 + max|H|)` (the kernel's default tolerance) and positive
-//!   semidefinite: the Cholesky factorisation of `H + `[`PSD_SHIFT`]` * max(1, max H_ii) * I`
-//!   must succeed, so an `H` with an eigenvalue clearly below zero is refused here, before any
-//!   solver sees it.
+//!   semidefinite within [`PSD_TOL`]: see [Convexity](#convexity).
 //! * `f` (required): `n` finite numbers.
 //! * `A` (optional, default no rows): `m >= 0` arrays of `n` finite numbers.
 //! * `bl`, `bu`: required when `A` has rows (each of length `m`), optional (and then empty)
@@ -43,6 +41,21 @@
 //!
 //! Sizes are not checked against any solver's capacity; that is the caller's business.
 //!
+//! # Convexity
+//!
+//! The reader computes the eigenvalues of the symmetrised `(H + H') / 2` in `f64` (nalgebra's
+//! symmetric eigen decomposition, on `H / max|H|` so that nothing overflows) and compares the
+//! smallest, `lambda_min`, with the scale `s = max(1, ||H||_2)` (`||H||_2` the largest
+//! eigenvalue magnitude):
+//!
+//! * `lambda_min < -`[`PSD_TOL`]` * s`: refused, the message giving `lambda_min`;
+//! * `-PSD_TOL * s <= lambda_min < -`[`PSD_ROUNDOFF`]` * s`: accepted with a warning
+//!   ([`FileEntry::warning`], see [`convexity_warning`]) that results must carry: `H` is
+//!   indefinite, only slightly, and a solver's "optimal" point is a KKT point, not necessarily
+//!   the minimum;
+//! * `lambda_min >= -PSD_ROUNDOFF * s`: positive semidefinite up to the round-off of the
+//!   eigenvalue computation itself; accepted silently.
+//!
 //! # Robustness
 //!
 //! No input makes the reader panic: any bytes give `Ok` or a [`QpFormatError`]
@@ -61,9 +74,28 @@ use crate::dense::DenseQp;
 /// Equal to the kernel's default `Settings::<f64>::symmetry_tol`.
 pub const SYMMETRY_TOL: f64 = 1e-9;
 
-/// Relative diagonal shift of the reader's semidefiniteness test: `H` is accepted when
-/// `H + PSD_SHIFT * max(1, max H_ii) * I` has a Cholesky factorisation.
-pub const PSD_SHIFT: f64 = 1e-6;
+/// Convexity tolerance of the reader: `H` is refused as not positive semidefinite when the
+/// smallest eigenvalue of `(H + H') / 2` is below `-PSD_TOL * max(1, ||H||_2)`.
+///
+/// `1e-6` is the allowance the kernel solver itself grants (it takes `H` as convex when
+/// `H + prox_rho * max(1, max|H_ii|) * I` has a Cholesky factor, `prox_rho = 1e-6`) and the
+/// reader's former test (a Cholesky factor of `H + 1e-6 * max(1, max H_ii) * I`; since
+/// `max H_ii <= ||H||_2`, what that test accepted is not refused now). It also admits data
+/// rounded to `f32`, as the firmware's QPs are: rounding moves the eigenvalues of a
+/// semidefinite `H` by at most `n * 6e-8 * ||H||_2` (Weyl), below `1e-6 * ||H||_2` up to
+/// `n = 16`. Between [`PSD_ROUNDOFF`] and this tolerance a problem is accepted with a
+/// warning.
+pub const PSD_TOL: f64 = 1e-6;
+
+/// Round-off floor of the convexity test: a smallest eigenvalue at or above
+/// `-PSD_ROUNDOFF * max(1, ||H||_2)` counts as zero and gives no warning.
+///
+/// The eigenvalues of a symmetric matrix computed in `f64` are the exact ones of a matrix
+/// within a small multiple of `n * eps * ||H||_2` (`eps = 2.2e-16`): `2.8e-14 * ||H||_2` for
+/// the kernel's largest `n = 128`, `2.2e-13` for `n = 1000`; so a semidefinite `H` (a
+/// rank-deficient `B'B`, say) shows eigenvalues of that size and either sign, and `1e-12`
+/// leaves a margin above them.
+pub const PSD_ROUNDOFF: f64 = 1e-12;
 
 /// Why a text is not a valid exchange-format problem.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -369,37 +401,97 @@ fn matrix(
     Ok((items.len(), out))
 }
 
-/// `Ok` when `H + shift * I` (`shift = PSD_SHIFT * max(1, max H_ii)`) has a Cholesky
-/// factorisation; otherwise the index of the failing pivot.
-fn psd_check(h: &[f64], n: usize) -> Result<(), usize> {
-    let scale = (0..n).map(|i| h[i * n + i]).fold(1.0_f64, f64::max);
-    let shift = PSD_SHIFT * scale;
-    // Lower-triangular factor, symmetrised input.
-    let mut l = vec![0.0_f64; n * n];
-    for j in 0..n {
-        let mut d = h[j * n + j] + shift;
-        for k in 0..j {
-            d -= l[j * n + k] * l[j * n + k];
+/// The spread of the eigenvalues of a Hessian: what the convexity test looks at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curvature {
+    /// Smallest eigenvalue of `(H + H') / 2`.
+    pub min_eigenvalue: f64,
+    /// `||H||_2` of the symmetrised `H`: the largest eigenvalue magnitude.
+    pub norm: f64,
+}
+
+impl Curvature {
+    /// The eigenvalues of the symmetrised `H` (`n x n`, row-major), computed in `f64` with
+    /// nalgebra's symmetric eigen decomposition on `H / max|H|` (so that no intermediate
+    /// overflows) and scaled back. `None` when `h` does not have `n * n` entries or an
+    /// eigenvalue comes out non-finite (not for finite input).
+    pub fn of(h: &[f64], n: usize) -> Option<Self> {
+        if n.checked_mul(n) != Some(h.len()) {
+            return None;
         }
-        if d.is_nan() || d <= 0.0 {
-            return Err(j);
+        let hmax = h.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        if hmax == 0.0 {
+            return Some(Self {
+                min_eigenvalue: 0.0,
+                norm: 0.0,
+            });
         }
-        let djj = d.sqrt();
-        l[j * n + j] = djj;
-        for i in (j + 1)..n {
-            let mut s = 0.5 * (h[i * n + j] + h[j * n + i]);
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
-            l[i * n + j] = s / djj;
+        if !hmax.is_finite() {
+            return None;
         }
+        let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            0.5 * (h[i * n + j] / hmax + h[j * n + i] / hmax)
+        });
+        let eig = sym.symmetric_eigenvalues();
+        if !eig.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let min = eig.iter().copied().fold(f64::INFINITY, f64::min);
+        let norm = eig.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        Some(Self {
+            min_eigenvalue: min * hmax,
+            norm: norm * hmax,
+        })
     }
-    Ok(())
+
+    /// `max(1, ||H||_2)`, the scale both convexity tolerances are relative to.
+    pub fn scale(&self) -> f64 {
+        self.norm.max(1.0)
+    }
+}
+
+/// The warning an accepted problem carries when its `H` is indefinite beyond round-off
+/// ([`PSD_ROUNDOFF`]) but within the reader's tolerance ([`PSD_TOL`]); `None` otherwise.
+pub fn convexity_warning(c: &Curvature) -> Option<String> {
+    let s = c.scale();
+    (c.min_eigenvalue < -PSD_ROUNDOFF * s).then(|| {
+        format!(
+            "warning: H is not positive semidefinite: smallest eigenvalue {:e} (||H||_2 = {:e}), \
+             within the reader's tolerance -{PSD_TOL:e} * max(1, ||H||_2), so it was solved; \
+             an \"optimal\" point of a non-convex QP is a KKT point, not necessarily the minimum",
+            c.min_eigenvalue, c.norm
+        )
+    })
+}
+
+/// Applies the convexity test of the [module documentation](self#convexity) to a symmetric
+/// (within [`SYMMETRY_TOL`]) `H`: the refusal, or the warning (if any) of an accepted `H`.
+fn convexity(h: &[f64], n: usize) -> Result<Option<String>, QpFormatError> {
+    let Some(c) = Curvature::of(h, n) else {
+        return Err(QpFormatError::at(
+            "H",
+            "the eigenvalue computation failed (non-finite result)",
+        ));
+    };
+    if c.min_eigenvalue < -PSD_TOL * c.scale() {
+        return Err(QpFormatError::at(
+            "H",
+            format!(
+                "not positive semidefinite: smallest eigenvalue {:e} < -{PSD_TOL:e} * \
+                 max(1, ||H||_2 = {:e}) (eigenvalues of (H + H')/2 in f64)",
+                c.min_eigenvalue, c.norm
+            ),
+        ));
+    }
+    Ok(convexity_warning(&c))
 }
 
 const KEYS: [&str; 9] = ["name", "n", "H", "f", "A", "bl", "bu", "lb", "ub"];
 
-fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
+/// A validated problem and the warning (if any) that its results must carry.
+type Checked = (DenseQp, Option<String>);
+
+fn problem_from_node(node: &Node) -> Result<Checked, QpFormatError> {
     let Node::Obj(entries) = node else {
         return Err(QpFormatError::at(
             "",
@@ -500,15 +592,7 @@ fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
             }
         }
     }
-    if let Err(k) = psd_check(&h, n) {
-        return Err(QpFormatError::at(
-            "H",
-            format!(
-                "not positive semidefinite (Cholesky of H + {PSD_SHIFT:e}*max(1, max H_ii)*I \
-                 fails at pivot {k})"
-            ),
-        ));
-    }
+    let warning = convexity(&h, n)?;
     for i in 0..m {
         if bl[i] > bu[i] {
             return Err(QpFormatError::at(
@@ -525,7 +609,7 @@ fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
             ));
         }
     }
-    Ok(DenseQp {
+    let qp = DenseQp {
         name,
         n,
         h,
@@ -536,7 +620,8 @@ fn problem_from_node(node: &Node) -> Result<DenseQp, QpFormatError> {
         bu,
         lb,
         ub,
-    })
+    };
+    Ok((qp, warning))
 }
 
 /// The UTF-8 byte-order mark, U+FEFF (bytes `EF BB BF`).
@@ -550,7 +635,7 @@ fn strip_bom(text: &str) -> &str {
 /// One document or `.jsonl` line whose leading byte-order mark (if the input had one) is gone:
 /// a byte-order mark where JSON expects a value is refused by name, not as serde_json's
 /// "expected value".
-fn parse_checked(text: &str) -> Result<DenseQp, QpFormatError> {
+fn parse_checked(text: &str) -> Result<Checked, QpFormatError> {
     if text.trim_start().starts_with(BOM) {
         return Err(QpFormatError::message(
             "unexpected byte-order mark (U+FEFF): one is allowed only at the very start of \
@@ -562,9 +647,10 @@ fn parse_checked(text: &str) -> Result<DenseQp, QpFormatError> {
 
 /// Parses one problem from the text of a `.json` document (or one `.jsonl` line), validating
 /// everything listed in the [module documentation](self). One leading byte-order mark is
-/// skipped.
+/// skipped. A warning about an indefinite `H` within tolerance is dropped here; the file
+/// readers keep it in [`FileEntry::warning`].
 pub fn parse_problem(text: &str) -> Result<DenseQp, QpFormatError> {
-    parse_checked(strip_bom(text))
+    parse_checked(strip_bom(text)).map(|(qp, _)| qp)
 }
 
 /// [`parse_problem`] on raw bytes: invalid UTF-8 is an error, not a panic.
@@ -585,6 +671,24 @@ pub struct FileEntry {
     pub line: Option<usize>,
     /// The problem, or why that line (or document) is not one; errors carry the line.
     pub problem: Result<DenseQp, QpFormatError>,
+    /// For an accepted problem, what every result of it must say as well: the
+    /// [`convexity_warning`] of an `H` indefinite within [`PSD_TOL`]. `None` when there is
+    /// nothing to say (and for a refused problem).
+    pub warning: Option<String>,
+}
+
+impl FileEntry {
+    fn new(line: Option<usize>, parsed: Result<Checked, QpFormatError>) -> Self {
+        let (problem, warning) = match parsed {
+            Ok((qp, w)) => (Ok(qp), w),
+            Err(e) => (Err(e), None),
+        };
+        Self {
+            line,
+            problem,
+            warning,
+        }
+    }
 }
 
 /// Splits the text of a `.jsonl` file into problems: one per non-blank line (lines holding
@@ -596,9 +700,9 @@ pub fn parse_jsonl(text: &str) -> Vec<FileEntry> {
         .split('\n')
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| FileEntry {
-            line: Some(i + 1),
-            problem: parse_checked(l).map_err(|e| e.on_line(i + 1)),
+        .map(|(i, l)| {
+            let parsed = parse_checked(l).map_err(|e| e.on_line(i + 1));
+            FileEntry::new(Some(i + 1), parsed)
         })
         .collect()
 }
@@ -649,10 +753,7 @@ pub fn parse_bytes(
     if jsonl {
         Ok(parse_jsonl(text))
     } else {
-        Ok(vec![FileEntry {
-            line: None,
-            problem: parse_checked(text),
-        }])
+        Ok(vec![FileEntry::new(None, parse_checked(text))])
     }
 }
 
@@ -941,5 +1042,103 @@ mod tests {
         // One problem among blank lines is enough.
         let e = parse_bytes(format!("\n\n{SIMPLE_LINE}\n\n").as_bytes(), "f", Some(true));
         assert_eq!(e.expect("one problem").len(), 1);
+    }
+
+    /// `{"n": 2, "H": diag(h0, h1), ...}` with boxed variables.
+    fn diag(h0: f64, h1: f64) -> String {
+        format!(r#"{{"n":2,"H":[[{h0:e},0],[0,{h1:e}]],"f":[1,-1],"lb":[-1,-1],"ub":[1,1]}}"#)
+    }
+
+    /// The warning a one-problem `.json` text comes with.
+    fn warning_of(text: &str) -> Option<String> {
+        let e = parse_bytes(text.as_bytes(), "t.json", Some(false)).expect("readable");
+        assert!(e[0].problem.is_ok(), "{:?}", e[0].problem);
+        e[0].warning.clone()
+    }
+
+    #[test]
+    fn indefinite_h_beyond_the_tolerance_is_refused_with_its_eigenvalue() {
+        // ||H||_2 = 1, so the tolerance is PSD_TOL itself: just outside it is refused ...
+        let lam = -1.01 * PSD_TOL;
+        let e = err(&diag(1.0, lam));
+        assert_eq!(e.path, "H", "{e}");
+        assert!(e.message.contains("not positive semidefinite"), "{e}");
+        assert!(
+            e.message.contains(&format!("smallest eigenvalue {lam:e}")),
+            "{e}"
+        );
+        // ... just inside it is accepted, with a warning naming the eigenvalue.
+        let lam = -0.99 * PSD_TOL;
+        let w = warning_of(&diag(1.0, lam)).expect("a warning");
+        assert!(w.contains(&format!("smallest eigenvalue {lam:e}")), "{w}");
+        assert!(w.contains("not positive semidefinite"), "{w}");
+        // The issue's case: -5e-7 is inside the tolerance and so gets the warning.
+        assert!(warning_of(&diag(1.0, -5e-7)).is_some());
+        // The tolerance is relative to max(1, ||H||_2): with ||H||_2 = 1e4 it is 1e-2 ...
+        let big = 1e4;
+        assert!(warning_of(&diag(big, -0.99 * PSD_TOL * big)).is_some());
+        assert!(parse_problem(&diag(big, -1.01 * PSD_TOL * big)).is_err());
+        // ... and for a small H it stays absolute.
+        assert!(warning_of(&diag(1e-3, -0.99 * PSD_TOL)).is_some());
+        assert!(parse_problem(&diag(1e-3, -1.01 * PSD_TOL)).is_err());
+        // An off-diagonal indefinite H: eigenvalues 3 and -1.
+        let e = err(r#"{"n":2,"H":[[1,2],[2,1]],"f":[0,0]}"#);
+        assert!(e.message.contains("smallest eigenvalue -1"), "{e}");
+    }
+
+    #[test]
+    fn round_off_negative_eigenvalues_give_no_warning() {
+        // Just inside PSD_ROUNDOFF: silent; just outside: a warning.
+        assert_eq!(warning_of(&diag(1.0, -0.99 * PSD_ROUNDOFF)), None);
+        assert!(warning_of(&diag(1.0, -1.01 * PSD_ROUNDOFF)).is_some());
+        assert_eq!(warning_of(&diag(1.0, 0.0)), None);
+        // Rank-deficient B'B (rank 2 in 5 dimensions) computed in f64: semidefinite up to the
+        // round-off of the product and of the eigenvalue computation, both far below
+        // PSD_ROUNDOFF.
+        let b = [[0.3, -1.7, 2.2, 0.9, -0.4], [1.1, 0.6, -0.8, 2.5, 1.3]];
+        let n = 5;
+        let h: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| b[0][i] * b[0][j] + b[1][i] * b[1][j])
+                    .collect()
+            })
+            .collect();
+        let text = serde_json::json!({"n": n, "H": h, "f": vec![0.0; n]}).to_string();
+        assert_eq!(warning_of(&text), None);
+        let c = Curvature::of(&h.concat(), n).expect("finite");
+        assert!(c.min_eigenvalue.abs() <= PSD_ROUNDOFF * c.scale(), "{c:?}");
+        // The same H rounded to f32, as data from an f32 controller is: its zero eigenvalues
+        // move by up to about n * 6e-8 * ||H||_2 (Weyl), inside PSD_TOL, so it is accepted.
+        let h32: Vec<f64> = h.concat().iter().map(|&v| v as f32 as f64).collect();
+        let c32 = Curvature::of(&h32, n).expect("finite");
+        let bound = n as f64 * f32::EPSILON as f64 * c32.norm;
+        assert!(c32.min_eigenvalue >= -bound, "{c32:?} vs {bound:e}");
+        assert!(bound < PSD_TOL * c32.scale(), "{bound:e}");
+    }
+
+    #[test]
+    fn huge_hessians_do_not_overflow_the_eigenvalues() {
+        let c = Curvature::of(&[1e300, 2e300, 2e300, 1e300], 2).expect("finite");
+        assert!((c.min_eigenvalue + 1e300).abs() <= 1e285, "{c:?}");
+        assert!((c.norm - 3e300).abs() <= 1e286, "{c:?}");
+        let e = err(r#"{"n":2,"H":[[1e300,2e300],[2e300,1e300]],"f":[0,0]}"#);
+        assert!(e.message.contains("not positive semidefinite"), "{e}");
+        assert!(parse_problem(&diag(1.7e308, 1.7e308)).is_ok());
+        assert_eq!(Curvature::of(&[0.0; 4], 2).map(|c| c.norm), Some(0.0));
+        assert_eq!(Curvature::of(&[1.0; 3], 2), None);
+    }
+
+    #[test]
+    fn jsonl_entries_carry_the_warning_of_their_line() {
+        let indefinite = diag(1.0, -5e-7);
+        let text = format!("{SIMPLE_LINE}\n{indefinite}\n");
+        let e = parse_jsonl(&text);
+        assert_eq!(e[0].warning, None);
+        let w = e[1].warning.as_deref().expect("line 2 warns");
+        assert!(
+            w.starts_with("warning: H is not positive semidefinite"),
+            "{w}"
+        );
     }
 }

@@ -350,6 +350,43 @@ fn input_without_problems_exits_2() {
     }
 }
 
+/// SIMPLE with `H[1][1]` replaced.
+fn simple_with_h11(v: f64) -> String {
+    simple_with("H", &format!("[[1, 0, 0], [0, {v:e}, 0], [0, 0, 1]]"))
+}
+
+/// An H with a negative eigenvalue is never silently optimal: inside the reader's tolerance it
+/// is solved with a warning in every result, beyond it refused with the eigenvalue.
+#[test]
+fn indefinite_h_is_warned_about_or_refused() {
+    use wbc_host::qpjson::PSD_TOL;
+    // ||H||_2 = 1, so the tolerance is PSD_TOL: the issue's -5e-7 is inside it.
+    for lam in [-5e-7, -0.99 * PSD_TOL] {
+        let r = run_json(&simple_with_h11(lam), &["--solver", "both"]);
+        let want = format!("warning: H is not positive semidefinite: smallest eigenvalue {lam:e}");
+        let recs = r.records();
+        assert_eq!(recs.len(), 3, "{}", r.stdout);
+        for rec in &recs[..2] {
+            let msg = rec["message"].as_str().expect("str");
+            assert!(msg.contains(&want), "{lam:e}: {msg}");
+        }
+        assert_eq!(r.stderr.matches(&want).count(), 1, "{}", r.stderr);
+        // The kernel decides as before: it solves these.
+        assert_eq!(recs[0]["status"], "optimal", "{}", recs[0]);
+    }
+    let lam = -1.01 * PSD_TOL;
+    let want = format!("H: not positive semidefinite: smallest eigenvalue {lam:e}");
+    expect_invalid(&simple_with_h11(lam), &[&want]);
+    // A semidefinite H (an exact zero eigenvalue) gets no warning.
+    let r = run_json(&simple_with_h11(0.0), &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        !r.stdout.contains("warning") && r.stderr.is_empty(),
+        "{}",
+        r.stderr
+    );
+}
+
 #[test]
 fn unknown_and_duplicate_keys_exit_2() {
     expect_invalid(&simple_with("Ub", "[1, 1, 1]"), &["Ub: unknown key"]);

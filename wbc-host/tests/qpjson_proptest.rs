@@ -1,13 +1,15 @@
 //! Property tests of the exchange-format reader: whatever it is fed (arbitrary bytes, strings,
 //! JSON-like token soup, mutated valid documents, valid documents with a field replaced by an
 //! arbitrary JSON value) it returns `Ok` or a [`QpFormatError`] and never panics; every `Ok`
-//! satisfies the format's invariants; a leading UTF-8 byte-order mark changes no outcome; and
-//! writing then reading a valid problem is lossless.
+//! satisfies the format's invariants (convexity within `PSD_TOL` included); a leading UTF-8
+//! byte-order mark changes no outcome; and writing then reading a valid problem is lossless.
 
 use proptest::prelude::*;
 use serde_json::Value;
 use wbc_host::dense::DenseQp;
-use wbc_host::qpjson::{parse_jsonl, parse_problem, parse_problem_bytes, to_json, QpFormatError};
+use wbc_host::qpjson::{
+    parse_jsonl, parse_problem, parse_problem_bytes, to_json, Curvature, QpFormatError, PSD_TOL,
+};
 
 const SIMPLE: &str = r#"{"name": "simple", "n": 3,
   "H": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "f": [-1, -2, -3],
@@ -32,6 +34,9 @@ fn check_invariants(qp: &DenseQp) -> Result<(), TestCaseError> {
             prop_assert!((qp.h[i * n + j] - qp.h[j * n + i]).abs() <= 1e-9 * (1.0 + hmax));
         }
     }
+    // Convex within the reader's tolerance.
+    let c = Curvature::of(&qp.h, n).expect("finite H has finite eigenvalues");
+    prop_assert!(c.min_eigenvalue >= -PSD_TOL * c.scale(), "{c:?}");
     // Writing an accepted problem and reading it back gives it again.
     prop_assert_eq!(parse_problem(&to_json(qp)), Ok(qp.clone()));
     Ok(())
