@@ -48,8 +48,16 @@
 //! Kernel statuses map to the spec's: `Optimal` → `optimal`, `IterationLimit` →
 //! `iteration_limit`, `Infeasible` → `infeasible`, `Unbounded` → `infeasible` (message
 //! "unbounded (dual infeasible)"), `InvalidInput` → `invalid_input` (e.g. a non-convex `H`),
-//! `CapacityExceeded` (message naming the size that does not fit, e.g. `n[200]`) and
-//! `NumericalFailure` → `unsupported`.
+//! `CapacityExceeded` (message naming the size that does not fit, e.g. `n = 200 exceeds the
+//! kernel's capacity of 128 variables`) and `NumericalFailure` → `unsupported`.
+//! The kernel's `InvalidInput` of kind `OutOfRange` is not invalid input: the exchange format
+//! allows any finite number, and the kernel refuses magnitudes beyond its
+//! `Settings::max_abs_input` (`1e100` in `f64`) in `H`, `f`, `A` and finite bounds. It is
+//! reported as `unsupported` with exit status 5, like the capacity, the message naming the
+//! entry, its value and the limit ([`range_message`]): `ub[0] = 2e150 is beyond the kernel's
+//! input range 1e100 (Settings::max_abs_input); ...`. Clarabel has no such limit and solves
+//! the problem (`--solver clarabel`, or `both`, whose exit status is then still 5).
+//!
 //! A problem the reader refuses gives one `invalid_input` object per selected solver
 //! (`x`, `objective` null, `iterations` 0) and a message on standard error naming the field.
 //! A problem whose `H` is indefinite within the reader's tolerance
@@ -64,7 +72,7 @@
 //! |---|---|
 //! | 0 | every problem optimal for every selected solver |
 //! | 2 | invalid input: unreadable file, a file without problems, malformed JSON, a field the reader refuses, or a solver's `invalid_input` (such as the kernel's non-convex `H`); also a command-line usage error |
-//! | 5 | some problem exceeds the kernel's capacity ([`CLI_MAX_N`] variables, [`CLI_MAX_M`] rows); only when the kernel is selected |
+//! | 5 | some problem exceeds the kernel's capacity ([`CLI_MAX_N`] variables, [`CLI_MAX_M`] rows) or input range (a magnitude beyond `Settings::max_abs_input`, `1e100`); only when the kernel is selected |
 //! | 3 | some problem infeasible (or unbounded) |
 //! | 4 | some problem hit the iteration limit |
 //! | 1 | some other failure (kernel `NumericalFailure`, Clarabel numerical trouble) |
@@ -79,7 +87,7 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde::Serialize;
-use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
+use wbc_kernel::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Settings, Status};
 
 use crate::dense::DenseQp;
 use crate::qpjson::{self, FileEntry};
@@ -105,7 +113,7 @@ pub const EXIT_INVALID: i32 = 2;
 pub const EXIT_INFEASIBLE: i32 = 3;
 /// Exit status: some problem hit the iteration limit.
 pub const EXIT_ITERATION_LIMIT: i32 = 4;
-/// Exit status: some problem exceeds the kernel's capacity.
+/// Exit status: some problem exceeds the kernel's capacity or input range.
 pub const EXIT_CAPACITY: i32 = 5;
 
 /// Whole-body-control toolkit.
@@ -227,7 +235,7 @@ pub fn worse(a: i32, b: i32) -> i32 {
 }
 
 /// The exit code one result contributes. `capacity` marks an `unsupported` that is the
-/// kernel's capacity refusal.
+/// kernel's capacity or input-range refusal.
 fn code_of(status: &str, capacity: bool) -> i32 {
     match status {
         "optimal" => EXIT_OK,
@@ -266,6 +274,33 @@ pub fn map_kernel_status(s: &Status) -> (&'static str, String, bool) {
         ),
         Status::Unsolved => ("unsupported", "not solved".into(), false),
     }
+}
+
+/// The message for the kernel's refusal of a finite entry beyond its input range
+/// (`Settings::max_abs_input`, `limit`): `"H[1][1] = 2e150 is beyond the kernel's input range
+/// 1e100 (Settings::max_abs_input); ..."`, with the entry named in the exchange format's terms
+/// and its value from `qp`. The exchange format allows any finite number, so this is a limit of
+/// the kernel, not an error in the file.
+pub fn range_message(qp: &DenseQp, e: &InputError, limit: f64) -> String {
+    let (n, k) = (qp.n.max(1), e.index);
+    let (path, value) = match e.field {
+        "H" => (format!("H[{}][{}]", k / n, k % n), qp.h.get(k)),
+        "A" => (format!("A[{}][{}]", k / n, k % n), qp.a.get(k)),
+        "f" => (format!("f[{k}]"), qp.f.get(k)),
+        "bl" => (format!("bl[{k}]"), qp.bl.get(k)),
+        "bu" => (format!("bu[{k}]"), qp.bu.get(k)),
+        "lb" => (format!("lb[{k}]"), qp.lb.get(k)),
+        "ub" => (format!("ub[{k}]"), qp.ub.get(k)),
+        other => (format!("{other}[{k}]"), None),
+    };
+    let entry = match value {
+        Some(v) => format!("{path} = {v:e}"),
+        None => path,
+    };
+    format!(
+        "{entry} is beyond the kernel's input range {limit:e} (Settings::max_abs_input); the \
+         exchange format allows any finite number, and --solver clarabel solves it"
+    )
 }
 
 /// The kernel's problem and solver at the tool's capacity, on the heap (they are large), and
@@ -313,7 +348,10 @@ impl KernelRunner {
     }
 
     /// Solves `qp` with the kernel and reports it as a [`SolveRecord`], plus whether an
-    /// `unsupported` status is a capacity refusal.
+    /// `unsupported` status is one of the kernel's limits: its capacity, or its input range
+    /// (an entry beyond `Settings::max_abs_input`, which the kernel reports as
+    /// `InvalidInput` of kind `OutOfRange` and the tool as `unsupported`, see
+    /// [`range_message`]).
     pub fn solve(&mut self, qp: &DenseQp, name: &str) -> (SolveRecord, bool) {
         let start = Instant::now();
         if let Err(e) = qp.fill_kernel(&mut *self.problem) {
@@ -328,7 +366,14 @@ impl KernelRunner {
             self.solver.solve(&self.problem, &self.settings)
         };
         let us = start.elapsed().as_secs_f64() * 1e6;
-        let (status, mut message, capacity) = map_kernel_status(&info.status);
+        let (mut status, mut message, mut capacity) = map_kernel_status(&info.status);
+        if let Status::InvalidInput(e) = &info.status {
+            if e.kind == InputErrorKind::OutOfRange {
+                status = "unsupported";
+                message = range_message(qp, e, self.settings.max_abs_input);
+                capacity = true;
+            }
+        }
         let keep = matches!(info.status, Status::Optimal | Status::IterationLimit);
         let x = keep.then(|| self.solver.solution().to_vec());
         if info.status == Status::IterationLimit {
@@ -663,6 +708,66 @@ mod tests {
         let cap = InputError::new("m", 600, InputErrorKind::Capacity);
         let msg = map_kernel_status(&Status::from(cap)).1;
         assert_eq!(msg, "m = 600 exceeds the kernel's capacity of 512 rows");
+    }
+
+    const INF: f64 = f64::INFINITY;
+
+    /// min 1/2 |x|^2 - x0 - x1  s.t.  x0 + x1 <= 1, 0 <= x <= 10: x* = (0.5, 0.5), -0.75.
+    fn small() -> DenseQp {
+        DenseQp {
+            name: None,
+            n: 2,
+            h: vec![1.0, 0.0, 0.0, 1.0],
+            f: vec![-1.0, -1.0],
+            m: 1,
+            a: vec![1.0, 1.0],
+            bl: vec![-INF],
+            bu: vec![1.0],
+            lb: vec![0.0, 0.0],
+            ub: vec![10.0, 10.0],
+        }
+    }
+
+    #[test]
+    fn range_message_names_entry_value_and_limit() {
+        let mut qp = small();
+        qp.h[3] = 2e150;
+        let limit = Settings::<f64>::default().max_abs_input;
+        let e = InputError::new("H", 3, InputErrorKind::OutOfRange);
+        let msg = range_message(&qp, &e, limit);
+        let want = format!(
+            "H[1][1] = 2e150 is beyond the kernel's input range {limit:e} \
+             (Settings::max_abs_input)"
+        );
+        assert!(msg.starts_with(&want), "{msg}");
+        qp.ub[0] = -3e200;
+        let e = InputError::new("ub", 0, InputErrorKind::OutOfRange);
+        assert!(range_message(&qp, &e, limit).starts_with("ub[0] = -3e200 is beyond"));
+        // An index the problem does not have: named, without a value.
+        let e = InputError::new("bl", 9, InputErrorKind::OutOfRange);
+        assert!(range_message(&qp, &e, limit).starts_with("bl[9] is beyond"));
+    }
+
+    #[test]
+    fn kernel_range_refusal_is_unsupported_at_the_kernel_limit() {
+        // The runner needs a large stack (see KernelRunner::new).
+        let worker = std::thread::Builder::new().stack_size(64 << 20).spawn(|| {
+            let mut qp = small();
+            let mut runner = KernelRunner::new(None, false);
+            let limit = runner.settings.max_abs_input;
+            qp.f[1] = -2.0 * limit;
+            let (rec, limit_flag) = runner.solve(&qp, "p");
+            assert_eq!(rec.status, "unsupported", "{}", rec.message);
+            assert!(limit_flag);
+            assert_eq!(code_of(rec.status, limit_flag), EXIT_CAPACITY);
+            let want = format!("f[1] = {:e} is beyond", qp.f[1]);
+            assert!(rec.message.starts_with(&want), "{}", rec.message);
+            // At the limit itself it is solved.
+            qp.f[1] = -limit;
+            let (rec, _) = runner.solve(&qp, "p");
+            assert_ne!(rec.status, "unsupported", "{}", rec.message);
+        });
+        worker.expect("spawn").join().expect("no panic");
     }
 
     #[test]

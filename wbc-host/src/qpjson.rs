@@ -39,7 +39,10 @@
 //! * **Empty input**: [`parse_bytes`] and [`parse_file`] refuse an input with no problem in it
 //!   (empty, or only whitespace and blank lines) with the message `SOURCE: no problems`.
 //!
-//! Sizes are not checked against any solver's capacity; that is the caller's business.
+//! Sizes and magnitudes are not checked against any solver's limits; that is the caller's
+//! business. In particular every finite `f64` is accepted, also beyond the kernel solver's
+//! input range (`Settings::max_abs_input`, `1e100` in `f64`): the `wbc` tool reports that as
+//! the kernel's limit, and Clarabel solves such problems.
 //!
 //! # Convexity
 //!

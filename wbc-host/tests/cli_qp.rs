@@ -272,19 +272,90 @@ fn asymmetric_and_nonconvex_h_exit_2() {
     );
 }
 
+/// The kernel's convexity test is its own, and the tool keeps it: `H = 11' - 2e-6 I` (4 x 4,
+/// eigenvalues `4 - 2e-6` and `-2e-6`) is inside the reader's tolerance (relative to
+/// `max(1, ||H||_2) = 4`: `4e-6`), so the reader accepts it with a warning, but beyond the
+/// kernel's allowance (`prox_rho = 1e-6` times `max(1, max |H_ii|) = 1`), so the kernel
+/// refuses it. The kernel's `invalid_input` exits 2, the reader's warning stays on the message.
 #[test]
 fn kernel_invalid_input_exits_2() {
-    // Finite, so the reader accepts it, but beyond the kernel's max_abs_input (1e100).
-    let text = simple_with("f", "[-1, -2, -1e150]");
+    let d = 1.0 - 2e-6;
+    let h: Vec<Vec<f64>> = (0..4)
+        .map(|i| (0..4).map(|j| if i == j { d } else { 1.0 }).collect())
+        .collect();
+    let text = serde_json::json!({"name": "k", "n": 4, "H": h, "f": [1, 1, 1, 1],
+        "lb": [-1, -1, -1, -1], "ub": [1, 1, 1, 1]})
+    .to_string();
     let r = run_json(&text, &[]);
     assert_eq!(r.code, 2, "{} {}", r.stdout, r.stderr);
     let rec = &r.records()[0];
     assert_eq!(rec["status"], "invalid_input");
+    let msg = rec["message"].as_str().expect("str");
+    assert!(msg.starts_with("invalid input: H"), "{msg}");
     assert!(
-        rec["message"].as_str().expect("str").contains("f[2]"),
-        "{rec}"
+        msg.contains("warning: H is not positive semidefinite"),
+        "{msg}"
     );
-    assert!(r.stderr.contains("f[2]"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("kernel: invalid input: H"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// The kernel's input range, `Settings::max_abs_input`.
+fn kernel_limit() -> f64 {
+    wbc_kernel::qp::Settings::<f64>::default().max_abs_input
+}
+
+/// A finite number beyond the kernel's range is valid in the format: the kernel reports its
+/// limit (`unsupported`, exit 5, naming the entry, its value and the limit) and Clarabel
+/// solves the problem.
+#[test]
+fn beyond_the_kernel_range_is_the_kernel_limit_and_clarabel_solves_it() {
+    let limit = kernel_limit();
+    let big = 2.0 * limit;
+    // An upper bound SIMPLE's solution does not touch: the solution stays SIMPLE_X.
+    let text = simple_with("ub", &format!("[{big:e}, null, 1.5]"));
+    let want = format!(
+        "ub[0] = {big:e} is beyond the kernel's input range {limit:e} (Settings::max_abs_input)"
+    );
+    let r = run_json(&text, &[]);
+    assert_eq!(r.code, 5, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "unsupported");
+    assert!(rec["x"].is_null());
+    let msg = rec["message"].as_str().expect("str");
+    assert!(msg.starts_with(&want), "{msg}");
+    assert!(r.stderr.contains(&want), "{}", r.stderr);
+
+    // Clarabel: SIMPLE_X, to the tolerance the shipped example is checked to (its tight
+    // 1e-12 stopping tolerances keep it within 1e-6 relative of the exact point).
+    let r = run_json(&text, &["--solver", "clarabel"]);
+    assert_eq!(r.code, 0, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "optimal", "{rec}");
+    for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+        assert!((got - want).abs() <= 1e-6 * (1.0 + want.abs()), "{rec}");
+    }
+    // Both: Clarabel's answer is printed, the kernel's limit decides the code, no verdict.
+    let r = run_json(&text, &["--solver", "both"]);
+    assert_eq!(r.code, 5, "{}", r.stdout);
+    let recs = r.records();
+    assert_eq!(recs[1]["status"], "optimal");
+    assert!(recs[2]["agree"].is_null(), "{}", recs[2]);
+
+    // A matrix entry is named by row and column; a value at the limit itself is accepted.
+    let h = format!("[[1, 0, 0], [0, 1, 0], [0, 0, {big:e}]]");
+    let r = run_json(&simple_with("H", &h), &[]);
+    assert_eq!(r.code, 5, "{}", r.stdout);
+    let msg = r.records()[0]["message"].as_str().expect("str").to_string();
+    assert!(
+        msg.starts_with(&format!("H[2][2] = {big:e} is beyond")),
+        "{msg}"
+    );
+    let r = run_json(&simple_with("ub", &format!("[{limit:e}, null, 1.5]")), &[]);
+    assert_eq!(r.code, 0, "{} {}", r.stdout, r.stderr);
 }
 
 /// A leading UTF-8 byte-order mark is skipped in a .json file, a .jsonl file and on stdin.
