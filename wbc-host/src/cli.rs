@@ -20,15 +20,28 @@
 //!  "iterations":2,"solve_time_us":4.1,"message":"optimal"}
 //! ```
 //!
-//! With `--solver both` a third object follows the two, comparing them ([`CompareRecord`]):
+//! With `--solver both` a third object follows the two, comparing them ([`CompareRecord`],
+//! [`compare`]):
 //!
 //! ```text
 //! {"name":"simple","solver":"both","kernel_status":"optimal","clarabel_status":"optimal",
-//!  "max_abs_diff_x":3.1e-11,"abs_diff_objective":2.0e-12}
+//!  "max_abs_diff_x":3.1e-11,"abs_diff_objective":2.0e-12,"kernel_violation":0.0,
+//!  "clarabel_violation":1.2e-13,"agree":true,"better":null,"message":"agree"}
 //! ```
 //!
 //! `max_abs_diff_x` is `max_j |x_kernel[j] - x_clarabel[j]|`, and `abs_diff_objective` the
 //! difference of the two objectives; each is `null` when either solver returned no `x`.
+//! `kernel_violation` and `clarabel_violation` are each point's [`relative_violation`] of the
+//! file's constraints. `agree` is the verdict, computed on the host from the file's data in
+//! `f64` (objective and violation at each point, whatever the solvers say about themselves):
+//! two `optimal` results agree when both points are feasible within
+//! [`AGREE_FEASIBILITY_TOL`] (`1e-6`, relative) and their objectives within
+//! [`AGREE_OBJECTIVE_TOL`]` * (1 + max |obj|)` (`1e-6`); two `infeasible` ones agree; one of
+//! each disagrees; anything else (an iteration limit, a refusal) gets no verdict (`null`).
+//! When they disagree, `better` names the solver whose point is better on the data (feasible,
+//! lower objective, no larger violation), or `"neither"` (no feasible point), or is `null`
+//! (the data cannot rank them), `message` says why, a line `wbc: FILE: NAME: solvers
+//! disagree: ...` goes to standard error, and the exit status is 6.
 //!
 //! # Fields
 //!
@@ -70,14 +83,17 @@
 //!
 //! | code | meaning |
 //! |---|---|
-//! | 0 | every problem optimal for every selected solver |
+//! | 0 | every problem optimal for every selected solver (with `--solver both`, and no disagreement) |
 //! | 2 | invalid input: unreadable file, a file without problems, malformed JSON, a field the reader refuses, or a solver's `invalid_input` (such as the kernel's non-convex `H`); also a command-line usage error |
+//! | 6 | with `--solver both`, the solvers disagree on some problem ([`compare`]) |
 //! | 5 | some problem exceeds the kernel's capacity ([`CLI_MAX_N`] variables, [`CLI_MAX_M`] rows) or input range (a magnitude beyond `Settings::max_abs_input`, `1e100`); only when the kernel is selected |
 //! | 3 | some problem infeasible (or unbounded) |
 //! | 4 | some problem hit the iteration limit |
 //! | 1 | some other failure (kernel `NumericalFailure`, Clarabel numerical trouble) |
 //!
-//! When several apply, the most severe wins, in the order of the table: **2 > 5 > 3 > 4 > 1**.
+//! When several apply, the most severe wins, in the order of the table: **2 > 6 > 5 > 3 > 4 >
+//! 1**. A disagreement ranks right after invalid input: it is the one outcome in which a
+//! solver called a wrong answer optimal.
 //! Every problem of a file is still solved and printed before the tool exits. No input makes
 //! the tool panic; output errors (a closed pipe) are ignored.
 
@@ -115,6 +131,42 @@ pub const EXIT_INFEASIBLE: i32 = 3;
 pub const EXIT_ITERATION_LIMIT: i32 = 4;
 /// Exit status: some problem exceeds the kernel's capacity or input range.
 pub const EXIT_CAPACITY: i32 = 5;
+/// Exit status: with `--solver both`, the two solvers disagree on some problem (see
+/// [`compare`]).
+pub const EXIT_DISAGREE: i32 = 6;
+
+/// Objective tolerance of the `--solver both` check: two `optimal` results agree in their
+/// objectives when `|obj_kernel - obj_clarabel| <= AGREE_OBJECTIVE_TOL * (1 + max(|obj_kernel|,
+/// |obj_clarabel|))`, both objectives computed from the file's data at the returned points.
+///
+/// Clarabel's `Solved` has a relative duality gap below its tolerance, at worst `1e-8` (the
+/// last of [`RETRY_TOLS`](crate::clarabel_qp::RETRY_TOLS)), and the kernel's active-set answer
+/// is exact up to round-off; so two honest answers differ by about `1e-8 (1 + |obj|)`, and
+/// `1e-6` leaves a factor of 100 for the residual terms of Clarabel's stopping test (see
+/// [`crate::clarabel_qp`]). Measured: on 56 752 QPs exported by `wbc sim` (every tenth QP of
+/// every algorithm in both scenarios, `f64` and `f32` runs) the largest difference was
+/// `2.0e-8 (1 + |obj|)` (a Clarabel `AlmostSolved`). A larger difference means one answer is
+/// not optimal; Clarabel's `AlmostSolved` at its last retry (gap only within `5e-5`) can be
+/// such an answer.
+pub const AGREE_OBJECTIVE_TOL: f64 = 1e-6;
+
+/// Feasibility tolerance of the `--solver both` check: a point is feasible on the file's data
+/// when [`relative_violation`] is at most this.
+///
+/// Both solvers normally stop far inside it: the kernel's `Optimal` satisfies every
+/// constraint within `primal_tol = 1e-9` times `||a|| + |b|`, a scale [`relative_violation`]'s
+/// exceeds; Clarabel's `Solved` has a primal residual below `1e-8` (at the loosest retry)
+/// relative to a global scale (the norms of all of `b`, `x` and the slacks), which exceeds a
+/// row's own scale by a factor of 100 only on badly scaled data, where a flagged point does
+/// violate that row by more than `1e-6` of its own size. Measured on the same 56 752 exported
+/// QPs: largest violation `5.0e-10` (kernel) and `1.4e-15` (Clarabel).
+pub const AGREE_FEASIBILITY_TOL: f64 = 1e-6;
+
+/// Violations closer than this (relative, as [`relative_violation`]) count as equal when
+/// [`compare`] ranks two feasible points: it is above the round-off of evaluating `a'x` in
+/// `f64` (`n * eps`, `2.8e-14` at the kernel's `n = 128`), so two points that both satisfy the
+/// constraints to round-off are ranked by their objectives alone.
+pub const AGREE_VIOLATION_FLOOR: f64 = 1e-12;
 
 /// Whole-body-control toolkit.
 #[derive(Debug, Parser)]
@@ -211,12 +263,36 @@ pub struct CompareRecord {
     pub max_abs_diff_x: Option<f64>,
     /// `|objective_kernel - objective_clarabel|`, `None` when either is missing.
     pub abs_diff_objective: Option<f64>,
+    /// [`relative_violation`] of the kernel's `x` on the file's data, `None` without `x`.
+    pub kernel_violation: Option<f64>,
+    /// [`relative_violation`] of Clarabel's `x` on the file's data, `None` without `x`.
+    pub clarabel_violation: Option<f64>,
+    /// Whether the two results agree (see [`compare`]); `None` when there is no verdict
+    /// (either result is neither `optimal` nor `infeasible`).
+    pub agree: Option<bool>,
+    /// When they disagree, which solver is better on the data: `"kernel"` or `"clarabel"`,
+    /// the one whose point is feasible (within [`AGREE_FEASIBILITY_TOL`]) when only one is;
+    /// of two feasible points the one with the lower objective if its violation is not larger
+    /// (beyond [`AGREE_VIOLATION_FLOOR`]); for one `optimal` and one `infeasible` result, the
+    /// optimal one if its point is feasible. `"neither"` when no point is feasible. `None`
+    /// when they agree, when there is no verdict, or when the data cannot decide (the lower
+    /// objective comes with the larger violation; a feasible point against a claim of
+    /// unboundedness).
+    pub better: Option<&'static str>,
+    /// The verdict in words: `agree`, `no verdict: ...`, or `disagree: ...` with the reasons
+    /// and the better solver.
+    pub message: String,
 }
 
-/// Severity rank of an exit code (higher wins): 2 > 5 > 3 > 4 > 1 > 0.
+/// Severity rank of an exit code (higher wins): 2 > 6 > 5 > 3 > 4 > 1 > 0.
+///
+/// A disagreement (6) comes right after invalid input: it is the one outcome in which a solver
+/// has called a wrong answer optimal, which matters more than an honest refusal (5), an
+/// infeasible problem (3) or a spent iteration budget (4).
 fn severity(code: i32) -> u8 {
     match code {
-        EXIT_INVALID => 5,
+        EXIT_INVALID => 6,
+        EXIT_DISAGREE => 5,
         EXIT_CAPACITY => 4,
         EXIT_INFEASIBLE => 3,
         EXIT_ITERATION_LIMIT => 2,
@@ -225,7 +301,7 @@ fn severity(code: i32) -> u8 {
     }
 }
 
-/// The more severe of two exit codes, by the order 2 > 5 > 3 > 4 > 1 > 0.
+/// The more severe of two exit codes, by the order 2 > 6 > 5 > 3 > 4 > 1 > 0.
 pub fn worse(a: i32, b: i32) -> i32 {
     if severity(b) > severity(a) {
         b
@@ -453,8 +529,75 @@ fn clarabel_record(_qp: &DenseQp, name: &str, _max_iter: Option<u32>) -> SolveRe
     )
 }
 
-/// Compares two results of the same problem.
-pub fn compare(kernel: &SolveRecord, clarabel: &SolveRecord) -> CompareRecord {
+/// Largest constraint violation of `x` on the data of `qp`, each constraint's relative to its
+/// own scale: for a row `bl <= a'x <= bu`, the violated side's `(bl - a'x)` or `(a'x - bu)`
+/// over `1 + |b| + sum_j |a_j| max(1, |x_j|)` (`b` that side's bound), and for a bound on
+/// `x_j` the same with `a = e_j`. The scale is at least the kernel's (`||a|| + |b|`) and the
+/// size of the terms `a'x` sums, so round-off in `a'x` does not count. `0` for a feasible
+/// point; infinite for an `x` of the wrong length or with a NaN.
+pub fn relative_violation(qp: &DenseQp, x: &[f64]) -> f64 {
+    let n = qp.n;
+    if x.len() != n || qp.check_lengths().is_err() || x.iter().any(|v| v.is_nan()) {
+        return f64::INFINITY;
+    }
+    let side = |lo: f64, v: f64, hi: f64, scale: f64| -> f64 {
+        let low = if lo.is_finite() {
+            (lo - v) / (scale + lo.abs())
+        } else {
+            0.0
+        };
+        let high = if hi.is_finite() {
+            (v - hi) / (scale + hi.abs())
+        } else {
+            0.0
+        };
+        low.max(high).max(0.0)
+    };
+    let mut worst = 0.0_f64;
+    for j in 0..n {
+        let scale = 1.0 + x[j].abs().max(1.0);
+        worst = worst.max(side(qp.lb[j], x[j], qp.ub[j], scale));
+    }
+    for i in 0..qp.m {
+        let row = &qp.a[i * n..(i + 1) * n];
+        let ax: f64 = row.iter().zip(x).map(|(a, v)| a * v).sum();
+        let scale = 1.0
+            + row
+                .iter()
+                .zip(x)
+                .map(|(a, v)| a.abs() * v.abs().max(1.0))
+                .sum::<f64>();
+        worst = worst.max(side(qp.bl[i], ax, qp.bu[i], scale));
+    }
+    if worst.is_nan() {
+        f64::INFINITY
+    } else {
+        worst
+    }
+}
+
+/// Compares the kernel's and Clarabel's results of `qp` on the file's data (objective
+/// `1/2 x'Hx + f'x` and [`relative_violation`] at each returned point, both in `f64` on the
+/// host, whatever either solver reports about itself).
+///
+/// There is a verdict when each result is `optimal` or `infeasible` (an iteration limit, a
+/// refusal or a failure is reported by its own status and exit code, and is compared by
+/// nothing but `max_abs_diff_x` and `abs_diff_objective`). They **agree** when
+///
+/// * both are `infeasible` (the claims are not checked on the data); or
+/// * both are `optimal`, each point is feasible within [`AGREE_FEASIBILITY_TOL`], and the
+///   objectives agree within [`AGREE_OBJECTIVE_TOL`]` * (1 + max |obj|)`.
+///
+/// `x` itself is not compared: a semidefinite `H` can have many minimisers. Anything else
+/// (one `optimal` and one `infeasible`, an infeasible point, different objectives) is a
+/// disagreement: the message says why and which solver is [better](CompareRecord::better) on
+/// the data, and the tool exits [`EXIT_DISAGREE`].
+///
+/// Near-dependent constraints are where this matters: there a violation far inside
+/// [`AGREE_FEASIBILITY_TOL`] (say `1e-7`, against the kernel's `1e-17`) can buy a decrease of
+/// the objective of order one, so a point with a lower objective and a larger violation is
+/// not ranked better; `better` is then `null` and the message says so.
+pub fn compare(qp: &DenseQp, kernel: &SolveRecord, clarabel: &SolveRecord) -> CompareRecord {
     let max_abs_diff_x = match (&kernel.x, &clarabel.x) {
         (Some(a), Some(b)) if a.len() == b.len() => Some(
             a.iter()
@@ -468,6 +611,13 @@ pub fn compare(kernel: &SolveRecord, clarabel: &SolveRecord) -> CompareRecord {
         (Some(a), Some(b)) => Some((a - b).abs()),
         _ => None,
     };
+    let kernel_violation = kernel.x.as_deref().map(|x| relative_violation(qp, x));
+    let clarabel_violation = clarabel.x.as_deref().map(|x| relative_violation(qp, x));
+    let (agree, better, message) = verdict(
+        qp,
+        [kernel, clarabel],
+        [kernel_violation, clarabel_violation],
+    );
     CompareRecord {
         name: kernel.name.clone(),
         solver: "both",
@@ -475,6 +625,147 @@ pub fn compare(kernel: &SolveRecord, clarabel: &SolveRecord) -> CompareRecord {
         clarabel_status: clarabel.status,
         max_abs_diff_x,
         abs_diff_objective,
+        kernel_violation,
+        clarabel_violation,
+        agree,
+        better,
+        message,
+    }
+}
+
+/// The `(agree, better, message)` of [`compare`] for the results `[kernel, clarabel]` and their
+/// points' violations.
+fn verdict(
+    qp: &DenseQp,
+    recs: [&SolveRecord; 2],
+    viol: [Option<f64>; 2],
+) -> (Option<bool>, Option<&'static str>, String) {
+    const NAMES: [&str; 2] = ["kernel", "clarabel"];
+    let judged = |s: &str| s == "optimal" || s == "infeasible";
+    if !recs.iter().all(|r| judged(r.status)) {
+        let msg = format!(
+            "no verdict: kernel {}, clarabel {} (only optimal and infeasible results are \
+             compared)",
+            recs[0].status, recs[1].status
+        );
+        return (None, None, msg);
+    }
+    if recs.iter().all(|r| r.status == "infeasible") {
+        return (Some(true), None, "agree: both infeasible".into());
+    }
+    // Objective, violation and feasibility of each `optimal` result's point.
+    let point = |k: usize| -> Option<(f64, f64, bool)> {
+        let r = recs[k];
+        let x = r.x.as_deref().filter(|_| r.status == "optimal")?;
+        let v = viol[k].unwrap_or(f64::INFINITY);
+        Some((qp.objective(x), v, v <= AGREE_FEASIBILITY_TOL))
+    };
+    let pts = [point(0), point(1)];
+    let mut reasons: Vec<String> = Vec::new();
+    for k in 0..2 {
+        match pts[k] {
+            Some((_, v, false)) => reasons.push(format!(
+                "{}'s x violates the constraints by {v:e} (relative; tolerance \
+                 {AGREE_FEASIBILITY_TOL:e})",
+                NAMES[k]
+            )),
+            None if recs[k].status == "optimal" => {
+                reasons.push(format!("{} is optimal without a point", NAMES[k]))
+            }
+            _ => {}
+        }
+    }
+    let (better, tail) = if recs[0].status == recs[1].status {
+        // Both optimal.
+        if let (Some((a, _, _)), Some((b, _, _))) = (pts[0], pts[1]) {
+            let tol = AGREE_OBJECTIVE_TOL * (1.0 + a.abs().max(b.abs()));
+            if !((a - b).abs() <= tol) {
+                reasons.push(format!(
+                    "objectives differ: kernel {a:e}, clarabel {b:e} (|difference| {:e} > \
+                     {AGREE_OBJECTIVE_TOL:e} * (1 + max |obj|) = {tol:e})",
+                    (a - b).abs()
+                ));
+            }
+        }
+        if reasons.is_empty() {
+            return (Some(true), None, "agree".into());
+        }
+        rank(pts)
+    } else {
+        // One optimal, one infeasible (or unbounded).
+        let (o, i) = if recs[0].status == "optimal" {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        let claim = if recs[i].message.contains("unbounded") {
+            "unbounded"
+        } else {
+            "infeasible"
+        };
+        reasons.insert(
+            0,
+            format!("{} says optimal, {} says {claim}", NAMES[o], NAMES[i]),
+        );
+        match pts[o] {
+            Some((_, _, true)) if claim == "unbounded" => (
+                None,
+                format!(
+                    "{}'s x is feasible on the data, which does not refute unboundedness: the \
+                     data cannot tell which is right",
+                    NAMES[o]
+                ),
+            ),
+            Some((_, _, true)) => (
+                Some(NAMES[o]),
+                format!(
+                    "{} is better on the data (its x is feasible, so the problem is not \
+                     infeasible)",
+                    NAMES[o]
+                ),
+            ),
+            _ => (
+                Some("neither"),
+                "no point is feasible on the data".to_string(),
+            ),
+        }
+    };
+    let msg = format!("disagree: {}; {tail}", reasons.join("; "));
+    (Some(false), better, msg)
+}
+
+/// Which of two `optimal` points (objective, violation, feasible) is better on the data, and
+/// why: the feasible one when only one is; of two feasible ones, the one with the lower
+/// objective, provided its violation is not larger (beyond [`AGREE_VIOLATION_FLOOR`]); else
+/// undecided, since near-dependent constraints let a violation far inside the feasibility
+/// tolerance buy a large decrease of the objective.
+fn rank(pts: [Option<(f64, f64, bool)>; 2]) -> (Option<&'static str>, String) {
+    const NAMES: [&str; 2] = ["kernel", "clarabel"];
+    let better = |k: usize, why: &str| {
+        let msg = format!("{} is better on the data ({why})", NAMES[k]);
+        (Some(NAMES[k]), msg)
+    };
+    match pts {
+        [Some((a, va, true)), Some((b, vb, true))] => {
+            let (lo, (vl, vh)) = if a <= b { (0, (va, vb)) } else { (1, (vb, va)) };
+            if vl <= vh + AGREE_VIOLATION_FLOOR {
+                better(lo, "feasible, lower objective, no larger violation")
+            } else {
+                let msg = format!(
+                    "{}'s objective is lower but its x violates the constraints more ({vl:e} \
+                     against {vh:e}): the data cannot rank them (near-dependent constraints \
+                     let a small violation buy a large decrease of the objective)",
+                    NAMES[lo]
+                );
+                (None, msg)
+            }
+        }
+        [Some((_, _, true)), _] => better(0, "its x is feasible, clarabel's is not"),
+        [_, Some((_, _, true))] => better(1, "its x is feasible, the kernel's is not"),
+        _ => (
+            Some("neither"),
+            "no point is feasible on the data".to_string(),
+        ),
     }
 }
 
@@ -586,7 +877,12 @@ pub fn run_solve(args: &SolveArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
             code = worse(code, code_of(rec.status, false));
             print_json(out, &rec);
             if let Some(k) = &kernel_rec {
-                print_json(out, &compare(k, &rec));
+                let cmp = compare(qp, k, &rec);
+                if cmp.agree == Some(false) {
+                    let _ = writeln!(err, "wbc: {file}: {name}: solvers {}", cmp.message);
+                    code = worse(code, EXIT_DISAGREE);
+                }
+                print_json(out, &cmp);
             }
         }
     }
@@ -648,9 +944,10 @@ mod tests {
     use wbc_kernel::qp::{CapacityError, InputError, InputErrorKind};
 
     #[test]
-    fn severity_order_is_2_5_3_4_1() {
+    fn severity_order_is_2_6_5_3_4_1() {
         let order = [
             EXIT_INVALID,
+            EXIT_DISAGREE,
             EXIT_CAPACITY,
             EXIT_INFEASIBLE,
             EXIT_ITERATION_LIMIT,
@@ -728,6 +1025,149 @@ mod tests {
         }
     }
 
+    /// A result of `qp` at `x` (objective from the data, as the tool computes it).
+    fn rec(
+        qp: &DenseQp,
+        solver: &'static str,
+        status: &'static str,
+        x: Option<&[f64]>,
+    ) -> SolveRecord {
+        let x = x.map(<[f64]>::to_vec);
+        let objective = x.as_deref().map(|x| qp.objective(x));
+        let message = if status == "infeasible" {
+            "infeasible (primal)"
+        } else {
+            status
+        };
+        record("p", solver, status, x, objective, 1, 1.0, message.into())
+    }
+
+    #[test]
+    fn relative_violation_is_scaled_per_constraint() {
+        let qp = small();
+        assert_eq!(relative_violation(&qp, &[0.5, 0.5]), 0.0);
+        // x0 + x1 = 2 against bu = 1: (2 - 1) / (1 + |1| + (1 * 1 + 1 * 1)).
+        assert_eq!(relative_violation(&qp, &[1.0, 1.0]), 0.25);
+        // x0 = -3 against lb = 0: 3 / (1 + 0 + max(1, 3)); the row holds.
+        assert_eq!(relative_violation(&qp, &[-3.0, 0.0]), 0.75);
+        assert_eq!(relative_violation(&qp, &[0.5]), INF);
+        assert_eq!(relative_violation(&qp, &[f64::NAN, 0.0]), INF);
+    }
+
+    #[test]
+    fn compare_agrees_on_two_optimal_points() {
+        let qp = small();
+        let k = rec(&qp, "kernel", "optimal", Some(&[0.5, 0.5]));
+        // Within both tolerances: 1e-9 off in x (objective and violation change by ~1e-9).
+        let c = rec(&qp, "clarabel", "optimal", Some(&[0.5 + 1e-9, 0.5]));
+        let v = compare(&qp, &k, &c);
+        assert_eq!(v.agree, Some(true), "{}", v.message);
+        assert_eq!(v.better, None);
+        assert_eq!(v.message, "agree");
+        assert_eq!(v.kernel_violation, Some(0.0));
+        assert!(v.clarabel_violation.expect("x") > 0.0);
+        assert_eq!(v.max_abs_diff_x, Some((0.5 + 1e-9) - 0.5));
+        let both_infeasible = compare(
+            &qp,
+            &rec(&qp, "kernel", "infeasible", None),
+            &rec(&qp, "clarabel", "infeasible", None),
+        );
+        assert_eq!(both_infeasible.agree, Some(true));
+    }
+
+    #[test]
+    fn compare_names_the_better_solver_when_they_disagree() {
+        let qp = small();
+        let opt = rec(&qp, "kernel", "optimal", Some(&[0.5, 0.5]));
+        // A feasible point with a worse objective (-0.36): the kernel's is better.
+        let worse_pt = rec(&qp, "clarabel", "optimal", Some(&[0.2, 0.2]));
+        let v = compare(&qp, &opt, &worse_pt);
+        assert_eq!(v.agree, Some(false));
+        assert_eq!(v.better, Some("kernel"), "{}", v.message);
+        assert!(v.message.contains("objectives differ"), "{}", v.message);
+        // The same the other way round: the solvers' roles do not matter.
+        let v = compare(
+            &qp,
+            &rec(&qp, "kernel", "optimal", Some(&[0.2, 0.2])),
+            &rec(&qp, "clarabel", "optimal", Some(&[0.5, 0.5])),
+        );
+        assert_eq!(v.better, Some("clarabel"), "{}", v.message);
+        // An infeasible point (violation 0.25) is worse whatever its objective (-1.0 < -0.75).
+        let infeasible_pt = rec(&qp, "clarabel", "optimal", Some(&[1.0, 1.0]));
+        let v = compare(&qp, &opt, &infeasible_pt);
+        assert_eq!(v.agree, Some(false));
+        assert_eq!(v.better, Some("kernel"));
+        assert!(v.message.contains("clarabel's x violates"), "{}", v.message);
+        let v = compare(
+            &qp,
+            &rec(&qp, "kernel", "optimal", Some(&[1.0, 1.0])),
+            &infeasible_pt,
+        );
+        assert_eq!(v.better, Some("neither"), "{}", v.message);
+        // Optimal against infeasible: a feasible point refutes infeasibility ...
+        let v = compare(&qp, &rec(&qp, "kernel", "infeasible", None), &opt);
+        assert_eq!(v.agree, Some(false));
+        assert_eq!(v.better, Some("clarabel"));
+        assert!(
+            v.message.contains("kernel says infeasible"),
+            "{}",
+            v.message
+        );
+        // ... but not unboundedness.
+        let mut unbounded = rec(&qp, "kernel", "infeasible", None);
+        unbounded.message = "unbounded (dual infeasible)".into();
+        let v = compare(&qp, &unbounded, &opt);
+        assert_eq!((v.agree, v.better), (Some(false), None), "{}", v.message);
+        assert!(v.message.contains("says unbounded"), "{}", v.message);
+        // Optimal without a point is no answer.
+        let v = compare(&qp, &opt, &rec(&qp, "clarabel", "optimal", None));
+        assert_eq!((v.agree, v.better), (Some(false), Some("kernel")));
+    }
+
+    #[test]
+    fn compare_does_not_rank_a_lower_objective_bought_by_violation() {
+        // x0 - x1 = 0 and x0 - (1 + 1e-6) x1 = 0 leave only x = 0 (objective 0). At
+        // x = (0.5, 0.5) the second row is off by 5e-7 (relative 1.7e-7, inside the
+        // feasibility tolerance) and the objective is -0.75: lower, but bought by violating.
+        let qp = DenseQp {
+            name: None,
+            n: 2,
+            h: vec![1.0, 0.0, 0.0, 1.0],
+            f: vec![-1.0, -1.0],
+            m: 2,
+            a: vec![1.0, -1.0, 1.0, -(1.0 + 1e-6)],
+            bl: vec![0.0, 0.0],
+            bu: vec![0.0, 0.0],
+            lb: vec![-INF; 2],
+            ub: vec![INF; 2],
+        };
+        let exact = rec(&qp, "kernel", "optimal", Some(&[0.0, 0.0]));
+        let near = rec(&qp, "clarabel", "optimal", Some(&[0.5, 0.5]));
+        let v = compare(&qp, &exact, &near);
+        let cv = v.clarabel_violation.expect("x");
+        assert!(
+            cv > AGREE_VIOLATION_FLOOR && cv <= AGREE_FEASIBILITY_TOL,
+            "{cv:e}"
+        );
+        assert_eq!(v.agree, Some(false));
+        assert_eq!(v.better, None, "{}", v.message);
+        assert!(v.message.contains("cannot rank"), "{}", v.message);
+    }
+
+    #[test]
+    fn compare_gives_no_verdict_without_two_answers() {
+        let qp = small();
+        let opt = rec(&qp, "kernel", "optimal", Some(&[0.5, 0.5]));
+        for status in ["iteration_limit", "unsupported", "invalid_input"] {
+            let other = rec(&qp, "clarabel", status, Some(&[0.2, 0.2]));
+            let v = compare(&qp, &opt, &other);
+            assert_eq!((v.agree, v.better), (None, None), "{status}");
+            assert!(v.message.starts_with("no verdict"), "{}", v.message);
+            // The differences are still reported.
+            assert!(v.abs_diff_objective.is_some());
+        }
+    }
+
     #[test]
     fn range_message_names_entry_value_and_limit() {
         let mut qp = small();
@@ -768,45 +1208,5 @@ mod tests {
             assert_ne!(rec.status, "unsupported", "{}", rec.message);
         });
         worker.expect("spawn").join().expect("no panic");
-    }
-
-    #[test]
-    fn compare_needs_both_points() {
-        let a = record(
-            "p",
-            "kernel",
-            "optimal",
-            Some(vec![1.0, 2.0]),
-            Some(1.0),
-            1,
-            1.0,
-            String::new(),
-        );
-        let b = record(
-            "p",
-            "clarabel",
-            "optimal",
-            Some(vec![1.5, 1.0]),
-            Some(0.5),
-            1,
-            1.0,
-            String::new(),
-        );
-        let c = compare(&a, &b);
-        assert_eq!(c.max_abs_diff_x, Some(1.0));
-        assert_eq!(c.abs_diff_objective, Some(0.5));
-        let none = record(
-            "p",
-            "clarabel",
-            "infeasible",
-            None,
-            None,
-            1,
-            1.0,
-            String::new(),
-        );
-        let c = compare(&a, &none);
-        assert_eq!(c.max_abs_diff_x, None);
-        assert_eq!(c.clarabel_status, "infeasible");
     }
 }

@@ -169,6 +169,7 @@ fn shipped_example_solves_by_both_solvers() {
     assert_eq!(recs[2]["kernel_status"], "optimal");
     assert_eq!(recs[2]["clarabel_status"], "optimal");
     assert!(recs[2]["abs_diff_objective"].as_f64().expect("number") < 1e-6);
+    assert_eq!(recs[2]["agree"], true, "{}", recs[2]);
 }
 
 #[test]
@@ -456,6 +457,87 @@ fn indefinite_h_is_warned_about_or_refused() {
         "{}",
         r.stderr
     );
+}
+
+/// Three equality rows that differ by 2e-5 and 3e-5: only x = (0, 2, 0) satisfies all three
+/// (rows 1 - 2: 2e-5 x1 = 4e-5; rows 1 - 3: 3e-5 x2 = 0; then row 1), so that is the
+/// optimum, objective 1/2 * 4 * 2^2 + 2 * 2 = 12. Found by a search over near-dependent
+/// equalities: Clarabel 0.11 stalls on it (AlmostSolved after its tolerance retries) and
+/// returns a point that violates the rows by 2.5e-6 relative with objective 11.0.
+const NEAR_DEPENDENT: &str = r#"{"name": "near_dependent", "n": 3,
+  "H": [[1, 0, 0], [0, 4, 0], [0, 0, 2]], "f": [-1, 2, -3],
+  "A": [[-1, -1, 1], [-1, -0.99998, 1], [-1, -1, 0.99997]],
+  "bl": [-2, -1.99996, -2], "bu": [-2, -1.99996, -2],
+  "lb": [-10, -10, -10], "ub": [10, 10, 10]}"#;
+const NEAR_DEPENDENT_X: [f64; 3] = [0.0, 2.0, 0.0];
+const NEAR_DEPENDENT_OBJ: f64 = 12.0;
+
+#[test]
+fn both_solvers_agreeing_exit_0_with_the_verdict() {
+    let r = run_json(SIMPLE, &["--solver", "both"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let cmp = &r.records()[2];
+    assert_eq!(cmp["agree"], true, "{cmp}");
+    assert!(cmp["better"].is_null());
+    assert_eq!(cmp["message"], "agree");
+    use wbc_host::cli::AGREE_FEASIBILITY_TOL;
+    for key in ["kernel_violation", "clarabel_violation"] {
+        let v = cmp[key].as_f64().expect("number");
+        assert!((0.0..=AGREE_FEASIBILITY_TOL).contains(&v), "{cmp}");
+    }
+}
+
+#[test]
+fn both_solvers_disagreeing_exit_6_naming_the_better() {
+    use wbc_host::cli::{AGREE_FEASIBILITY_TOL, AGREE_OBJECTIVE_TOL};
+    let r = run_json(NEAR_DEPENDENT, &["--solver", "both"]);
+    let recs = r.records();
+    assert_eq!(recs.len(), 3, "{}", r.stdout);
+    // The kernel finds the only feasible point (1e-9: the rows' differences, 2e-5 and 3e-5,
+    // amplify the round-off of 1e-16 by about 1e5, to 1e-11).
+    assert_eq!(recs[0]["status"], "optimal", "{}", recs[0]);
+    for (got, want) in x_of(&recs[0]).iter().zip(NEAR_DEPENDENT_X) {
+        assert!((got - want).abs() <= 1e-9, "{}", recs[0]);
+    }
+    let obj = recs[0]["objective"].as_f64().expect("number");
+    assert!((obj - NEAR_DEPENDENT_OBJ).abs() <= 1e-8, "{obj}");
+    // Clarabel calls its answer optimal, but it is off by more than the tolerances.
+    assert_eq!(recs[1]["status"], "optimal", "{}", recs[1]);
+    let cmp = &recs[2];
+    let cv = cmp["clarabel_violation"].as_f64().expect("number");
+    let cobj = recs[1]["objective"].as_f64().expect("number");
+    let off_obj = (cobj - obj).abs() > AGREE_OBJECTIVE_TOL * (1.0 + obj.abs().max(cobj.abs()));
+    assert!(
+        cv > AGREE_FEASIBILITY_TOL || off_obj,
+        "this instance must disagree: {cmp}"
+    );
+    assert_eq!(r.code, 6, "{}", r.stderr);
+    assert_eq!(cmp["agree"], false);
+    assert_eq!(cmp["better"], "kernel", "{cmp}");
+    let msg = cmp["message"].as_str().expect("str");
+    assert!(msg.starts_with("disagree: "), "{msg}");
+    assert!(msg.contains("kernel is better on the data"), "{msg}");
+    assert!(
+        r.stderr.contains("near_dependent: solvers disagree: "),
+        "{}",
+        r.stderr
+    );
+    // One solver alone has nothing to disagree with.
+    assert_eq!(run_json(NEAR_DEPENDENT, &[]).code, 0);
+
+    // Most severe wins: 6 beats 5 and 3; 2 beats 6.
+    let one = |s: &str| s.replace('\n', " ");
+    let text = format!(
+        "{}\n{}\n{}\n",
+        one(INFEASIBLE),
+        one(NEAR_DEPENDENT),
+        identity_problem(200, 0)
+    );
+    let r = run_bytes(text.as_bytes(), "jsonl", &["--solver", "both"]);
+    assert_eq!(r.code, 6, "{}", r.stderr);
+    let text = format!("{}\n{{}}\n", one(NEAR_DEPENDENT));
+    let r = run_bytes(text.as_bytes(), "jsonl", &["--solver", "both"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
 }
 
 #[test]
