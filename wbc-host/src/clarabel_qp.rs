@@ -24,6 +24,35 @@
 //! 1000 problems was `3.2e-8`. When the tight tolerances stall, [`solve`] retries at the
 //! looser tolerances of [`RETRY_TOLS`] (`1e-10`, then Clarabel's defaults `1e-8`) and says so
 //! in the message.
+//!
+//! # What a tolerance means for the distance to the optimum
+//!
+//! Clarabel (0.11, `info.rs`) stops with `Solved` at tolerance `t` ([`TIGHT_TOL`] or a later
+//! entry of [`RETRY_TOLS`]) when, at its final iterate `(x, s, z)`, measured on the original
+//! (unequilibrated) data in 2-norms:
+//!
+//! * **gap**: `|p - d| < t` or `|p - d| < t * max(1, min(|p|, |d|))`, `p` the primal objective
+//!   and `d` the dual one;
+//! * **primal residual**: `||G x + s - b|| < t * max(1, ||b|| + ||x|| + ||s||)`, with `s` in the
+//!   cone (so every constraint of the QP holds up to that residual);
+//! * **dual residual**: `||P x + G'z + q|| < t * max(1, ||q|| + ||x|| + ||z||)`.
+//!
+//! So `x` violates a constraint by at most `t` times a **global** scale (the norms of all of
+//! `b`, `x` and the slacks together, not of that row), and its objective is within about the
+//! gap, `t (1 + |obj|)`, of the optimum **plus** the residuals times the multipliers and the
+//! point: roughly `||z|| * ||primal residual|| + ||x - x*|| * ||dual residual||`. Where the
+//! multipliers are moderate that is `O(t (1 + |obj|))`. Where they are large, as with
+//! near-dependent equality rows (multipliers of `1 / (distance between the rows)` and opposite
+//! signs), the bound says little: a violation of `1e-7` far inside the primal test can buy a
+//! change of the objective of order one, and Clarabel has been seen to report `Solved` with an
+//! objective clearly worse, or (by violating) clearly better, than the kernel's exactly
+//! feasible optimum. `x` itself is bounded only through curvature: with `H` strongly convex of
+//! modulus `mu`, `||x - x*|| <= sqrt(2 e / mu)` for an objective error `e`, which is how
+//! `1e-10` (`e` about `1e-10`, `mu = 1e-2`) allowed the `2.8e-6` above. `AlmostSolved` means
+//! the same tests passed only at the reduced tolerances (`1e-7` in [`settings`]; Clarabel's
+//! defaults `5e-5` for the gap and `1e-4` for feasibility at the last retry). This is why
+//! `wbc qp solve --solver both` judges both answers on the file's data
+//! ([`crate::cli::compare`]) instead of trusting either status.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
@@ -323,6 +352,11 @@ pub fn solve_with(qp: &DenseQp, settings: DefaultSettings<f64>) -> ClarabelResul
         return ClarabelResult::refused("invalid_input", msg);
     }
     let conic = to_conic(qp);
+    let (tol, reduced_gap, reduced_feas) = (
+        settings.tol_gap_rel,
+        settings.reduced_tol_gap_rel,
+        settings.reduced_tol_feas,
+    );
     let run = catch_unwind(AssertUnwindSafe(|| {
         let start = Instant::now();
         let mut solver =
@@ -345,7 +379,10 @@ pub fn solve_with(qp: &DenseQp, settings: DefaultSettings<f64>) -> ClarabelResul
         SolverStatus::AlmostSolved => (
             "optimal",
             true,
-            "AlmostSolved: reduced accuracy (gap/feasibility within 1e-7, not 1e-10)".to_string(),
+            format!(
+                "AlmostSolved: reduced accuracy (gap within {reduced_gap:e}, feasibility \
+                 within {reduced_feas:e}, not {tol:e})"
+            ),
         ),
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             ("infeasible", false, format!("{status:?}"))
