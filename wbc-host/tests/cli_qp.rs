@@ -169,6 +169,7 @@ fn shipped_example_solves_by_both_solvers() {
     assert_eq!(recs[2]["kernel_status"], "optimal");
     assert_eq!(recs[2]["clarabel_status"], "optimal");
     assert!(recs[2]["abs_diff_objective"].as_f64().expect("number") < 1e-6);
+    assert_eq!(recs[2]["agree"], true, "{}", recs[2]);
 }
 
 #[test]
@@ -272,19 +273,271 @@ fn asymmetric_and_nonconvex_h_exit_2() {
     );
 }
 
+/// The kernel's convexity test is its own, and the tool keeps it: `H = 11' - 2e-6 I` (4 x 4,
+/// eigenvalues `4 - 2e-6` and `-2e-6`) is inside the reader's tolerance (relative to
+/// `max(1, ||H||_2) = 4`: `4e-6`), so the reader accepts it with a warning, but beyond the
+/// kernel's allowance (`prox_rho = 1e-6` times `max(1, max |H_ii|) = 1`), so the kernel
+/// refuses it. The kernel's `invalid_input` exits 2, the reader's warning stays on the message.
 #[test]
 fn kernel_invalid_input_exits_2() {
-    // Finite, so the reader accepts it, but beyond the kernel's max_abs_input (1e100).
-    let text = simple_with("f", "[-1, -2, -1e150]");
+    let d = 1.0 - 2e-6;
+    let h: Vec<Vec<f64>> = (0..4)
+        .map(|i| (0..4).map(|j| if i == j { d } else { 1.0 }).collect())
+        .collect();
+    let text = serde_json::json!({"name": "k", "n": 4, "H": h, "f": [1, 1, 1, 1],
+        "lb": [-1, -1, -1, -1], "ub": [1, 1, 1, 1]})
+    .to_string();
     let r = run_json(&text, &[]);
     assert_eq!(r.code, 2, "{} {}", r.stdout, r.stderr);
     let rec = &r.records()[0];
     assert_eq!(rec["status"], "invalid_input");
+    let msg = rec["message"].as_str().expect("str");
+    assert!(msg.starts_with("invalid input: H"), "{msg}");
     assert!(
-        rec["message"].as_str().expect("str").contains("f[2]"),
-        "{rec}"
+        msg.contains("warning: H is not positive semidefinite"),
+        "{msg}"
     );
-    assert!(r.stderr.contains("f[2]"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("kernel: invalid input: H"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// The kernel's input range, `Settings::max_abs_input`.
+fn kernel_limit() -> f64 {
+    wbc_kernel::qp::Settings::<f64>::default().max_abs_input
+}
+
+/// A finite number beyond the kernel's range is valid in the format: the kernel reports its
+/// limit (`unsupported`, exit 5, naming the entry, its value and the limit) and Clarabel
+/// solves the problem.
+#[test]
+fn beyond_the_kernel_range_is_the_kernel_limit_and_clarabel_solves_it() {
+    let limit = kernel_limit();
+    let big = 2.0 * limit;
+    // An upper bound SIMPLE's solution does not touch: the solution stays SIMPLE_X.
+    let text = simple_with("ub", &format!("[{big:e}, null, 1.5]"));
+    let want = format!(
+        "ub[0] = {big:e} is beyond the kernel's input range {limit:e} (Settings::max_abs_input)"
+    );
+    let r = run_json(&text, &[]);
+    assert_eq!(r.code, 5, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "unsupported");
+    assert!(rec["x"].is_null());
+    let msg = rec["message"].as_str().expect("str");
+    assert!(msg.starts_with(&want), "{msg}");
+    assert!(r.stderr.contains(&want), "{}", r.stderr);
+
+    // Clarabel: SIMPLE_X, to the tolerance the shipped example is checked to (its tight
+    // 1e-12 stopping tolerances keep it within 1e-6 relative of the exact point).
+    let r = run_json(&text, &["--solver", "clarabel"]);
+    assert_eq!(r.code, 0, "{} {}", r.stdout, r.stderr);
+    let rec = &r.records()[0];
+    assert_eq!(rec["status"], "optimal", "{rec}");
+    for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+        assert!((got - want).abs() <= 1e-6 * (1.0 + want.abs()), "{rec}");
+    }
+    // Both: Clarabel's answer is printed, the kernel's limit decides the code, no verdict.
+    let r = run_json(&text, &["--solver", "both"]);
+    assert_eq!(r.code, 5, "{}", r.stdout);
+    let recs = r.records();
+    assert_eq!(recs[1]["status"], "optimal");
+    assert!(recs[2]["agree"].is_null(), "{}", recs[2]);
+
+    // A matrix entry is named by row and column; a value at the limit itself is accepted.
+    let h = format!("[[1, 0, 0], [0, 1, 0], [0, 0, {big:e}]]");
+    let r = run_json(&simple_with("H", &h), &[]);
+    assert_eq!(r.code, 5, "{}", r.stdout);
+    let msg = r.records()[0]["message"].as_str().expect("str").to_string();
+    assert!(
+        msg.starts_with(&format!("H[2][2] = {big:e} is beyond")),
+        "{msg}"
+    );
+    let r = run_json(&simple_with("ub", &format!("[{limit:e}, null, 1.5]")), &[]);
+    assert_eq!(r.code, 0, "{} {}", r.stdout, r.stderr);
+}
+
+/// A leading UTF-8 byte-order mark is skipped in a .json file, a .jsonl file and on stdin.
+#[test]
+fn leading_byte_order_mark_is_accepted() {
+    let bom = b"\xef\xbb\xbf";
+    let json = [&bom[..], SIMPLE.as_bytes()].concat();
+    let one = SIMPLE.replace('\n', " ");
+    let jsonl = [&bom[..], format!("{one}\n{one}\n").as_bytes()].concat();
+    let runs = [
+        run_bytes(&json, "json", &[]),
+        run_bytes(&jsonl, "jsonl", &[]),
+        solve_stdin(&json),
+        solve_stdin(&jsonl),
+    ];
+    for (k, r) in runs.iter().enumerate() {
+        assert_eq!(r.code, 0, "run {k}: {}", r.stderr);
+        let recs = r.records();
+        assert_eq!(recs.len(), if k % 2 == 0 { 1 } else { 2 }, "run {k}");
+        for rec in &recs {
+            for (got, want) in x_of(rec).iter().zip(SIMPLE_X) {
+                assert!((got - want).abs() <= 1e-9, "run {k}: {rec}");
+            }
+        }
+    }
+    // A mark at the start of a later line (concatenated files) is refused by name.
+    let text = [&jsonl[..], &bom[..], one.as_bytes(), b"\n"].concat();
+    let r = run_bytes(&text, "jsonl", &[]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("line 3: unexpected byte-order mark"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// An input with no problem in it is an error, not a silent success.
+#[test]
+fn input_without_problems_exits_2() {
+    for (bytes, ext) in [
+        (&b""[..], "jsonl"),
+        (b"\n\n   \r\n\n", "jsonl"),
+        (b"", "json"),
+        (b"\xef\xbb\xbf\n", "jsonl"),
+    ] {
+        let path = tmp_path(ext);
+        std::fs::write(&path, bytes).expect("write");
+        let r = run_path(&path, &[]);
+        assert_eq!(r.code, 2, "{bytes:?} .{ext}: {}", r.stdout);
+        let want = format!("wbc: {}: no problems", path.display());
+        assert!(r.stderr.starts_with(&want), "{}", r.stderr);
+        assert!(r.stdout.is_empty(), "{}", r.stdout);
+    }
+    for input in [&b""[..], b"\n \n"] {
+        let r = solve_stdin(input);
+        assert_eq!(r.code, 2, "{input:?}");
+        assert!(
+            r.stderr.starts_with("wbc: standard input: no problems"),
+            "{}",
+            r.stderr
+        );
+        assert!(r.stdout.is_empty());
+    }
+}
+
+/// SIMPLE with `H[1][1]` replaced.
+fn simple_with_h11(v: f64) -> String {
+    simple_with("H", &format!("[[1, 0, 0], [0, {v:e}, 0], [0, 0, 1]]"))
+}
+
+/// An H with a negative eigenvalue is never silently optimal: inside the reader's tolerance it
+/// is solved with a warning in every result, beyond it refused with the eigenvalue.
+#[test]
+fn indefinite_h_is_warned_about_or_refused() {
+    use wbc_host::qpjson::PSD_TOL;
+    // ||H||_2 = 1, so the tolerance is PSD_TOL: the issue's -5e-7 is inside it.
+    for lam in [-5e-7, -0.99 * PSD_TOL] {
+        let r = run_json(&simple_with_h11(lam), &["--solver", "both"]);
+        let want = format!("warning: H is not positive semidefinite: smallest eigenvalue {lam:e}");
+        let recs = r.records();
+        assert_eq!(recs.len(), 3, "{}", r.stdout);
+        for rec in &recs[..2] {
+            let msg = rec["message"].as_str().expect("str");
+            assert!(msg.contains(&want), "{lam:e}: {msg}");
+        }
+        assert_eq!(r.stderr.matches(&want).count(), 1, "{}", r.stderr);
+        // The kernel decides as before: it solves these.
+        assert_eq!(recs[0]["status"], "optimal", "{}", recs[0]);
+    }
+    let lam = -1.01 * PSD_TOL;
+    let want = format!("H: not positive semidefinite: smallest eigenvalue {lam:e}");
+    expect_invalid(&simple_with_h11(lam), &[&want]);
+    // A semidefinite H (an exact zero eigenvalue) gets no warning.
+    let r = run_json(&simple_with_h11(0.0), &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        !r.stdout.contains("warning") && r.stderr.is_empty(),
+        "{}",
+        r.stderr
+    );
+}
+
+/// Three equality rows that differ by 2e-5 and 3e-5: only x = (0, 2, 0) satisfies all three
+/// (rows 1 - 2: 2e-5 x1 = 4e-5; rows 1 - 3: 3e-5 x2 = 0; then row 1), so that is the
+/// optimum, objective 1/2 * 4 * 2^2 + 2 * 2 = 12. Found by a search over near-dependent
+/// equalities: Clarabel 0.11 stalls on it (AlmostSolved after its tolerance retries) and
+/// returns a point that violates the rows by 2.5e-6 relative with objective 11.0.
+const NEAR_DEPENDENT: &str = r#"{"name": "near_dependent", "n": 3,
+  "H": [[1, 0, 0], [0, 4, 0], [0, 0, 2]], "f": [-1, 2, -3],
+  "A": [[-1, -1, 1], [-1, -0.99998, 1], [-1, -1, 0.99997]],
+  "bl": [-2, -1.99996, -2], "bu": [-2, -1.99996, -2],
+  "lb": [-10, -10, -10], "ub": [10, 10, 10]}"#;
+const NEAR_DEPENDENT_X: [f64; 3] = [0.0, 2.0, 0.0];
+const NEAR_DEPENDENT_OBJ: f64 = 12.0;
+
+#[test]
+fn both_solvers_agreeing_exit_0_with_the_verdict() {
+    let r = run_json(SIMPLE, &["--solver", "both"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let cmp = &r.records()[2];
+    assert_eq!(cmp["agree"], true, "{cmp}");
+    assert!(cmp["better"].is_null());
+    assert_eq!(cmp["message"], "agree");
+    use wbc_host::cli::AGREE_FEASIBILITY_TOL;
+    for key in ["kernel_violation", "clarabel_violation"] {
+        let v = cmp[key].as_f64().expect("number");
+        assert!((0.0..=AGREE_FEASIBILITY_TOL).contains(&v), "{cmp}");
+    }
+}
+
+#[test]
+fn both_solvers_disagreeing_exit_6_naming_the_better() {
+    use wbc_host::cli::{AGREE_FEASIBILITY_TOL, AGREE_OBJECTIVE_TOL};
+    let r = run_json(NEAR_DEPENDENT, &["--solver", "both"]);
+    let recs = r.records();
+    assert_eq!(recs.len(), 3, "{}", r.stdout);
+    // The kernel finds the only feasible point (1e-9: the rows' differences, 2e-5 and 3e-5,
+    // amplify the round-off of 1e-16 by about 1e5, to 1e-11).
+    assert_eq!(recs[0]["status"], "optimal", "{}", recs[0]);
+    for (got, want) in x_of(&recs[0]).iter().zip(NEAR_DEPENDENT_X) {
+        assert!((got - want).abs() <= 1e-9, "{}", recs[0]);
+    }
+    let obj = recs[0]["objective"].as_f64().expect("number");
+    assert!((obj - NEAR_DEPENDENT_OBJ).abs() <= 1e-8, "{obj}");
+    // Clarabel calls its answer optimal, but it is off by more than the tolerances.
+    assert_eq!(recs[1]["status"], "optimal", "{}", recs[1]);
+    let cmp = &recs[2];
+    let cv = cmp["clarabel_violation"].as_f64().expect("number");
+    let cobj = recs[1]["objective"].as_f64().expect("number");
+    let off_obj = (cobj - obj).abs() > AGREE_OBJECTIVE_TOL * (1.0 + obj.abs().max(cobj.abs()));
+    assert!(
+        cv > AGREE_FEASIBILITY_TOL || off_obj,
+        "this instance must disagree: {cmp}"
+    );
+    assert_eq!(r.code, 6, "{}", r.stderr);
+    assert_eq!(cmp["agree"], false);
+    assert_eq!(cmp["better"], "kernel", "{cmp}");
+    let msg = cmp["message"].as_str().expect("str");
+    assert!(msg.starts_with("disagree: "), "{msg}");
+    assert!(msg.contains("kernel is better on the data"), "{msg}");
+    assert!(
+        r.stderr.contains("near_dependent: solvers disagree: "),
+        "{}",
+        r.stderr
+    );
+    // One solver alone has nothing to disagree with.
+    assert_eq!(run_json(NEAR_DEPENDENT, &[]).code, 0);
+
+    // Most severe wins: 6 beats 5 and 3; 2 beats 6.
+    let one = |s: &str| s.replace('\n', " ");
+    let text = format!(
+        "{}\n{}\n{}\n",
+        one(INFEASIBLE),
+        one(NEAR_DEPENDENT),
+        identity_problem(200, 0)
+    );
+    let r = run_bytes(text.as_bytes(), "jsonl", &["--solver", "both"]);
+    assert_eq!(r.code, 6, "{}", r.stderr);
+    let text = format!("{}\n{{}}\n", one(NEAR_DEPENDENT));
+    let r = run_bytes(text.as_bytes(), "jsonl", &["--solver", "both"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
 }
 
 #[test]
@@ -475,31 +728,40 @@ fn usage_errors_exit_2() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("--max-iter"));
 }
 
+/// `wbc qp solve -` with `input` on standard input.
+fn solve_stdin(input: &[u8]) -> Run {
+    use std::io::Write as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run wbc");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input)
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("wait");
+    let run = Run {
+        code: out.status.code().expect("exited normally, not by a signal"),
+        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
+        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
+    };
+    assert!(
+        !run.stderr.contains("panicked"),
+        "wbc panicked: {}",
+        run.stderr
+    );
+    run
+}
+
 /// `-` reads standard input: one JSON document (over several lines), or one problem per line.
 #[test]
 fn dash_reads_standard_input() {
-    use std::io::Write as _;
-    let solve = |input: &str| {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wbc"))
-            .args(["qp", "solve", "-"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("run wbc");
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        Run {
-            code: out.status.code().unwrap(),
-            stdout: String::from_utf8(out.stdout).unwrap(),
-            stderr: String::from_utf8(out.stderr).unwrap(),
-        }
-    };
+    let solve = |input: &str| solve_stdin(input.as_bytes());
     // SIMPLE as written spans several lines: one document.
     let r = solve(SIMPLE);
     assert_eq!(r.code, 0, "{}", r.stderr);

@@ -1,12 +1,15 @@
 //! Property tests of the exchange-format reader: whatever it is fed (arbitrary bytes, strings,
 //! JSON-like token soup, mutated valid documents, valid documents with a field replaced by an
 //! arbitrary JSON value) it returns `Ok` or a [`QpFormatError`] and never panics; every `Ok`
-//! satisfies the format's invariants; and writing then reading a valid problem is lossless.
+//! satisfies the format's invariants (convexity within `PSD_TOL` included); a leading UTF-8
+//! byte-order mark changes no outcome; and writing then reading a valid problem is lossless.
 
 use proptest::prelude::*;
 use serde_json::Value;
 use wbc_host::dense::DenseQp;
-use wbc_host::qpjson::{parse_jsonl, parse_problem, parse_problem_bytes, to_json, QpFormatError};
+use wbc_host::qpjson::{
+    parse_jsonl, parse_problem, parse_problem_bytes, to_json, Curvature, QpFormatError, PSD_TOL,
+};
 
 const SIMPLE: &str = r#"{"name": "simple", "n": 3,
   "H": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "f": [-1, -2, -3],
@@ -31,6 +34,9 @@ fn check_invariants(qp: &DenseQp) -> Result<(), TestCaseError> {
             prop_assert!((qp.h[i * n + j] - qp.h[j * n + i]).abs() <= 1e-9 * (1.0 + hmax));
         }
     }
+    // Convex within the reader's tolerance.
+    let c = Curvature::of(&qp.h, n).expect("finite H has finite eigenvalues");
+    prop_assert!(c.min_eigenvalue >= -PSD_TOL * c.scale(), "{c:?}");
     // Writing an accepted problem and reading it back gives it again.
     prop_assert_eq!(parse_problem(&to_json(qp)), Ok(qp.clone()));
     Ok(())
@@ -283,6 +289,23 @@ proptest! {
                     "error names {root:?}: {e}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_changes_nothing(
+        qp in valid_problem(),
+        muts in prop::collection::vec(mutation(), 0..3),
+    ) {
+        let mut bytes = to_json(&qp).into_bytes();
+        for m in &muts {
+            apply(&mut bytes, m);
+        }
+        let plain = parse_problem_bytes(&bytes);
+        let marked = parse_problem_bytes(&[b"\xef\xbb\xbf", &bytes[..]].concat());
+        prop_assert_eq!(plain.is_ok(), marked.is_ok(), "{:?} / {:?}", plain, marked);
+        if let (Ok(a), Ok(b)) = (&plain, &marked) {
+            prop_assert_eq!(a, b);
         }
     }
 
