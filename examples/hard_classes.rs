@@ -18,9 +18,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use wbc_host::gen_hard::{HardClass, HardQp};
+use wbc_host::gen_hard::HardClass;
 use wbc_host::hard_check::{
-    known_json, run_clarabel, run_kernel, table_header, table_row, tally, TOL_F32, TOL_F64,
+    kernel_tallies, known_json, run_clarabel, table_header, table_row, tally, TOL_F64,
 };
 use wbc_host::qpjson::to_json;
 
@@ -69,23 +69,7 @@ fn main() {
     println!("{}", table_header());
     for c in classes {
         let problems = c.problems();
-        let f32_problems: Vec<HardQp> = problems.iter().filter(|p| p.known.f32).cloned().collect();
-        let mut rows = vec![
-            (
-                "kernel f64 cold",
-                tally(&problems, &run_kernel::<f64>(&problems, false), &TOL_F64),
-            ),
-            (
-                "kernel f64 warm",
-                tally(&problems, &run_kernel::<f64>(&problems, true), &TOL_F64),
-            ),
-        ];
-        if !f32_problems.is_empty() {
-            let cold = run_kernel::<f32>(&f32_problems, false);
-            let warm = run_kernel::<f32>(&f32_problems, true);
-            rows.push(("kernel f32 cold", tally(&f32_problems, &cold, &TOL_F32)));
-            rows.push(("kernel f32 warm", tally(&f32_problems, &warm, &TOL_F32)));
-        }
+        let mut rows = kernel_tallies(&problems);
         rows.push((
             "clarabel",
             tally(&problems, &run_clarabel(&problems), &TOL_F64),

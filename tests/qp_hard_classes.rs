@@ -30,31 +30,13 @@
 //! solver: on the kinds where Clarabel is reliable it must agree with every known answer.
 
 use wbc_host::gen_hard::{HardClass, HardQp};
-use wbc_host::hard_check::{
-    run_clarabel, run_kernel, table_header, table_row, tally, Tally, TOL_F32, TOL_F64,
-};
+use wbc_host::hard_check::{kernel_tallies, run_clarabel, table_header, table_row, tally, TOL_F64};
 
 /// Runs every configuration on `class`, prints its table rows, and asserts that the kernel
 /// answered every problem correctly in each.
 fn check(class: HardClass) {
     let problems = class.problems();
-    let f32_problems: Vec<HardQp> = problems.iter().filter(|p| p.known.f32).cloned().collect();
-    let mut kernel: Vec<(&str, Tally)> = vec![
-        (
-            "kernel f64 cold",
-            tally(&problems, &run_kernel::<f64>(&problems, false), &TOL_F64),
-        ),
-        (
-            "kernel f64 warm",
-            tally(&problems, &run_kernel::<f64>(&problems, true), &TOL_F64),
-        ),
-    ];
-    if !f32_problems.is_empty() {
-        let cold = run_kernel::<f32>(&f32_problems, false);
-        let warm = run_kernel::<f32>(&f32_problems, true);
-        kernel.push(("kernel f32 cold", tally(&f32_problems, &cold, &TOL_F32)));
-        kernel.push(("kernel f32 warm", tally(&f32_problems, &warm, &TOL_F32)));
-    }
+    let kernel = kernel_tallies(&problems);
     let clarabel = tally(&problems, &run_clarabel(&problems), &TOL_F64);
     let mut table = vec![table_header()];
     for (solver, t) in &kernel {

@@ -310,6 +310,46 @@ impl Build {
     }
 
     /// The QP (rows shuffled) and the objective at `x`.
+    /// The rest of a near-dependent problem (class 1) after its equalities: `nb` variables,
+    /// in random order, at an active bound, the others boxed around `x`, up to `n / 2`
+    /// inactive rows; then the problem named `name`, optimal with the unique `x`.
+    fn near_dependent_rest(
+        mut self,
+        rng: &mut SmallRng,
+        nb: usize,
+        name: String,
+        cond: f64,
+    ) -> HardQp {
+        let n = self.x.len();
+        let mut perm: Vec<usize> = (0..n).collect();
+        perm.shuffle(rng);
+        for (k, &j) in perm.iter().enumerate() {
+            if k < nb {
+                let (upper, m) = (rng.random_bool(0.5), mag(rng));
+                self.active_bound(j, upper, m, Some(uniform(rng, 0.1, 2.0)));
+            } else {
+                let (lo, hi) = (uniform(rng, 0.1, 2.0), uniform(rng, 0.1, 2.0));
+                self.boxed(j, Some(lo), Some(hi));
+            }
+        }
+        for _ in 0..rng.random_range(0..=n / 2) {
+            let a = gaussian(rng, n);
+            self.inactive_row(rng, a);
+        }
+        self.optimal_problem(rng, name, cond, true)
+    }
+
+    /// [`Build::finish`] as an optimal problem whose `x` is the unique solution, with
+    /// sensitivity `kappa` and the f32 flag.
+    fn optimal_problem(self, rng: &mut SmallRng, name: String, kappa: f64, f32: bool) -> HardQp {
+        let x = self.x.clone();
+        let (qp, q) = self.finish(rng, name);
+        HardQp {
+            qp,
+            known: optimal(x, q, true, kappa, f32),
+        }
+    }
+
     fn finish(mut self, rng: &mut SmallRng, name: String) -> (DenseQp, f64) {
         self.rows.shuffle(rng);
         let (n, m) = (self.n, self.rows.len());
@@ -563,30 +603,12 @@ fn near_three(seed: u64) -> HardQp {
         b.equality(a, y);
     }
     let nb = rng.random_range(0..=3.min(n - 3));
-    let mut perm: Vec<usize> = (0..n).collect();
-    perm.shuffle(&mut rng);
-    for (k, &j) in perm.iter().enumerate() {
-        if k < nb {
-            let (upper, m) = (rng.random_bool(0.5), mag(&mut rng));
-            b.active_bound(j, upper, m, Some(uniform(&mut rng, 0.1, 2.0)));
-        } else {
-            let (lo, hi) = (uniform(&mut rng, 0.1, 2.0), uniform(&mut rng, 0.1, 2.0));
-            b.boxed(j, Some(lo), Some(hi));
-        }
-    }
-    for _ in 0..rng.random_range(0..=n / 2) {
-        let a = gaussian(&mut rng, n);
-        b.inactive_row(&mut rng, a);
-    }
-    let x = b.x.clone();
-    let (qp, q) = b.finish(
+    b.near_dependent_rest(
         &mut rng,
+        nb,
         format!("near_dependent/three_rows(seed={seed}, n={n})"),
-    );
-    HardQp {
-        qp,
-        known: optimal(x, q, true, cond, true),
-    }
+        cond,
+    )
 }
 
 /// `cluster` data: `k` rows `A = C B + delta E` (`B` `r x n`, `C` `k x r` Gaussian, `E` unit
@@ -646,30 +668,12 @@ fn near_cluster(seed: u64) -> HardQp {
         b.equality(a, y);
     }
     let nb = rng.random_range(0..=3.min(n - k));
-    let mut perm: Vec<usize> = (0..n).collect();
-    perm.shuffle(&mut rng);
-    for (idx, &j) in perm.iter().enumerate() {
-        if idx < nb {
-            let (upper, m) = (rng.random_bool(0.5), mag(&mut rng));
-            b.active_bound(j, upper, m, Some(uniform(&mut rng, 0.1, 2.0)));
-        } else {
-            let (lo, hi) = (uniform(&mut rng, 0.1, 2.0), uniform(&mut rng, 0.1, 2.0));
-            b.boxed(j, Some(lo), Some(hi));
-        }
-    }
-    for _ in 0..rng.random_range(0..=n / 2) {
-        let a = gaussian(&mut rng, n);
-        b.inactive_row(&mut rng, a);
-    }
-    let x = b.x.clone();
-    let (qp, q) = b.finish(
+    b.near_dependent_rest(
         &mut rng,
+        nb,
         format!("near_dependent/cluster(seed={seed}, n={n}, k={k}, r={r})"),
-    );
-    HardQp {
-        qp,
-        known: optimal(x, q, true, cond, true),
-    }
+        cond,
+    )
 }
 
 /// How far `t = u'b` lies outside the range of `w'x` over the box `lb <= x <= ub`
@@ -1368,15 +1372,12 @@ fn tiny_h(seed: u64) -> HardQp {
             debug_assert!(v > -big && v < big);
         }
     }
-    let x = b.x.clone();
-    let (qp, q) = b.finish(
+    b.optimal_problem(
         &mut rng,
         format!("ill_conditioned/tiny_h(seed={seed}, n={n}, bound={big:.1e})"),
-    );
-    HardQp {
-        qp,
-        known: optimal(x, q, true, cond, false),
-    }
+        cond,
+        false,
+    )
 }
 
 /// Class 6, high condition: `n = 2..=20`, `cond(H)` log-uniform in `[1e6, 1e12]` (exactly
@@ -1396,15 +1397,12 @@ fn high_cond(seed: u64) -> HardQp {
     let active = rng.random_range(0..=n);
     let inactive = rng.random_range(0..=n);
     random_active_set(&mut rng, &mut b, active, inactive, false);
-    let x = b.x.clone();
-    let (qp, q) = b.finish(
+    b.optimal_problem(
         &mut rng,
         format!("ill_conditioned/cond(seed={seed}, n={n}, cond={cond:.1e})"),
-    );
-    HardQp {
-        qp,
-        known: optimal(x, q, true, cond, false),
-    }
+        cond,
+        false,
+    )
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -448,6 +448,30 @@ pub fn known_json(p: &HardQp) -> String {
     .to_string()
 }
 
+/// Every configuration of the kernel on `problems` of one class, judged: f64 cold and warm
+/// (each warm start from the previous problem of the class), and f32 cold and warm on the
+/// problems meaningful in f32 (`Known::f32`; none when no problem is). `(label, tally)`.
+pub fn kernel_tallies(problems: &[HardQp]) -> Vec<(&'static str, Tally)> {
+    let mut rows = vec![
+        (
+            "kernel f64 cold",
+            tally(problems, &run_kernel::<f64>(problems, false), &TOL_F64),
+        ),
+        (
+            "kernel f64 warm",
+            tally(problems, &run_kernel::<f64>(problems, true), &TOL_F64),
+        ),
+    ];
+    let f32_problems: Vec<HardQp> = problems.iter().filter(|p| p.known.f32).cloned().collect();
+    if !f32_problems.is_empty() {
+        let cold = run_kernel::<f32>(&f32_problems, false);
+        let warm = run_kernel::<f32>(&f32_problems, true);
+        rows.push(("kernel f32 cold", tally(&f32_problems, &cold, &TOL_F32)));
+        rows.push(("kernel f32 warm", tally(&f32_problems, &warm, &TOL_F32)));
+    }
+    rows
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
