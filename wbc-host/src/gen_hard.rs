@@ -1117,12 +1117,7 @@ fn vertex_lp(
             _ => b.rows.push((a, lo, hi, 0.0)),
         }
     }
-    let x = b.x.clone();
-    let (qp, q) = b.finish(rng, name);
-    HardQp {
-        qp,
-        known: optimal(x, q, true, 10.0, true),
-    }
+    b.optimal_problem(rng, name, 10.0, true)
 }
 
 /// Class 5, degenerate vertex: `n = 2..=20`, [`vertex_lp`] around `x` in `[-1, 1]^n` with

@@ -42,13 +42,8 @@ fn tmp_path(ext: &str) -> PathBuf {
     dir.join(format!("p{}_{k}.{ext}", std::process::id()))
 }
 
-fn run_path(path: &Path, args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
-        .args(["qp", "solve"])
-        .arg(path)
-        .args(args)
-        .output()
-        .expect("run wbc");
+/// The exit code and output of a finished `wbc`, which must not have panicked.
+fn finished(out: std::process::Output) -> Run {
     let run = Run {
         code: out.status.code().expect("exited normally, not by a signal"),
         stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
@@ -60,6 +55,16 @@ fn run_path(path: &Path, args: &[&str]) -> Run {
         run.stderr
     );
     run
+}
+
+fn run_path(path: &Path, args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
+        .args(["qp", "solve"])
+        .arg(path)
+        .args(args)
+        .output()
+        .expect("run wbc");
+    finished(out)
 }
 
 fn run_bytes(contents: &[u8], ext: &str, args: &[&str]) -> Run {
@@ -745,17 +750,7 @@ fn solve_stdin(input: &[u8]) -> Run {
         .write_all(input)
         .expect("write stdin");
     let out = child.wait_with_output().expect("wait");
-    let run = Run {
-        code: out.status.code().expect("exited normally, not by a signal"),
-        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
-    };
-    assert!(
-        !run.stderr.contains("panicked"),
-        "wbc panicked: {}",
-        run.stderr
-    );
-    run
+    finished(out)
 }
 
 /// `-` reads standard input: one JSON document (over several lines), or one problem per line.
