@@ -62,7 +62,8 @@
 //! `iteration_limit`, `Infeasible` → `infeasible`, `Unbounded` → `infeasible` (message
 //! "unbounded (dual infeasible)"), `InvalidInput` → `invalid_input` (e.g. a non-convex `H`),
 //! `CapacityExceeded` (message naming the size that does not fit, e.g. `n = 200 exceeds the
-//! kernel's capacity of 128 variables`) and `NumericalFailure` → `unsupported`.
+//! kernel's capacity of 128 variables`), `NumericalFailure` and `Inaccurate` (the point, kept
+//! in `x`, failed the kernel's KKT check) → `unsupported`.
 //! The kernel's `InvalidInput` of kind `OutOfRange` is not invalid input: the exchange format
 //! allows any finite number, and the kernel refuses magnitudes beyond its
 //! `Settings::max_abs_input` (`1e100` in `f64`) in `H`, `f`, `A` and finite bounds. It is
@@ -348,6 +349,12 @@ pub fn map_kernel_status(s: &Status) -> (&'static str, String, bool) {
             "numerical failure (non-finite intermediate)".into(),
             false,
         ),
+        Status::Inaccurate => (
+            "unsupported",
+            "inaccurate: the point the solver ended at fails its KKT check (Settings::kkt_tol)"
+                .into(),
+            false,
+        ),
         Status::Unsolved => ("unsupported", "not solved".into(), false),
     }
 }
@@ -450,7 +457,10 @@ impl KernelRunner {
                 capacity = true;
             }
         }
-        let keep = matches!(info.status, Status::Optimal | Status::IterationLimit);
+        let keep = matches!(
+            info.status,
+            Status::Optimal | Status::IterationLimit | Status::Inaccurate
+        );
         let x = keep.then(|| self.solver.solution().to_vec());
         if info.status == Status::IterationLimit {
             message = format!(
@@ -982,6 +992,7 @@ mod tests {
             (Status::InvalidInput(e), "invalid_input", EXIT_INVALID),
             (Status::CapacityExceeded(cap), "unsupported", EXIT_CAPACITY),
             (Status::NumericalFailure, "unsupported", EXIT_OTHER),
+            (Status::Inaccurate, "unsupported", EXIT_OTHER),
         ];
         for (s, name, code) in cases {
             let (status, msg, cap) = map_kernel_status(&s);

@@ -22,7 +22,10 @@ pub(crate) enum Factor {
 /// Factorises the leading `n x n` block of `h + shift I` (lower triangle read) as `L L'` into
 /// `work` and writes `J = L^{-T}` (upper triangular) into `j`.
 ///
-/// A pivot `<= tiny` gives [`Factor::Singular`], one `< -neg` gives [`Factor::Indefinite`].
+/// Each pivot `d_i` is judged against its own diagonal entry `g_i = h_ii + shift` (the part of
+/// column `i` left after eliminating the columns before it, a scale-free measure of
+/// dependence): `g_i < 0` or `d_i < -neg * g_i` gives [`Factor::Indefinite`],
+/// `d_i <= tiny * g_i` gives [`Factor::Singular`].
 pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     h: &SMatrix<T, N, N>,
     shift: T,
@@ -47,14 +50,15 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
             let lkk = at(work, k, k);
             *at_mut(work, k, i) = s / lkk;
         }
-        let d = at(h, i, i) + shift - {
+        let g = at(h, i, i) + shift;
+        let d = g - {
             let ui = col(work, i, i);
             dot(ui, ui)
         };
-        if d < -neg {
+        if g < T::zero() || d < -neg * g {
             return Factor::Indefinite;
         }
-        if !(d > tiny) {
+        if !(d > tiny * g) {
             return Factor::Singular;
         }
         *at_mut(work, i, i) = d.root();

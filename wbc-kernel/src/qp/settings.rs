@@ -12,39 +12,54 @@ pub struct Settings<T> {
     /// Cap on working-set changes (adds and drops, over all proximal rounds).
     /// Default 1000 (both types). The solve never runs longer than this.
     pub max_iterations: u32,
-    /// A constraint counts as violated when its normalised violation
-    /// `(b - n'x) / ||a||` exceeds `primal_tol * (1 + |b| / ||a||)`.
-    /// Default `1e-9` (f64), `1e-5` (f32).
+    /// A constraint `a'x >= b` counts as violated when `b - a'x` exceeds
+    /// `primal_tol * (|b| + sum_j |a_j x_j|)` (a bound on `x_j`: `a = e_j`): relative to the
+    /// size of the terms that make up the constraint's value, which is what the rounding of
+    /// `a'x` is relative to. No absolute part: the test is the same when the variables, the
+    /// rows or the bounds are scaled by any power of ten. Default `1e-9` (f64), `1e-5` (f32).
     pub primal_tol: T,
     /// A new constraint normal is linearly dependent on the working set when the part of
     /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
     /// Default `1e-20` (f64), `1e-10` (f32): squared, so about `1e-10` / `1e-5` in norm.
     pub dependency_tol: T,
-    /// A violated constraint whose normal depends on working-set equalities alone is set aside
-    /// as redundant (instead of reported infeasible) when its violation is within
-    /// `redundancy_tol * (||a|| + |b|)`: round-off of a duplicated or combined equality.
+    /// A violated constraint `n'x >= b` whose normal is a combination `n = sum_k r_k n_k` of
+    /// working-set members (linearly dependent, and no partial step possible) is set aside as
+    /// redundant, instead of reported infeasible, when its right-hand side is the same
+    /// combination of theirs up to round-off: `b - sum_k r_k b_k <=
+    /// redundancy_tol * (|b| + sum_k |r_k b_k|)` (a duplicated or combined equality). A test on
+    /// the data alone, so neither the round-off of `x` nor any scaling changes it.
     /// Default `1e-8` (f64), `1e-4` (f32): ten times `primal_tol`.
     pub redundancy_tol: T,
-    /// `|H[i][j] - H[j][i]| <= symmetry_tol * (1 + max|H|)` is accepted as symmetric
+    /// `|H[i][j] - H[j][i]| <= symmetry_tol * max|H|` is accepted as symmetric
     /// (the solver uses the lower triangle). Default `1e-9` (f64), `1e-5` (f32).
     pub symmetry_tol: T,
-    /// A Cholesky pivot `<= singular_tol * max(1, max H_ii)` marks H as singular (then the
-    /// proximal iterations below are used, as they are after a pivot
-    /// `< -sqrt(singular_tol) * max(1, max H_ii)`); H is refused as not convex when
-    /// `H + rho I` does not factor either. Default `1e-12` (f64), `1e-6` (f32).
+    /// A Cholesky pivot `<= singular_tol * H_ii` (the pivot against its own diagonal entry: how
+    /// much of column `i` is independent of the columns before it) marks H as singular; then
+    /// the proximal rounds below are used, as they are after a pivot
+    /// `< -sqrt(singular_tol) * H_ii` (round-off of a semidefinite H); H is refused as not
+    /// convex when `H + rho I` does not factor either. Relative to H's own entries, so a
+    /// positive definite `diag(1e6, 1e-6)` or `1e-12 I` is positive definite.
+    /// Also the floor of the adaptive proximal weight: `rho >= singular_tol * h`.
+    /// Default `1e-12` (f64), `1e-6` (f32).
     pub singular_tol: T,
-    /// Proximal weight `rho` for a semidefinite H: each round solves
-    /// `min 1/2 x'(H + rho I)x + (f - rho x_k)'x` (proximal-point iteration), whose fixed point
-    /// is a solution of the original QP. Relative to `max(1, max H_ii)`.
+    /// First proximal weight for a semidefinite H, relative to the curvature scale `h`
+    /// (`max H_ii`; for `H = 0`, `||f||_inf / xref` with `xref` the largest finite bound in
+    /// the units of `x`): each round solves `min 1/2 x'(H + rho I)x + (f - rho x_k)'x`
+    /// (proximal-point iteration), whose fixed point solves the original QP. A round that does
+    /// not halve the stationarity residual divides `rho` by 10, down to
+    /// `singular_tol * h` (the factorisation is redone, the working set kept).
     /// Default `1e-6` (f64), `1e-3` (f32).
     pub prox_rho: T,
-    /// Proximal rounds stop when `||x_{k+1} - x_k||_inf <= prox_tol * (1 + ||x||_inf)`.
-    /// Default `1e-11` (f64), `1e-6` (f32).
+    /// Proximal rounds stop when the original problem's stationarity residual at the round's
+    /// solution, `rho ||x_{k+1} - x_k||_inf` (the round's KKT conditions hold exactly), is at
+    /// most `prox_tol * max(||H x||_inf, ||f||_inf)`. Default `1e-11` (f64), `1e-6` (f32).
     pub prox_tol: T,
     /// Proximal rounds at most (each also spends `max_iterations`). Default 200.
     pub max_prox_rounds: u32,
-    /// In proximal mode, `||x||_inf` above this means the objective is unbounded below.
-    /// Default `1e12` (both).
+    /// In proximal mode, `||x||_inf` above `divergence_limit` times the problem's own scale of
+    /// `x` (the largest of `xref` above and `||x||_inf` after the first round) means the
+    /// objective is unbounded below (a fallback: rays are certified directly, see
+    /// [`Settings::ray_slope_tol`]). Default `1e12` (both).
     pub divergence_limit: T,
     /// Consecutive zero-length steps after which the solver switches to Bland's rule
     /// (lowest index first) to break cycling on degenerate problems. Default 16.
@@ -59,7 +74,11 @@ pub struct Settings<T> {
     pub ray_step_tol: T,
     /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
     /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as
-    /// parallel to it: it does not block the ray. Default `1e-9` (both).
+    /// parallel to it: it does not block the ray. Every bound and row is tested, the working
+    /// set's included. An unblocked ray certifies unboundedness when it is a descent
+    /// direction (`(Hx + f)'d < 0`) of zero curvature: `d'Hd <= sqrt(singular_tol) *
+    /// sum_i H_ii d_i^2` (relative to H's own diagonal; exactly zero for an LP).
+    /// Default `1e-9` (both).
     pub ray_slope_tol: T,
     /// A repeated proximal step that no constraint blocks, but along which `H` curves (so it
     /// is no certificate of unboundedness), moves the next proximal centre
@@ -70,6 +89,17 @@ pub struct Settings<T> {
     /// infeasible or redundant); each pass shrinks the error by about
     /// `eps |x0| / |x|`. Default 4 (both).
     pub refine_passes: u32,
+    /// The certificate behind [`Status::Optimal`](super::Status): before a solve says
+    /// optimal it checks the KKT conditions at the returned point, on the problem's data:
+    /// stationarity `||H x + f + A' y_r + y_b||_inf <= kkt_tol * s` with `s` the largest
+    /// `sum_k |H_ik x_k| + |f_i| + sum_r |A_ri y_r| + |y_b,i|` (the size of the terms that
+    /// cancel), primal feasibility of every bound and row within `primal_tol` (above), and the
+    /// multipliers' signs (`y >= 0` at an active upper side, `<= 0` at a lower side, zero when
+    /// inactive: complementarity). A point that fails is returned with
+    /// [`Status::Inaccurate`](super::Status), never as optimal.
+    /// Default `1e-7` (f64), `1e-3` (f32): far above the round-off of a backward-stable solve
+    /// (`n eps`, `2e-15` / `1e-6` at `n = 20`), far below the error of a wrong working set.
+    pub kkt_tol: T,
 }
 
 impl<T: Real> Settings<T> {
@@ -79,7 +109,7 @@ impl<T: Real> Settings<T> {
     /// * `max_iterations`, `max_prox_rounds`, `refine_passes`: at least 1 (`cycling_guard`
     ///   may be 0: Bland's rule from the first zero-length step);
     /// * `primal_tol`, `redundancy_tol`, `symmetry_tol`, `singular_tol`, `prox_tol`,
-    ///   `ray_step_tol`: finite and `>= 0`;
+    ///   `ray_step_tol`, `kkt_tol`: finite and `>= 0`;
     /// * `dependency_tol`, `ray_slope_tol`: finite, `>= 0` and `< 1` (they compare a part of a
     ///   vector with the whole: 1 or more would take every constraint for dependent, or every
     ///   constraint for parallel to a ray);
@@ -130,6 +160,7 @@ impl<T: Real> Settings<T> {
             "ray_extrapolation"
         );
         require!(self.refine_passes >= 1, "refine_passes");
+        require!(nonneg(self.kkt_tol), "kkt_tol");
         Ok(())
     }
 
@@ -154,6 +185,7 @@ impl<T: Real> Settings<T> {
             ray_slope_tol: T::ZERO,
             ray_extrapolation: T::ZERO,
             refine_passes: 0,
+            kkt_tol: T::ZERO,
         }
     }
 }
@@ -178,6 +210,7 @@ impl<T: Real> Default for Settings<T> {
             ray_slope_tol: T::c(1e-9),
             ray_extrapolation: T::c(1e6),
             refine_passes: 4,
+            kkt_tol: pick(1e-7, 1e-3),
         }
     }
 }

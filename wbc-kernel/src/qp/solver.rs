@@ -92,6 +92,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     z: SVector<T, N>,
     rv: SVector<T, N>,
     row_norm: SVector<T, M>,
+    /// 1-norms of the rows: `||a||_1 ||x||_inf` bounds the size of the terms of `a'x`.
+    row_abs: SVector<T, M>,
+    /// Floor of the proximal weight in this solve (`Settings::singular_tol` times the
+    /// curvature scale).
+    rho_min: T,
     act: [ActiveConstraint; N],
     act_eq: [bool; N],
     q: usize,
@@ -130,6 +135,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             z: zero_matrix(),
             rv: zero_matrix(),
             row_norm: zero_matrix(),
+            row_abs: zero_matrix(),
+            rho_min: T::ZERO,
             act: [ActiveConstraint {
                 id: 0,
                 upper: false,
@@ -165,7 +172,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// (index out of range, side now unbounded, normal dependent on the entries before it)
     /// are skipped; members whose multiplier comes out negative are dropped (counted as
     /// iterations). With an empty stored set this is [`QpSolver::solve`]. For a semidefinite
-    /// `H` the proximal rounds start from the last solution.
+    /// `H` the proximal rounds start from the last solution when the last solve was optimal
+    /// (from zero otherwise: the last point of an unbounded or failed solve is no centre).
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.run(p, s, true)
     }
@@ -269,7 +277,58 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
         let (status, iterations, rounds) = self.run_inner(p, s, check);
-        self.finish(p, status, iterations, rounds)
+        self.finish(p, status, iterations, rounds);
+        if self.info.status == Status::Optimal && !self.kkt_holds(p, s) {
+            self.info.status = Status::Inaccurate;
+        }
+        self.info
+    }
+
+    /// The certificate of [`Settings::kkt_tol`] at the returned point and multipliers:
+    /// stationarity relative to the size of its terms, every bound and row within
+    /// `primal_tol` of its terms (the ones set aside as redundant included), and the signs of
+    /// the multipliers (each non-zero one at an active side of its own constraint).
+    fn kkt_holds(&self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> bool {
+        let (n, m, _) = self.sizes();
+        let x = &self.x.as_slice()[..n];
+        let (yb, yr) = (&self.y_bounds, &self.y_rows);
+        let (mut res, mut size) = (T::zero(), T::zero());
+        for i in 0..n {
+            let hrow = col(&p.h, i, n);
+            let mut r = dot(hrow, x) + p.f[i] + yb[i];
+            let mut a = abs_dot(hrow, x) + p.f[i].abs() + yb[i].abs();
+            for k in 0..m {
+                let v = at(&p.at, i, k) * yr[k];
+                r += v;
+                a += v.abs();
+            }
+            res = res.larger(r.abs());
+            size = size.larger(a);
+        }
+        if !(res <= s.kkt_tol * size) {
+            return false;
+        }
+        // Primal feasibility; a multiplier only at its own active side (complementarity).
+        let tol = s.primal_tol;
+        let side_ok = |v: T, lo: T, hi: T, terms: T, y: T| {
+            let ok_lo = lo - v <= tol * (terms + lo.abs());
+            let ok_hi = v - hi <= tol * (terms + hi.abs());
+            let at_lo = v - lo <= tol * (terms + lo.abs());
+            let at_hi = hi - v <= tol * (terms + hi.abs());
+            ok_lo && ok_hi && (y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo))
+        };
+        for jx in 0..n {
+            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), yb[jx]) {
+                return false;
+            }
+        }
+        for i in 0..m {
+            let a = col(&p.at, i, n);
+            if !side_ok(dot(a, x), p.bl[i], p.bu[i], abs_dot(a, x), yr[i]) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Zeroes the output on refusal, checks finiteness, fills multipliers and the summary.
@@ -279,7 +338,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         mut status: Status,
         iterations: u32,
         prox_rounds: u32,
-    ) -> SolveInfo<T> {
+    ) {
         let (n, m, q) = self.sizes();
         let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
         if !finite && !status.is_refused() {
@@ -328,7 +387,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             max_violation,
             active: self.q as u32,
         };
-        self.info
     }
 
     /// The solve; `check` validates the settings first (off only when the caller did).
@@ -346,6 +404,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         let warm_len = self.q.min(N);
         let prev_x = self.x;
+        // A proximal warm start is centred at the previous solution only when it was one.
+        let prev_optimal = self.info.status == Status::Optimal;
         self.n = n;
         self.m = m;
         let settings = if check { s.validate() } else { Ok(()) };
@@ -354,33 +414,67 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             return (e.into(), 0, 0);
         }
 
-        // Row norms; a zero row is either always satisfied or makes the problem infeasible.
+        // Row norms (2-norm: the unit of a row's violation; 1-norm: a cheap bound on the size
+        // of the terms of `a'x`). A zero row is either always satisfied or infeasible.
+        let mut xref = T::zero();
         for i in 0..m {
             let a = col(&p.at, i, n);
-            let nrm = a.iter().fold(T::zero(), |acc, &v| acc + v * v).root();
+            let (sq, l1) = a
+                .iter()
+                .fold((T::zero(), T::zero()), |(s2, s1), &v| (s2 + v * v, s1 + v.abs()));
+            let nrm = sq.root();
             self.row_norm[i] = nrm;
+            self.row_abs[i] = l1;
             self.skip_row[i] = nrm == T::zero();
-            if self.skip_row[i] && (p.bl[i] > s.primal_tol || p.bu[i] < -s.primal_tol) {
-                self.q = 0;
-                self.x.fill(T::zero());
-                return (Status::Infeasible, 0, 0);
+            if self.skip_row[i] {
+                if p.bl[i] > T::zero() || p.bu[i] < T::zero() {
+                    self.q = 0;
+                    self.x.fill(T::zero());
+                    return (Status::Infeasible, 0, 0);
+                }
+            } else {
+                for b in [p.bl[i], p.bu[i]] {
+                    if b.finite() {
+                        xref = xref.larger(b.abs() / nrm);
+                    }
+                }
+            }
+        }
+        // `xref`: the data's own scale of `x` (finite bounds, and rows' sides over their norms).
+        for jx in 0..n {
+            for b in [p.lb[jx], p.ub[jx]] {
+                if b.finite() {
+                    xref = xref.larger(b.abs());
+                }
             }
         }
 
-        // Factorise H; a singular H switches to proximal rounds with H + rho I.
-        let mut hdiag = T::one();
+        // Factorise H, each pivot against its own diagonal entry; a singular H switches to
+        // proximal rounds with H + rho I.
+        let mut hmax = T::zero();
+        let mut fmax = T::zero();
         for i in 0..n {
-            hdiag = hdiag.larger(at(&p.h, i, i).abs());
+            hmax = hmax.larger(at(&p.h, i, i));
+            fmax = fmax.larger(p.f[i].abs());
         }
-        let tiny = s.singular_tol * hdiag;
-        let neg = s.singular_tol.root() * hdiag;
+        let neg = s.singular_tol.root();
         let mut rho = T::zero();
-        match cholesky_inverse(&p.h, rho, n, tiny, neg, &mut self.r, &mut self.j) {
+        match cholesky_inverse(&p.h, rho, n, s.singular_tol, neg, &mut self.r, &mut self.j) {
             Factor::Ok => {}
             // A clearly negative pivot of a semidefinite H can be round-off (rank-deficient H
             // in f32): H counts as convex when H + rho I factors, and is refused otherwise.
             Factor::Indefinite | Factor::Singular => {
-                rho = s.prox_rho * hdiag;
+                // The curvature scale: H's largest diagonal entry, or for H = 0 the slope of
+                // the objective over the data's scale of x.
+                let curv = if hmax > T::zero() {
+                    hmax
+                } else if fmax > T::zero() {
+                    fmax / if xref > T::zero() { xref } else { T::one() }
+                } else {
+                    T::one()
+                };
+                rho = s.prox_rho * curv;
+                self.rho_min = (s.singular_tol * curv).smaller(rho);
                 match cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j) {
                     Factor::Ok => {}
                     _ => {
@@ -411,12 +505,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
 
         // Proximal-point rounds.
-        let mut xk: SVector<T, N> = if warm_len > 0 {
+        let mut xk: SVector<T, N> = if warm_len > 0 && prev_optimal {
             prev_x
         } else {
             SVector::zeros()
         };
         let mut prev_step: SVector<T, N> = SVector::zeros();
+        let mut prev_res = T::INFINITY;
+        let mut xdiv = xref;
         let mut rounds = 0u32;
         loop {
             rounds += 1;
@@ -431,21 +527,46 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 return (st, iterations, rounds);
             }
             let mut step: SVector<T, N> = SVector::zeros();
-            let (mut dmax, mut xmax) = (T::zero(), T::zero());
+            let (mut dmax, mut xmax, mut gmax) = (T::zero(), T::zero(), fmax);
             for i in 0..n {
                 step[i] = self.x[i] - xk[i];
                 dmax = dmax.larger(step[i].abs());
                 xmax = xmax.larger(self.x[i].abs());
+                gmax = gmax.larger(dot(col(&p.h, i, n), &self.x.as_slice()[..n]).abs());
             }
-            if dmax <= s.prox_tol * (T::one() + xmax) {
+            // The round's KKT conditions hold (to round-off): H x + f + N'u = -rho (x - x_k),
+            // so `rho |step|` is the original problem's stationarity residual.
+            let res = rho * dmax;
+            if res <= s.prox_tol * gmax {
                 return (Status::Optimal, iterations, rounds);
             }
-            if xmax > s.divergence_limit {
+            if rounds == 1 {
+                xdiv = xdiv.larger(xmax);
+            }
+            if xmax > s.divergence_limit * xdiv {
                 return (Status::Unbounded, iterations, rounds);
             }
             if rounds >= s.max_prox_rounds {
                 return (Status::IterationLimit, iterations, rounds);
             }
+            xk.copy_from(&self.x);
+            // Too slow a contraction: a smaller weight (a refactorisation, the working set
+            // kept). A step is only comparable with steps of the same weight.
+            if res > T::c(0.5) * prev_res && rho > self.rho_min {
+                let next = (rho * T::c(0.1)).larger(self.rho_min);
+                if self.refactor(p, s, next) {
+                    rho = next;
+                    prev_res = T::INFINITY;
+                    prev_step.fill(T::zero());
+                    continue;
+                }
+                // H + next I did not factor (round-off of a semidefinite H): keep rho.
+                self.rho_min = rho;
+                if !self.refactor(p, s, rho) {
+                    return (Status::NumericalFailure, iterations, rounds);
+                }
+            }
+            prev_res = res;
             // A repeated step is a ray of the proximal map: follow it to the first constraint
             // it meets, or certify unboundedness when nothing blocks it.
             let mut same = true;
@@ -454,7 +575,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     same = false;
                 }
             }
-            xk.copy_from(&self.x);
             if same {
                 match self.ray_length(p, s, &step) {
                     None => return (Status::Unbounded, iterations, rounds),
@@ -470,9 +590,35 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
-    /// How far `x + t d` can go before an inactive constraint is violated; `None` when no
-    /// constraint blocks the ray, the objective decreases along it and `H d = 0`, i.e. the
-    /// problem is unbounded below.
+    /// Factorises `H + rho I` afresh and reinstalls the working set on it (the members that
+    /// stay independent, multipliers recomputed by the next round); `false` when it does not
+    /// factor.
+    fn refactor(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, rho: T) -> bool {
+        let (n, m, q) = self.sizes();
+        let neg = s.singular_tol.root();
+        if !matches!(
+            cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j),
+            Factor::Ok
+        ) {
+            self.q = 0;
+            self.in_ws_bound[..n].fill(false);
+            self.in_ws_row[..m].fill(false);
+            return false;
+        }
+        let mut ws = [ActiveConstraint::default(); N];
+        ws[..q].copy_from_slice(&self.act[..q]);
+        self.q = 0;
+        self.in_ws_bound[..n].fill(false);
+        self.in_ws_row[..m].fill(false);
+        for c in ws.iter().take(q) {
+            self.try_install(p, s, *c);
+        }
+        true
+    }
+
+    /// How far `x + t d` can go before a constraint is violated (every bound and row, the
+    /// working set's included); `None` when no constraint blocks the ray, the objective
+    /// decreases along it and it has zero curvature, i.e. the problem is unbounded below.
     fn ray_length(&self, p: &QpProblem<T, N, M>, s: &Settings<T>, d: &SVector<T, N>) -> Option<T> {
         let (n, m, _) = self.sizes();
         let mut dn = T::zero();
@@ -491,12 +637,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if !self.in_ws_bound[jx] && d[jx].abs() > s.ray_slope_tol * dn {
+            if d[jx].abs() > s.ray_slope_tol * dn {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
         for i in 0..m {
-            if self.in_ws_row[i] || self.skip_row[i] {
+            if self.row_norm[i] == T::zero() {
                 continue;
             }
             let a = col(&p.at, i, n);
@@ -512,21 +658,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if t.finite() {
             return Some(t);
         }
-        // Unblocked ray: unbounded when it is a direction of zero curvature and descent.
-        let mut hd = T::zero();
-        let mut fd = T::zero();
+        // Unblocked ray: unbounded when it is a descent direction of zero curvature, measured
+        // against H's own diagonal along d (scale-free; exactly zero for an LP).
+        let (mut dhd, mut diag, mut gd) = (T::zero(), T::zero(), T::zero());
         for i in 0..n {
-            let mut v = T::zero();
-            for k in 0..n {
-                v += at(&p.h, i, k) * d[k];
-            }
-            hd = hd.larger(v.abs());
-            fd += p.f[i] * d[i];
+            let hd = dot(col(&p.h, i, n), &d.as_slice()[..n]);
+            let hx = dot(col(&p.h, i, n), &self.x.as_slice()[..n]);
+            dhd += d[i] * hd;
+            diag += at(&p.h, i, i) * d[i] * d[i];
+            gd += (hx + p.f[i]) * d[i];
         }
-        let hscale = s.singular_tol.root()
-            * dn
-            * (T::one() + p.h.iter().fold(T::zero(), |a, v| a.larger(v.abs())));
-        if hd <= hscale && fd < T::zero() {
+        if dhd <= s.singular_tol.root() * diag && gd < T::zero() {
             None
         } else {
             Some(s.ray_extrapolation)
@@ -622,8 +764,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let c = self.act[k];
                 let (_, b) = side(p, n, c);
                 let e = b - ndot(p, n, c, &self.x);
-                let scale = self.scale(n, c);
-                holds &= e.abs() <= s.primal_tol * (scale + b.abs());
+                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs());
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
@@ -747,18 +888,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
-    /// The unit a violation of `c` is measured in: 1 for a bound, the row norm for a row.
-    #[inline]
-    fn scale(&self, n: usize, c: ActiveConstraint) -> T {
-        let id = c.id as usize;
-        if id < n {
-            T::one()
-        } else {
-            // Rows have ids `n..n + m`, `m <= M`.
-            self.row_norm.get(id - n).copied().unwrap_or(T::one())
-        }
-    }
-
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
     fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
         let (n, m, _) = self.sizes();
@@ -783,7 +912,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     /// The most violated constraint outside the working set, by violation normalised with the
-    /// row norm; in Bland mode the lowest-index violated one. `None` when all hold.
+    /// row norm; in Bland mode the lowest-index violated one. `None` when all hold (each
+    /// within `primal_tol` relative to its terms, [`Settings::primal_tol`]).
     fn most_violated(
         &self,
         p: &QpProblem<T, N, M>,
@@ -791,20 +921,18 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         bland: bool,
     ) -> Option<(ActiveConstraint, T)> {
         let (n, m, _) = self.sizes();
+        let x = &self.x.as_slice()[..n];
+        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let mut best: Option<(ActiveConstraint, T)> = None;
         let mut best_v = T::zero();
-        let mut take = |c: ActiveConstraint, viol: T, scale: T, b: T| -> bool {
-            // viol > 0 is the amount by which n'x >= b fails.
-            if viol > s.primal_tol * (scale + b.abs()) {
-                let nv = viol / scale;
-                if best.is_none() || nv > best_v {
-                    best_v = nv;
-                    best = Some((c, -viol));
-                }
-                bland
-            } else {
-                false
+        let mut take = |c: ActiveConstraint, viol: T, scale: T| -> bool {
+            // viol > 0 is the amount by which n'x >= b fails (already past its tolerance).
+            let nv = viol / scale;
+            if best.is_none() || nv > best_v {
+                best_v = nv;
+                best = Some((c, -viol));
             }
+            bland
         };
         for jx in 0..n {
             if self.in_ws_bound[jx] || self.skip_bound[jx] {
@@ -813,10 +941,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let v = self.x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
-            if take(ActiveConstraint { id, upper: false }, lo - v, T::one(), lo) {
+            let tol = s.primal_tol * v.abs();
+            if lo - v > tol + s.primal_tol * lo.abs()
+                && take(ActiveConstraint { id, upper: false }, lo - v, T::one())
+            {
                 return best;
             }
-            if take(ActiveConstraint { id, upper: true }, v - hi, T::one(), hi) {
+            if v - hi > tol + s.primal_tol * hi.abs()
+                && take(ActiveConstraint { id, upper: true }, v - hi, T::one())
+            {
                 return best;
             }
         }
@@ -824,15 +957,25 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             if self.in_ws_row[i] || self.skip_row[i] {
                 continue;
             }
-            let ax = dot(col(&p.at, i, n), &self.x.as_slice()[..n]);
+            let a = col(&p.at, i, n);
+            let ax = dot(a, x);
             let (lo, hi) = (p.bl[i], p.bu[i]);
             let id = (n + i) as u32;
             let sc = self.row_norm[i];
-            if take(ActiveConstraint { id, upper: false }, lo - ax, sc, lo) {
-                return best;
-            }
-            if take(ActiveConstraint { id, upper: true }, ax - hi, sc, hi) {
-                return best;
+            // Past `primal_tol (|b| + ||a||_1 ||x||_inf)` a side is violated, within
+            // `primal_tol |b|` it holds; between the two the exact `sum_j |a_j x_j|` decides.
+            let loose = s.primal_tol * self.row_abs[i] * xinf;
+            for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
+                let tb = s.primal_tol * b.abs();
+                if viol <= tb {
+                    continue;
+                }
+                if viol <= tb + loose && viol <= tb + s.primal_tol * abs_dot(a, x) {
+                    continue;
+                }
+                if take(ActiveConstraint { id, upper }, viol, sc) {
+                    return best;
+                }
             }
         }
         best
@@ -907,25 +1050,33 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     }
                 }
                 if !full.finite() && !partial.finite() {
-                    // `c` depends on working-set equalities only. Within round-off of them (and
-                    // before any step for it changed the multipliers) it is redundant: set it
-                    // aside for this solve. Otherwise nothing can satisfy it together with the
-                    // working set.
+                    // `n_c = sum_k r_k n_k` over the working set, and no member can leave. When
+                    // its right-hand side is the same combination of theirs up to round-off
+                    // (and before any step for it changed the multipliers) it is redundant: set
+                    // it aside for this solve. Otherwise nothing can satisfy it together with
+                    // the working set.
                     let id = c.id as usize;
                     let (_, b) = side(p, n, c);
-                    let scale = self.scale(n, c);
                     if up == T::zero() {
                         // First make sure the violation is not the round-off of a large
                         // unconstrained minimiser: refine the working set and re-measure.
                         self.refine(p, s);
                         slack = ndot(p, n, c, &self.x) - b;
-                        if -slack <= s.primal_tol * (scale + b.abs()) {
+                        if -slack <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) {
                             // Counted, so that the loop stays bounded by max_iterations.
                             *it += 1;
                             break;
                         }
                     }
-                    if up == T::zero() && -slack <= s.redundancy_tol * (scale + b.abs()) {
+                    let (mut comb, mut mag) = (T::zero(), T::zero());
+                    for k in 0..q {
+                        let (_, bk) = side(p, n, self.act[k]);
+                        comb += self.rv[k] * bk;
+                        mag += (self.rv[k] * bk).abs();
+                    }
+                    if up == T::zero()
+                        && (b - comb).abs() <= s.redundancy_tol * (b.abs() + mag)
+                    {
                         if id < n {
                             self.skip_bound[id] = true;
                         } else if let Some(sk) = self.skip_row.get_mut(id - n) {
@@ -990,6 +1141,30 @@ fn side<T: Real, const N: usize, const M: usize>(
         (-T::one(), -hi)
     } else {
         (T::one(), lo)
+    }
+}
+
+/// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
+#[inline]
+fn abs_dot<T: Real>(a: &[T], v: &[T]) -> T {
+    a.iter()
+        .zip(v)
+        .fold(T::zero(), |acc, (&x, &y)| acc + (x * y).abs())
+}
+
+/// `sum_j |(n_c)_j v_j|` (`|v_id|` for a bound).
+#[inline]
+fn nabs<T: Real, const N: usize, const M: usize>(
+    p: &QpProblem<T, N, M>,
+    n: usize,
+    c: ActiveConstraint,
+    v: &SVector<T, N>,
+) -> T {
+    let id = c.id as usize;
+    if id < n {
+        v[id].abs()
+    } else {
+        abs_dot(col(&p.at, id - n, n), &v.as_slice()[..n])
     }
 }
 

@@ -108,7 +108,8 @@ impl core::error::Error for CapacityError {}
 ///
 /// | status | `x` |
 /// |---|---|
-/// | `Optimal` | a KKT point: every constraint holds within `primal_tol`, multipliers are non-negative |
+/// | `Optimal` | a KKT point, checked on the data before the status is given ([`Settings::kkt_tol`](super::Settings)): stationary within `kkt_tol`, every constraint within `primal_tol`, multipliers of the right sign |
+/// | `Inaccurate` | the point the iteration ended at, finite, which failed that check |
 /// | `IterationLimit` | the minimiser over the current working set (dual feasible); it satisfies the working set exactly but may violate other constraints, by at most [`SolveInfo::max_violation`](super::SolveInfo) |
 /// | `Infeasible` | the last dual iterate, finite, with no feasibility guarantee |
 /// | `Unbounded` | the last iterate, finite, with no guarantee |
@@ -138,6 +139,10 @@ pub enum Status {
     CapacityExceeded(CapacityError),
     /// Finite input produced a non-finite intermediate (extreme scaling); `x` is zeroed.
     NumericalFailure,
+    /// The iteration ended at a point that fails the KKT check of
+    /// [`Settings::kkt_tol`](super::Settings) (round-off beyond the tolerances: an extremely
+    /// ill-conditioned or badly scaled problem). `x` is that point; it is never called optimal.
+    Inaccurate,
 }
 
 impl Status {
@@ -168,7 +173,8 @@ impl Status {
         }
     }
     /// A short lowercase name, the one the exchange format prints (`unbounded`,
-    /// `capacity_exceeded` and `numerical_failure` are the kernel's own refinements).
+    /// `capacity_exceeded`, `numerical_failure` and `inaccurate` are the kernel's own
+    /// refinements).
     pub fn name(&self) -> &'static str {
         match self {
             Status::Unsolved => "unsolved",
@@ -179,6 +185,7 @@ impl Status {
             Status::InvalidInput(_) => "invalid_input",
             Status::CapacityExceeded(_) => "capacity_exceeded",
             Status::NumericalFailure => "numerical_failure",
+            Status::Inaccurate => "inaccurate",
         }
     }
 }
