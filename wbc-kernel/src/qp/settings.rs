@@ -13,12 +13,10 @@ pub struct Settings<T> {
     /// Default 1000 (both types). The solve never runs longer than this.
     pub max_iterations: u32,
     /// A constraint `a'x >= b` counts as violated when `b - a'x` exceeds
-    /// `primal_tol * (|b| + sum_j |a_j x_j|) + n eps ||a||_1 ||x||_inf` (a bound on `x_j`:
-    /// `a = e_j`): relative to the size of the terms that make up the constraint's value, plus
-    /// the round-off of an `x` computed by `n`-term sums (a bound at 0 whose variable comes out
-    /// as `-1e-84` next to components of `1e7` holds). No absolute part: the test is the same
-    /// when the variables, the rows or the bounds are scaled by any power of ten.
-    /// Default `1e-9` (f64), `1e-5` (f32).
+    /// `primal_tol * (|b| + sum_j |a_j x_j|)` (a bound on `x_j`: `a = e_j`): relative to the
+    /// size of the terms that make up the constraint's value, which is what the rounding of
+    /// `a'x` is relative to. No absolute part: the test is the same when the variables, the
+    /// rows or the bounds are scaled by any power of ten. Default `1e-9` (f64), `1e-5` (f32).
     pub primal_tol: T,
     /// A new constraint normal is linearly dependent on the working set when the part of
     /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.

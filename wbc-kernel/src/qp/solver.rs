@@ -310,28 +310,21 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         // Primal feasibility; a multiplier only at its own active side (complementarity).
         let tol = s.primal_tol;
-        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let noise = noise_of::<T>(n) * xinf;
-        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, y: T| {
-            let (tl, th) = (
-                tol * (terms + lo.abs()) + noise * l1,
-                tol * (terms + hi.abs()) + noise * l1,
-            );
-            let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
-            let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
-            let sign_ok =
-                y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
-            ok_lo && ok_hi && sign_ok
+        let side_ok = |v: T, lo: T, hi: T, terms: T, y: T| {
+            let ok_lo = lo - v <= tol * (terms + lo.abs());
+            let ok_hi = v - hi <= tol * (terms + hi.abs());
+            let at_lo = v - lo <= tol * (terms + lo.abs());
+            let at_hi = hi - v <= tol * (terms + hi.abs());
+            ok_lo && ok_hi && (y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo))
         };
         for jx in 0..n {
-            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), T::one(), yb[jx]) {
+            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), yb[jx]) {
                 return false;
             }
         }
         for i in 0..m {
             let a = col(&p.at, i, n);
-            let (v, t) = (dot(a, x), abs_dot(a, x));
-            if !side_ok(v, p.bl[i], p.bu[i], t, self.row_abs[i], yr[i]) {
+            if !side_ok(dot(a, x), p.bl[i], p.bu[i], abs_dot(a, x), yr[i]) {
                 return false;
             }
         }
@@ -771,7 +764,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let c = self.act[k];
                 let (_, b) = side(p, n, c);
                 let e = b - ndot(p, n, c, &self.x);
-                holds &= e.abs() <= self.feas_tol(p, s, c, b);
+                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs());
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
@@ -895,22 +888,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
-    /// The feasibility tolerance of constraint `c` (right side `b`) at the current `x`:
-    /// `primal_tol (|b| + sum_j |a_j x_j|)` plus the round-off of a computed `x`,
-    /// `n eps ||a||_1 ||x||_inf` ([`Settings::primal_tol`]).
-    fn feas_tol(&self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint, b: T) -> T {
-        let (n, _, _) = self.sizes();
-        let x = &self.x.as_slice()[..n];
-        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let id = c.id as usize;
-        let l1 = if id < n {
-            T::one()
-        } else {
-            self.row_abs.get(id - n).copied().unwrap_or(T::one())
-        };
-        s.primal_tol * (b.abs() + nabs(p, n, c, &self.x)) + noise_of::<T>(n) * l1 * xinf
-    }
-
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
     fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
         let (n, m, _) = self.sizes();
@@ -946,7 +923,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let (n, m, _) = self.sizes();
         let x = &self.x.as_slice()[..n];
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let noise = noise_of::<T>(n) * xinf;
         let mut best: Option<(ActiveConstraint, T)> = None;
         let mut best_v = T::zero();
         let mut take = |c: ActiveConstraint, viol: T, scale: T| -> bool {
@@ -965,7 +941,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let v = self.x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
-            let tol = s.primal_tol * v.abs() + noise;
+            let tol = s.primal_tol * v.abs();
             if lo - v > tol + s.primal_tol * lo.abs()
                 && take(ActiveConstraint { id, upper: false }, lo - v, T::one())
             {
@@ -986,12 +962,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (lo, hi) = (p.bl[i], p.bu[i]);
             let id = (n + i) as u32;
             let sc = self.row_norm[i];
-            // Past `primal_tol (|b| + ||a||_1 ||x||_inf)` (plus the noise) a side is violated,
-            // within `primal_tol |b|` it holds; between the two the exact `sum_j |a_j x_j|`
-            // decides.
+            // Past `primal_tol (|b| + ||a||_1 ||x||_inf)` a side is violated, within
+            // `primal_tol |b|` it holds; between the two the exact `sum_j |a_j x_j|` decides.
             let loose = s.primal_tol * self.row_abs[i] * xinf;
             for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
-                let tb = s.primal_tol * b.abs() + noise * self.row_abs[i];
+                let tb = s.primal_tol * b.abs();
                 if viol <= tb {
                     continue;
                 }
@@ -1087,7 +1062,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                         // unconstrained minimiser: refine the working set and re-measure.
                         self.refine(p, s);
                         slack = ndot(p, n, c, &self.x) - b;
-                        if -slack <= self.feas_tol(p, s, c, b) {
+                        if -slack <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) {
                             // Counted, so that the loop stays bounded by max_iterations.
                             *it += 1;
                             break;
@@ -1167,13 +1142,6 @@ fn side<T: Real, const N: usize, const M: usize>(
     } else {
         (T::one(), lo)
     }
-}
-
-/// `n eps`: the relative round-off of an `x` computed by the solver's `O(n)`-term sums, the
-/// floor of every feasibility test (`n eps ||a||_1 ||x||_inf` for a row, `a = e_j` for a bound).
-#[inline]
-fn noise_of<T: Real>(n: usize) -> T {
-    T::EPSILON * T::c(n as f64)
 }
 
 /// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
