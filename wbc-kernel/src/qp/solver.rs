@@ -309,22 +309,36 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             return false;
         }
         // Primal feasibility; a multiplier only at its own active side (complementarity).
+        // A working-set member is held as an equality: its residual is the round-off of the
+        // computed x, `n eps ||a||_1 ||x||_inf` at most (a row at 0 whose variables are all 0
+        // comes out as `1e-78`, which no relative test can tell from a violation).
         let tol = s.primal_tol;
-        let side_ok = |v: T, lo: T, hi: T, terms: T, y: T| {
-            let ok_lo = lo - v <= tol * (terms + lo.abs());
-            let ok_hi = v - hi <= tol * (terms + hi.abs());
-            let at_lo = v - lo <= tol * (terms + lo.abs());
-            let at_hi = hi - v <= tol * (terms + hi.abs());
-            ok_lo && ok_hi && (y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo))
+        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
+        let noise = noise_of::<T>(n) * xinf;
+        let side_ok = |v: T, lo: T, hi: T, terms: T, floor: T, y: T| {
+            let tl = tol * (terms + lo.abs()) + floor;
+            let th = tol * (terms + hi.abs()) + floor;
+            let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
+            let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
+            let sign_ok =
+                y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
+            ok_lo && ok_hi && sign_ok
         };
         for jx in 0..n {
-            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), yb[jx]) {
+            let floor = if self.in_ws_bound[jx] { noise } else { T::zero() };
+            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), floor, yb[jx]) {
                 return false;
             }
         }
         for i in 0..m {
             let a = col(&p.at, i, n);
-            if !side_ok(dot(a, x), p.bl[i], p.bu[i], abs_dot(a, x), yr[i]) {
+            let (v, t) = (dot(a, x), abs_dot(a, x));
+            let floor = if self.in_ws_row[i] {
+                noise * self.row_abs[i]
+            } else {
+                T::zero()
+            };
+            if !side_ok(v, p.bl[i], p.bu[i], t, floor, yr[i]) {
                 return false;
             }
         }
@@ -758,13 +772,16 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
         // removes noise below the tolerance, which the proximal rounds' stopping test needs);
         // later ones only while the set does not hold yet.
+        // Members are held as equalities: a residual within the round-off of x holds.
+        let xinf = (0..n).fold(T::zero(), |a, i| a.larger(self.x[i].abs()));
+        let floor = noise_of::<T>(n) * xinf;
         for pass in 0..s.refine_passes {
             let mut holds = true;
             for k in 0..q {
                 let c = self.act[k];
                 let (_, b) = side(p, n, c);
                 let e = b - ndot(p, n, c, &self.x);
-                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs());
+                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor;
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
@@ -777,6 +794,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     self.z[k],
                     col(&self.j, k, n),
                 );
+            }
+        }
+        // A bound in the working set holds exactly: its variable is the bound (the passes
+        // leave it at round-off of the other components, `-1e-84` for a bound at 0 next to
+        // components of `1e7`, which no relative test can tell from a violation).
+        for k in 0..q {
+            let c = self.act[k];
+            let id = c.id as usize;
+            if id < n {
+                let (sg, b) = side(p, n, c);
+                self.x[id] = sg * b;
             }
         }
     }
@@ -1142,6 +1170,13 @@ fn side<T: Real, const N: usize, const M: usize>(
     } else {
         (T::one(), lo)
     }
+}
+
+/// `n eps`: the relative round-off of an `x` computed by the solver's `O(n)`-term sums; a
+/// working-set member's residual within `n eps ||a||_1 ||x||_inf` is round-off.
+#[inline]
+fn noise_of<T: Real>(n: usize) -> T {
+    T::EPSILON * T::c(n as f64)
 }
 
 /// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
