@@ -694,7 +694,20 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn solve_strict(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> Status {
         self.unconstrained_min();
         self.equality_point(p);
-        // Drop working-set members with negative multipliers until dual feasible.
+        if !self.restore_dual(p, s, it) {
+            return Status::IterationLimit;
+        }
+        match self.dual_loop(p, s, it) {
+            Inner::Optimal => Status::Optimal,
+            Inner::IterationLimit => Status::IterationLimit,
+            Inner::Infeasible => Status::Infeasible,
+        }
+    }
+
+    /// From the point [`QpSolver::equality_point`] computed: drops working-set members with
+    /// negative multipliers (counted as iterations) until dual feasible; `false` when
+    /// `max_iterations` runs out first.
+    fn restore_dual(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> bool {
         loop {
             let mut worst = T::zero();
             let mut l = usize::MAX;
@@ -706,19 +719,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 }
             }
             if l == usize::MAX {
-                break;
+                return true;
             }
             if *it >= s.max_iterations {
-                return Status::IterationLimit;
+                return false;
             }
             self.drop_constraint(l);
             *it += 1;
             self.equality_point(p);
-        }
-        match self.dual_loop(p, s, it) {
-            Inner::Optimal => Status::Optimal,
-            Inner::IterationLimit => Status::IterationLimit,
-            Inner::Infeasible => Status::Infeasible,
         }
     }
 
@@ -1102,18 +1110,27 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                         comb += self.rv[k] * bk;
                         mag += (self.rv[k] * bk).abs();
                     }
-                    if up == T::zero()
-                        && (b - comb).abs() <= s.redundancy_tol * (b.abs() + mag)
-                    {
-                        if id < n {
-                            self.skip_bound[id] = true;
-                        } else if let Some(sk) = self.skip_row.get_mut(id - n) {
-                            *sk = true;
-                        }
-                        *it += 1;
-                        break;
+                    // `b - sum_k r_k b_k > 0` with `r_k <= 0` on every inequality member is a
+                    // Farkas certificate: on the data, `n_c'x <= sum_k r_k b_k < b` for every
+                    // point that satisfies the members. Only that is reported infeasible.
+                    if b - comb > s.redundancy_tol * (b.abs() + mag) {
+                        return Inner::Infeasible;
                     }
-                    return Inner::Infeasible;
+                    if id < n {
+                        self.skip_bound[id] = true;
+                    } else if let Some(sk) = self.skip_row.get_mut(id - n) {
+                        *sk = true;
+                    }
+                    *it += 1;
+                    if up != T::zero() {
+                        // The partial steps moved multipliers onto `c`'s: recompute the
+                        // iterate and the multipliers for the working set as it is now.
+                        self.equality_point(p);
+                        if !self.restore_dual(p, s, it) {
+                            return Inner::IterationLimit;
+                        }
+                    }
+                    break;
                 }
                 let t = if full <= partial { full } else { partial };
                 if t <= T::zero() {
