@@ -51,8 +51,10 @@ pub struct Settings<T> {
     /// Default `1e-6` (f64), `1e-3` (f32).
     pub prox_rho: T,
     /// Proximal rounds stop when the original problem's stationarity residual at the round's
-    /// solution, `rho ||x_{k+1} - x_k||_inf` (the round's KKT conditions hold exactly), is at
-    /// most `prox_tol * max(||H x||_inf, ||f||_inf)`. Default `1e-11` (f64), `1e-6` (f32).
+    /// solution (`rho ||x_{k+1} - x_k||_inf` in exact arithmetic, evaluated on the data as
+    /// [`Settings::kkt_tol`] does) is at most `prox_tol` times the size of its terms, or when it
+    /// has stalled (a round did not halve it) within `kkt_tol`: round-off of the working set's
+    /// solve. Default `1e-11` (f64), `1e-6` (f32).
     pub prox_tol: T,
     /// Proximal rounds at most (each also spends `max_iterations`). Default 200.
     pub max_prox_rounds: u32,
@@ -97,8 +99,9 @@ pub struct Settings<T> {
     /// multipliers' signs (`y >= 0` at an active upper side, `<= 0` at a lower side, zero when
     /// inactive: complementarity). A point that fails is returned with
     /// [`Status::Inaccurate`](super::Status), never as optimal.
-    /// Default `1e-7` (f64), `1e-3` (f32): far above the round-off of a backward-stable solve
-    /// (`n eps`, `2e-15` / `1e-6` at `n = 20`), far below the error of a wrong working set.
+    /// Default `1e-9` (f64), `1e-5` (f32): above the round-off of a backward-stable solve
+    /// (`n eps`, `4e-15` / `2.4e-6` at `n = 20`), below the error of a wrong working set (an
+    /// `f32` Klee-Minty cube's wrong vertex leaves `1.2e-4`).
     pub kkt_tol: T,
 }
 
@@ -210,7 +213,7 @@ impl<T: Real> Default for Settings<T> {
             ray_slope_tol: T::c(1e-9),
             ray_extrapolation: T::c(1e6),
             refine_passes: 4,
-            kkt_tol: pick(1e-7, 1e-3),
+            kkt_tol: pick(1e-9, 1e-5),
         }
     }
 }

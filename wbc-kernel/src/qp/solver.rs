@@ -292,19 +292,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let (n, m, _) = self.sizes();
         let x = &self.x.as_slice()[..n];
         let (yb, yr) = (&self.y_bounds, &self.y_rows);
-        let (mut res, mut size) = (T::zero(), T::zero());
-        for i in 0..n {
-            let hrow = col(&p.h, i, n);
-            let mut r = dot(hrow, x) + p.f[i] + yb[i];
-            let mut a = abs_dot(hrow, x) + p.f[i].abs() + yb[i].abs();
-            for k in 0..m {
-                let v = at(&p.at, i, k) * yr[k];
-                r += v;
-                a += v.abs();
-            }
-            res = res.larger(r.abs());
-            size = size.larger(a);
-        }
+        let (res, size) = self.stationarity(p);
         if !(res <= s.kkt_tol * size) {
             return false;
         }
@@ -541,17 +529,20 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 return (st, iterations, rounds);
             }
             let mut step: SVector<T, N> = SVector::zeros();
-            let (mut dmax, mut xmax, mut gmax) = (T::zero(), T::zero(), fmax);
+            let (mut dmax, mut xmax) = (T::zero(), T::zero());
             for i in 0..n {
                 step[i] = self.x[i] - xk[i];
                 dmax = dmax.larger(step[i].abs());
                 xmax = xmax.larger(self.x[i].abs());
-                gmax = gmax.larger(dot(col(&p.h, i, n), &self.x.as_slice()[..n]).abs());
             }
-            // The round's KKT conditions hold (to round-off): H x + f + N'u = -rho (x - x_k),
-            // so `rho |step|` is the original problem's stationarity residual.
-            let res = rho * dmax;
-            if res <= s.prox_tol * gmax {
+            // The original problem's stationarity residual, on the data: `rho |step|` in exact
+            // arithmetic (the round's KKT conditions: H x + f - N u = -rho (x - x_k)), and
+            // also what round-off left; the next round, centred at x, corrects the latter.
+            // A residual that stalls (not halved by a round) within `kkt_tol` is round-off of
+            // the working set's solve (a Klee-Minty cube's `2^n` multipliers leave `1e-11`).
+            let (res, size) = self.stationarity(p);
+            let stalled = res > T::c(0.5) * prev_res && res <= s.kkt_tol * size;
+            if res <= s.prox_tol * size || stalled {
                 return (Status::Optimal, iterations, rounds);
             }
             if rounds == 1 {
@@ -922,6 +913,42 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         } else {
             self.in_ws_row.get(id - n).copied().unwrap_or(false)
         }
+    }
+
+    /// The original problem's stationarity residual at `x` with the working set's multipliers,
+    /// `||H x + f - sum_k u_k n_k||_inf`, and the size of its terms (the largest
+    /// `sum_k |H_ik x_k| + |f_i| + sum_k |u_k (n_k)_i|`), computed on the data.
+    fn stationarity(&self, p: &QpProblem<T, N, M>) -> (T, T) {
+        let (n, _, q) = self.sizes();
+        let x = &self.x.as_slice()[..n];
+        let mut r: SVector<T, N> = SVector::zeros();
+        let mut a: SVector<T, N> = SVector::zeros();
+        for i in 0..n {
+            let hrow = col(&p.h, i, n);
+            r[i] = dot(hrow, x) + p.f[i];
+            a[i] = abs_dot(hrow, x) + p.f[i].abs();
+        }
+        for k in 0..q {
+            let c = self.act[k];
+            let (sg, _) = side(p, n, c);
+            let y = sg * self.u[k];
+            let id = c.id as usize;
+            if id < n {
+                r[id] -= y;
+                a[id] += y.abs();
+            } else {
+                for (i, &v) in col(&p.at, id - n, n).iter().enumerate() {
+                    r[i] -= y * v;
+                    a[i] += (y * v).abs();
+                }
+            }
+        }
+        let (mut res, mut size) = (T::zero(), T::zero());
+        for i in 0..n {
+            res = res.larger(r[i].abs());
+            size = size.larger(a[i]);
+        }
+        (res, size)
     }
 
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
