@@ -71,12 +71,13 @@ pub struct Settings<T> {
     pub max_abs_input: T,
     /// In proximal mode, two successive steps `x_{k+1} - x_k` count as the same (a ray of the
     /// proximal map, then followed by [`Settings::ray_extrapolation`] or certified unbounded)
-    /// when no entry differs by more than `ray_step_tol * ||step||_inf`. Default `1e-6`
-    /// (both).
+    /// when no entry differs by more than `ray_step_tol * ||step||_inf` plus the round-off of a
+    /// difference of iterates, `n eps |x_i|`. Default `1e-6` (both).
     pub ray_step_tol: T,
     /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
     /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as
-    /// parallel to it: it does not block the ray. Every bound and row is tested, the working
+    /// parallel to it: it does not block the ray (both plus the round-off of `d`, a difference
+    /// of iterates: `2 n eps` times `|x_j|` or `sum_j |a_j x_j|`). Every bound and row is tested, the working
     /// set's included. An unblocked ray certifies unboundedness when it is a descent
     /// direction (`(Hx + f)'d < 0`) of zero curvature: `d'Hd <= sqrt(singular_tol) *
     /// sum_i H_ii d_i^2` (relative to H's own diagonal; exactly zero for an LP).

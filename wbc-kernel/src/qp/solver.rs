@@ -279,7 +279,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let (status, iterations, rounds) = self.run_inner(p, s, check);
         self.finish(p, status, iterations, rounds);
         if self.info.status == Status::Optimal && !self.kkt_holds(p, s) {
-            self.info.status = Status::Inaccurate;
+            // Multipliers carry the round-off of the unconstrained minimiser they were formed
+            // from; recomputed from the gradient at x they may hold.
+            let ok = self.refine_multipliers(p) && {
+                self.finish(p, Status::Optimal, iterations, rounds);
+                self.kkt_holds(p, s)
+            };
+            if !ok {
+                self.info.status = Status::Inaccurate;
+            }
         }
         self.info
     }
@@ -540,7 +548,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // also what round-off left; the next round, centred at x, corrects the latter.
             // A residual that stalls (not halved by a round) within `kkt_tol` is round-off of
             // the working set's solve (a Klee-Minty cube's `2^n` multipliers leave `1e-11`).
-            let (res, size) = self.stationarity(p);
+            let (mut res, size) = self.stationarity(p);
+            if res > s.prox_tol * size && self.refine_multipliers(p) {
+                res = self.stationarity(p).0;
+            }
             let stalled = res > T::c(0.5) * prev_res && res <= s.kkt_tol * size;
             if res <= s.prox_tol * size || stalled {
                 return (Status::Optimal, iterations, rounds);
@@ -574,9 +585,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             prev_res = res;
             // A repeated step is a ray of the proximal map: follow it to the first constraint
             // it meets, or certify unboundedness when nothing blocks it.
-            let mut same = true;
+            // (Steps are differences of iterates: their round-off, `n eps |x_i|` in each
+            // entry, is no difference.)
+            // A step within a few times the round-off of `x` is noise, not a direction.
+            let mut same = dmax > T::c(16.0) * noise_of::<T>(n) * xmax;
             for i in 0..n {
-                if (step[i] - prev_step[i]).abs() > s.ray_step_tol * dmax {
+                let noise = noise_of::<T>(n) * self.x[i].abs();
+                if (step[i] - prev_step[i]).abs() > s.ray_step_tol * dmax + noise {
                     same = false;
                 }
             }
@@ -633,6 +648,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if dn == T::zero() {
             return Some(T::zero());
         }
+        // `d` is a difference of iterates: slopes within its round-off, `2 n eps` times the
+        // size of the terms of the constraint at `x` (`|x_j|`, `sum_j |a_j x_j|`), are
+        // parallel too.
+        let noise = T::c(2.0) * noise_of::<T>(n);
         let mut t = T::INFINITY;
         let mut consider = |val: T, slope: T, lo: T, hi: T| {
             if slope > T::zero() && hi.finite() {
@@ -642,7 +661,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if d[jx].abs() > s.ray_slope_tol * dn {
+            if d[jx].abs() > s.ray_slope_tol * dn + noise * self.x[jx].abs() {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
@@ -651,12 +670,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             }
             let a = col(&p.at, i, n);
-            let (mut ad, mut ax) = (T::zero(), T::zero());
+            let (mut ad, mut ax, mut terms) = (T::zero(), T::zero(), T::zero());
             for ((&ak, &dk), &xk) in a.iter().zip(d.as_slice()).zip(self.x.as_slice()) {
                 ad += ak * dk;
                 ax += ak * xk;
+                terms += (ak * xk).abs();
             }
-            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] {
+            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] + noise * terms {
                 consider(ax, ad, p.bl[i], p.bu[i]);
             }
         }
@@ -912,6 +932,43 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.in_ws_bound[id]
         } else {
             self.in_ws_row.get(id - n).copied().unwrap_or(false)
+        }
+    }
+
+    /// Recomputes the working set's multipliers from the original problem's gradient at `x`:
+    /// `u = R^{-1} J_1' (H x + f)` (as `J' N = [R; 0]`, the solution of `N u = H x + f` in
+    /// `J`'s metric). A multiplier formed this way is free of the round-off of a large
+    /// unconstrained minimiser (`|f| / rho` in proximal rounds, `|H^{-1} f|` for a tiny `H`).
+    /// Kept, and `true`, when every inequality's multiplier stays non-negative and the
+    /// stationarity residual does not grow; otherwise the old ones stay and `false`.
+    fn refine_multipliers(&mut self, p: &QpProblem<T, N, M>) -> bool {
+        let (n, _, q) = self.sizes();
+        if q == 0 {
+            return false;
+        }
+        let before = self.stationarity(p).0;
+        let old = self.u;
+        let x = &self.x.as_slice()[..n];
+        let mut g: SVector<T, N> = SVector::zeros();
+        for i in 0..n {
+            g[i] = dot(col(&p.h, i, n), x) + p.f[i];
+        }
+        for k in 0..q {
+            self.z[k] = dot(col(&self.j, k, n), &g.as_slice()[..n]);
+        }
+        for k in (0..q).rev() {
+            let mut v = self.z[k];
+            for i in k + 1..q {
+                v -= at(&self.r, k, i) * self.u[i];
+            }
+            self.u[k] = v / at(&self.r, k, k);
+        }
+        let signs = (0..q).all(|k| self.act_eq[k] || self.u[k] >= T::zero());
+        if signs && self.stationarity(p).0 <= before {
+            true
+        } else {
+            self.u = old;
+            false
         }
     }
 
