@@ -111,7 +111,11 @@ pub struct HardQp {
 ///   as large as the small components, so an `f32` answer cannot be held to the `1e-3` of
 ///   the other classes.
 /// * `Lp`: yes (the data are integers, powers of two or `O(1)` multiples of `1e14`, within
-///   `f32`'s range; rounding moves the vertex by `u32` relative).
+///   `f32`'s range; rounding moves the vertex by `u32` relative), except the `5^n` Klee-Minty
+///   cubes with `n >= 12`: their right-hand sides run from `5` to `5^n`, a range `5^(n-1)`
+///   beyond `1 / u32 ~ 1.7e7` from `n = 12` on, so at the iterates of size `5^n` the small
+///   rows are below the resolution of `f32` (`u32 5^n > 5`) and the KKT conditions, checked
+///   relative to the largest term, cannot tell the vertices apart.
 /// * `IllConditioned`: no. With `cond(H)` up to `1e12`, far above `1 / u32 ~ 1.7e7`, the
 ///   `f32`-rounded data do not determine `x*` to any digit; and in the `H = 1e-12 M` kind the
 ///   interior components are fixed by gradients of `1e-12 |x|` against an `f` of `O(1)`, so a
@@ -1045,7 +1049,8 @@ fn klee_minty(n: usize, form: u32, seed: u64) -> HardQp {
     // objective and feasibility are judged.
     HardQp {
         qp,
-        known: optimal(x, objective, form == 0, 1.0, true),
+        // In f32 only while the sides' range 5^(n-1) stays below 1 / u32 (n <= 11).
+        known: optimal(x, objective, form == 0, 1.0, form != 0 || n <= 11),
     }
 }
 

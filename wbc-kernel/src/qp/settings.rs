@@ -72,7 +72,8 @@ pub struct Settings<T> {
     /// In proximal mode, two successive steps `x_{k+1} - x_k` count as the same (a ray of the
     /// proximal map, then followed by [`Settings::ray_extrapolation`] or certified unbounded)
     /// when no entry differs by more than `ray_step_tol * ||step||_inf` plus the round-off of a
-    /// difference of iterates, `n eps |x_i|`. Default `1e-6` (both).
+    /// difference of iterates, `n eps ||x||_inf` (and a step within 16 times that is no
+    /// direction). Default `1e-6` (both).
     pub ray_step_tol: T,
     /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
     /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as

@@ -585,12 +585,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             prev_res = res;
             // A repeated step is a ray of the proximal map: follow it to the first constraint
             // it meets, or certify unboundedness when nothing blocks it.
-            // (Steps are differences of iterates: their round-off, `n eps |x_i|` in each
-            // entry, is no difference.)
-            // A step within a few times the round-off of `x` is noise, not a direction.
-            let mut same = dmax > T::c(16.0) * noise_of::<T>(n) * xmax;
+            // (Steps are differences of iterates: their round-off, `n eps ||x||_inf`, is no
+            // difference; a step within a few times that is noise, not a direction.)
+            let noise = noise_of::<T>(n) * xmax;
+            let mut same = dmax > T::c(16.0) * noise;
             for i in 0..n {
-                let noise = noise_of::<T>(n) * self.x[i].abs();
                 if (step[i] - prev_step[i]).abs() > s.ray_step_tol * dmax + noise {
                     same = false;
                 }
