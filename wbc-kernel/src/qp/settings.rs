@@ -101,9 +101,12 @@ pub struct Settings<T> {
     /// multipliers' signs (`y >= 0` at an active upper side, `<= 0` at a lower side, zero when
     /// inactive: complementarity). A point that fails is returned with
     /// [`Status::Inaccurate`](super::Status), never as optimal.
-    /// Default `1e-9` (f64), `1e-5` (f32): above the round-off of a backward-stable solve
-    /// (`n eps`, `4e-15` / `2.4e-6` at `n = 20`), below the error of a wrong working set (an
-    /// `f32` Klee-Minty cube's wrong vertex leaves `1.2e-4`).
+    /// Default `1e-8` (f64), `1e-5` (f32): above the round-off of the dual method's iterate,
+    /// about `eps cond(H)` (a weak curvature of `1e-8` leaves `1.1e-9` in f64; in f32, `n eps`
+    /// is `2.4e-6` at `n = 20`), below the error of a wrong working set (an `f32` Klee-Minty
+    /// cube's wrong vertex leaves `1.2e-4`). The test is normwise, relative to the largest
+    /// term: an error in components whose terms are all below `kkt_tol` times the largest
+    /// goes unseen (data whose range exceeds `1 / kkt_tol`).
     pub kkt_tol: T,
 }
 
@@ -215,7 +218,7 @@ impl<T: Real> Default for Settings<T> {
             ray_slope_tol: T::c(1e-9),
             ray_extrapolation: T::c(1e6),
             refine_passes: 4,
-            kkt_tol: pick(1e-9, 1e-5),
+            kkt_tol: pick(1e-8, 1e-5),
         }
     }
 }
