@@ -218,7 +218,7 @@ impl<T: Real> Default for Settings<T> {
             ray_slope_tol: T::c(1e-9),
             ray_extrapolation: T::c(1e6),
             refine_passes: 4,
-            kkt_tol: pick(1e-8, 1e-5),
+            kkt_tol: pick(1e-8, 1e-4),
         }
     }
 }

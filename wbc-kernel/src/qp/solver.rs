@@ -276,7 +276,34 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
-        let (status, iterations, rounds) = self.run_inner(p, s, check);
+        let (status, iterations, rounds) = self.run_inner(p, s, check, false);
+        self.certify(p, s, status, iterations, rounds);
+        if self.info.status == Status::Inaccurate && rounds == 0 && iterations < s.max_iterations
+        {
+            // The factor of a nearly singular H (an f32-rounded rank-deficient one) passed its
+            // pivot test but gave an inaccurate point: solve again with proximal rounds, which
+            // need no inverse of H, within what is left of `max_iterations`.
+            let rest = Settings {
+                max_iterations: s.max_iterations - iterations,
+                ..*s
+            };
+            let (status, more, rounds) = self.run_inner(p, &rest, false, true);
+            self.certify(p, s, status, iterations + more, rounds);
+        }
+        self.info
+    }
+
+    /// [`QpSolver::finish`], then for an optimal status the certificate of
+    /// [`Settings::kkt_tol`]: a point that fails it (after its multipliers were recomputed
+    /// from the gradient) is [`Status::Inaccurate`].
+    fn certify(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        status: Status,
+        iterations: u32,
+        rounds: u32,
+    ) {
         self.finish(p, status, iterations, rounds);
         if self.info.status == Status::Optimal && !self.kkt_holds(p, s) {
             // Multipliers carry the round-off of the unconstrained minimiser they were formed
@@ -289,7 +316,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 self.info.status = Status::Inaccurate;
             }
         }
-        self.info
     }
 
     /// The certificate of [`Settings::kkt_tol`] at the returned point and multipliers:
@@ -405,6 +431,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
         check: bool,
+        proximal: bool,
     ) -> (Status, u32, u32) {
         // `n <= N`, `m <= M` (QpProblem::reset); clamped so that the compiler sees it.
         let (n, m) = (p.n().min(N), p.m().min(M));
@@ -469,7 +496,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         let neg = s.singular_tol.root();
         let mut rho = T::zero();
-        match cholesky_inverse(&p.h, rho, n, s.singular_tol, neg, &mut self.r, &mut self.j) {
+        let first = if proximal {
+            Factor::Singular
+        } else {
+            cholesky_inverse(&p.h, rho, n, s.singular_tol, neg, &mut self.r, &mut self.j)
+        };
+        match first {
             Factor::Ok => {}
             // A clearly negative pivot of a semidefinite H can be round-off (rank-deficient H
             // in f32): H counts as convex when H + rho I factors, and is refused otherwise.
@@ -484,7 +516,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     T::one()
                 };
                 rho = s.prox_rho * curv;
-                self.rho_min = (s.singular_tol * curv).smaller(rho);
+                // The floor of the adaptive weight: `singular_tol`, and for H != 0 far above
+                // the round-off of H's eigenvalues (`n eps max H_ii`, which make a rounded
+                // semidefinite H indefinite by that much).
+                let floor = if hmax > T::zero() {
+                    s.singular_tol.larger(T::c(100.0) * noise_of::<T>(n))
+                } else {
+                    s.singular_tol
+                };
+                self.rho_min = (floor * curv).smaller(rho);
                 match cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j) {
                     Factor::Ok => {}
                     _ => {
