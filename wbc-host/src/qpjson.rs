@@ -20,7 +20,7 @@
 //! * `name` (optional): a string.
 //! * `n` (required): an integer `>= 1` written without fraction or exponent (`3`, not `3.0`).
 //! * `H` (required): `n` arrays of `n` finite numbers, symmetric within
-//!   [`SYMMETRY_TOL`]` * (1 + max|H|)` (the kernel's default tolerance) and positive
+//!   [`SYMMETRY_TOL`]` * max|H|` (the kernel's default tolerance) and positive
 //!   semidefinite within [`PSD_TOL`]: see [Convexity](#convexity).
 //! * `f` (required): `n` finite numbers.
 //! * `A` (optional, default no rows): `m >= 0` arrays of `n` finite numbers.
@@ -48,8 +48,8 @@
 //!
 //! The reader computes the eigenvalues of the symmetrised `(H + H') / 2` in `f64` (nalgebra's
 //! symmetric eigen decomposition, on `H / max|H|` so that nothing overflows) and compares the
-//! smallest, `lambda_min`, with the scale `s = max(1, ||H||_2)` (`||H||_2` the largest
-//! eigenvalue magnitude):
+//! smallest, `lambda_min`, with the scale `s = ||H||_2` (the largest eigenvalue magnitude;
+//! relative, so the verdict is the same for `H` scaled by any power of ten):
 //!
 //! * `lambda_min < -`[`PSD_TOL`]` * s`: refused, the message giving `lambda_min`;
 //! * `-PSD_TOL * s <= lambda_min < -`[`PSD_ROUNDOFF`]` * s`: accepted with a warning
@@ -73,17 +73,18 @@ use serde::Serialize;
 
 use crate::dense::DenseQp;
 
-/// Symmetry tolerance of the reader: `|H[i][j] - H[j][i]| <= SYMMETRY_TOL * (1 + max|H|)`.
+/// Symmetry tolerance of the reader: `|H[i][j] - H[j][i]| <= SYMMETRY_TOL * max|H|`
+/// (relative, as the kernel's: the same for `H` scaled by any power of ten).
 /// Equal to the kernel's default `Settings::<f64>::symmetry_tol`.
 pub const SYMMETRY_TOL: f64 = 1e-9;
 
 /// Convexity tolerance of the reader: `H` is refused as not positive semidefinite when the
-/// smallest eigenvalue of `(H + H') / 2` is below `-PSD_TOL * max(1, ||H||_2)`.
+/// smallest eigenvalue of `(H + H') / 2` is below `-PSD_TOL * ||H||_2`.
 ///
 /// `1e-6` is the allowance the kernel solver itself grants (it takes `H` as convex when
-/// `H + prox_rho * max(1, max|H_ii|) * I` has a Cholesky factor, `prox_rho = 1e-6`) and the
-/// reader's former test (a Cholesky factor of `H + 1e-6 * max(1, max H_ii) * I`; since
-/// `max H_ii <= ||H||_2`, what that test accepted is not refused now). It also admits data
+/// `H + prox_rho * max H_ii * I` has a Cholesky factor, `prox_rho = 1e-6`; `max H_ii <=
+/// ||H||_2`, so the kernel may still refuse what the reader lets through, never the other way
+/// round for a diagonal `H`). It also admits data
 /// rounded to `f32`, as the firmware's QPs are: rounding moves the eigenvalues of a
 /// semidefinite `H` by at most `n * 6e-8 * ||H||_2` (Weyl), below `1e-6 * ||H||_2` up to
 /// `n = 16`. Between [`PSD_ROUNDOFF`] and this tolerance a problem is accepted with a
@@ -91,7 +92,7 @@ pub const SYMMETRY_TOL: f64 = 1e-9;
 pub const PSD_TOL: f64 = 1e-6;
 
 /// Round-off floor of the convexity test: a smallest eigenvalue at or above
-/// `-PSD_ROUNDOFF * max(1, ||H||_2)` counts as zero and gives no warning.
+/// `-PSD_ROUNDOFF * ||H||_2` counts as zero and gives no warning.
 ///
 /// The eigenvalues of a symmetric matrix computed in `f64` are the exact ones of a matrix
 /// within a small multiple of `n * eps * ||H||_2` (`eps = 2.2e-16`): `2.8e-14 * ||H||_2` for
@@ -447,9 +448,9 @@ impl Curvature {
         })
     }
 
-    /// `max(1, ||H||_2)`, the scale both convexity tolerances are relative to.
+    /// `||H||_2`, the scale both convexity tolerances are relative to.
     pub fn scale(&self) -> f64 {
-        self.norm.max(1.0)
+        self.norm
     }
 }
 
@@ -460,7 +461,7 @@ pub fn convexity_warning(c: &Curvature) -> Option<String> {
     (c.min_eigenvalue < -PSD_ROUNDOFF * s).then(|| {
         format!(
             "warning: H is not positive semidefinite: smallest eigenvalue {:e} (||H||_2 = {:e}), \
-             within the reader's tolerance -{PSD_TOL:e} * max(1, ||H||_2), so it was solved; \
+             within the reader's tolerance -{PSD_TOL:e} * ||H||_2, so it was solved; \
              an \"optimal\" point of a non-convex QP is a KKT point, not necessarily the minimum",
             c.min_eigenvalue, c.norm
         )
@@ -481,7 +482,7 @@ fn convexity(h: &[f64], n: usize) -> Result<Option<String>, QpFormatError> {
             "H",
             format!(
                 "not positive semidefinite: smallest eigenvalue {:e} < -{PSD_TOL:e} * \
-                 max(1, ||H||_2 = {:e}) (eigenvalues of (H + H')/2 in f64)",
+                 ||H||_2 = {:e} (eigenvalues of (H + H')/2 in f64)",
                 c.min_eigenvalue, c.norm
             ),
         ));
@@ -583,7 +584,7 @@ fn problem_from_node(node: &Node) -> Result<Checked, QpFormatError> {
     let ub = var_bound(ub, "ub", f64::INFINITY)?;
 
     let hmax = h.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
-    let stol = SYMMETRY_TOL * (1.0 + hmax);
+    let stol = SYMMETRY_TOL * hmax;
     for i in 0..n {
         for j in 0..i {
             let (hij, hji) = (h[i * n + j], h[j * n + i]);
@@ -1077,13 +1078,14 @@ mod tests {
         assert!(w.contains("not positive semidefinite"), "{w}");
         // The issue's case: -5e-7 is inside the tolerance and so gets the warning.
         assert!(warning_of(&diag(1.0, -5e-7)).is_some());
-        // The tolerance is relative to max(1, ||H||_2): with ||H||_2 = 1e4 it is 1e-2 ...
-        let big = 1e4;
-        assert!(warning_of(&diag(big, -0.99 * PSD_TOL * big)).is_some());
-        assert!(parse_problem(&diag(big, -1.01 * PSD_TOL * big)).is_err());
-        // ... and for a small H it stays absolute.
-        assert!(warning_of(&diag(1e-3, -0.99 * PSD_TOL)).is_some());
-        assert!(parse_problem(&diag(1e-3, -1.01 * PSD_TOL)).is_err());
+        // The tolerance is relative to ||H||_2, at every scale: the same verdicts for H
+        // scaled by 10^k, k = -20..=20.
+        for k in -20..=20 {
+            let sc = 10f64.powi(k);
+            assert!(warning_of(&diag(sc, -0.99 * PSD_TOL * sc)).is_some(), "k = {k}");
+            assert!(parse_problem(&diag(sc, -1.01 * PSD_TOL * sc)).is_err(), "k = {k}");
+            assert_eq!(warning_of(&diag(sc, -0.99 * PSD_ROUNDOFF * sc)), None, "k = {k}");
+        }
         // An off-diagonal indefinite H: eigenvalues 3 and -1.
         let e = err(r#"{"n":2,"H":[[1,2],[2,1]],"f":[0,0]}"#);
         assert!(e.message.contains("smallest eigenvalue -1"), "{e}");

@@ -26,8 +26,12 @@ pub struct Settings<T> {
     /// working-set members (linearly dependent, and no partial step possible) is set aside as
     /// redundant, instead of reported infeasible, when its right-hand side is the same
     /// combination of theirs up to round-off: `b - sum_k r_k b_k <=
-    /// redundancy_tol * (|b| + sum_k |r_k b_k|)` (a duplicated or combined equality). A test on
-    /// the data alone, so neither the round-off of `x` nor any scaling changes it.
+    /// redundancy_tol * (|b| + sum_k |r_k b_k| + max(sum_j |n_j x_j|, ||n||_1 xref))` (a
+    /// duplicated or combined equality; the last term because the dependence itself holds only
+    /// to `dependency_tol` and sides carry the round-off of what computed them: `xref` is the
+    /// data's scale of `x`, its largest finite bound or row side over the row's norm).
+    /// Beyond it the combination is a Farkas certificate and the problem is infeasible. Every
+    /// term scales with the data, so no scaling changes the verdict.
     /// Default `1e-8` (f64), `1e-4` (f32): ten times `primal_tol`.
     pub redundancy_tol: T,
     /// `|H[i][j] - H[j][i]| <= symmetry_tol * max|H|` is accepted as symmetric
@@ -78,7 +82,7 @@ pub struct Settings<T> {
     /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
     /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as
     /// parallel to it: it does not block the ray (both plus the round-off of `d`, a difference
-    /// of iterates: `2 n eps` times `|x_j|` or `sum_j |a_j x_j|`). Every bound and row is tested, the working
+    /// of iterates: `2 n eps ||x||_inf` per unit of `||a||_1`). Every bound and row is tested, the working
     /// set's included. An unblocked ray certifies unboundedness when it is a descent
     /// direction (`(Hx + f)'d < 0`) of zero curvature: `d'Hd <= sqrt(singular_tol) *
     /// sum_i H_ii d_i^2` (relative to H's own diagonal; exactly zero for an LP).
@@ -101,12 +105,13 @@ pub struct Settings<T> {
     /// multipliers' signs (`y >= 0` at an active upper side, `<= 0` at a lower side, zero when
     /// inactive: complementarity). A point that fails is returned with
     /// [`Status::Inaccurate`](super::Status), never as optimal.
-    /// Default `1e-8` (f64), `1e-5` (f32): above the round-off of the dual method's iterate,
-    /// about `eps cond(H)` (a weak curvature of `1e-8` leaves `1.1e-9` in f64; in f32, `n eps`
-    /// is `2.4e-6` at `n = 20`), below the error of a wrong working set (an `f32` Klee-Minty
-    /// cube's wrong vertex leaves `1.2e-4`). The test is normwise, relative to the largest
-    /// term: an error in components whose terms are all below `kkt_tol` times the largest
-    /// goes unseen (data whose range exceeds `1 / kkt_tol`).
+    /// Default `1e-8` (f64), `1e-4` (f32): above the round-off of the dual method's iterate,
+    /// about `eps cond(H)` (a weak curvature of `1e-8` leaves `1.1e-9` in f64) and of the
+    /// proximal rounds on an f32-rounded semidefinite H (`5e-5` on a rank-5 `J'J` of size 11),
+    /// below the error of a wrong working set (a neighbouring vertex of a Klee-Minty `eps`
+    /// cube, `1e-7` in f64). The test is normwise, relative to the largest term: an error in
+    /// components whose terms are all below `kkt_tol` times the largest goes unseen (data
+    /// whose range exceeds `1 / kkt_tol`, such as an f32 Klee-Minty `5^n` cube with `n >= 12`).
     pub kkt_tol: T,
 }
 

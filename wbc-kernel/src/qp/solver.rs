@@ -97,6 +97,9 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     /// Floor of the proximal weight in this solve (`Settings::singular_tol` times the
     /// curvature scale).
     rho_min: T,
+    /// The data's scale of `x` in this solve: the largest finite bound, and rows' sides over
+    /// their norms.
+    xref: T,
     act: [ActiveConstraint; N],
     act_eq: [bool; N],
     q: usize,
@@ -137,6 +140,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             row_norm: zero_matrix(),
             row_abs: zero_matrix(),
             rho_min: T::ZERO,
+            xref: T::ZERO,
             act: [ActiveConstraint {
                 id: 0,
                 upper: false,
@@ -331,12 +335,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             return false;
         }
         // Primal feasibility; a multiplier only at its own active side (complementarity).
-        // A working-set member is held as an equality: its residual is the round-off of the
-        // computed x, `n eps ||a||_1 ||x||_inf` at most (a row at 0 whose variables are all 0
-        // comes out as `1e-78`, which no relative test can tell from a violation).
+        // A working-set member is held as an equality, `x = x0 + J_1 z` with `z` solving the
+        // members' equations: its residual is the round-off of that sum, `n eps ||a||_1
+        // max(||x||_inf, ||x0||_inf)` (a row at 0 whose variables are all 0 comes out as
+        // `1e-78`, or as `8e-29` next to an `x0` of `1e4`, which no relative test can tell
+        // from a violation). Constraints outside the working set get no such floor.
         let tol = s.primal_tol;
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let noise = noise_of::<T>(n) * xinf;
+        let x0inf = (0..n).fold(T::zero(), |a, i| a.larger(self.x0[i].abs()));
+        let noise = noise_of::<T>(n) * xinf.larger(x0inf);
         let side_ok = |v: T, lo: T, hi: T, terms: T, floor: T, y: T| {
             let tl = tol * (terms + lo.abs()) + floor;
             let th = tol * (terms + hi.abs()) + floor;
@@ -346,8 +353,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
             ok_lo && ok_hi && sign_ok
         };
+        // A constraint set aside as redundant holds to the tolerance that set it aside
+        // ([`Settings::redundancy_tol`], with the data's scale of x).
+        let aside = s.redundancy_tol * self.xref;
         for jx in 0..n {
-            let floor = if self.in_ws_bound[jx] { noise } else { T::zero() };
+            let floor = if self.in_ws_bound[jx] {
+                noise
+            } else if self.skip_bound[jx] {
+                aside + s.redundancy_tol * x[jx].abs()
+            } else {
+                T::zero()
+            };
             if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), floor, yb[jx]) {
                 return false;
             }
@@ -357,6 +373,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (v, t) = (dot(a, x), abs_dot(a, x));
             let floor = if self.in_ws_row[i] {
                 noise * self.row_abs[i]
+            } else if self.skip_row[i] {
+                (aside * self.row_abs[i]).larger(s.redundancy_tol * t)
             } else {
                 T::zero()
             };
@@ -486,6 +504,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         }
 
+        self.xref = xref;
         // Factorise H, each pivot against its own diagonal entry; a singular H switches to
         // proximal rounds with H + rho I.
         let mut hmax = T::zero();
@@ -687,10 +706,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if dn == T::zero() {
             return Some(T::zero());
         }
-        // `d` is a difference of iterates: slopes within its round-off, `2 n eps` times the
-        // size of the terms of the constraint at `x` (`|x_j|`, `sum_j |a_j x_j|`), are
-        // parallel too.
-        let noise = T::c(2.0) * noise_of::<T>(n);
+        // `d` is a difference of iterates: slopes within its round-off, `2 n eps ||x||_inf`
+        // per unit of `||a||_1`, are parallel too (the caller takes only steps far above it
+        // for a ray).
+        let xinf = (0..n).fold(T::zero(), |a, i| a.larger(self.x[i].abs()));
+        let noise = T::c(2.0) * noise_of::<T>(n) * xinf;
         let mut t = T::INFINITY;
         let mut consider = |val: T, slope: T, lo: T, hi: T| {
             if slope > T::zero() && hi.finite() {
@@ -700,7 +720,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         };
         for jx in 0..n {
-            if d[jx].abs() > s.ray_slope_tol * dn + noise * self.x[jx].abs() {
+            if d[jx].abs() > s.ray_slope_tol * dn + noise {
                 consider(self.x[jx], d[jx], p.lb[jx], p.ub[jx]);
             }
         }
@@ -709,13 +729,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             }
             let a = col(&p.at, i, n);
-            let (mut ad, mut ax, mut terms) = (T::zero(), T::zero(), T::zero());
+            let (mut ad, mut ax) = (T::zero(), T::zero());
             for ((&ak, &dk), &xk) in a.iter().zip(d.as_slice()).zip(self.x.as_slice()) {
                 ad += ak * dk;
                 ax += ak * xk;
-                terms += (ak * xk).abs();
             }
-            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] + noise * terms {
+            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] + noise * self.row_abs[i] {
                 consider(ax, ad, p.bl[i], p.bu[i]);
             }
         }
@@ -839,7 +858,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let c = self.act[k];
                 let (_, b) = side(p, n, c);
                 let e = b - ndot(p, n, c, &self.x);
-                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor;
+                let l1 = if (c.id as usize) < n {
+                    T::one()
+                } else {
+                    self.row_abs.get(c.id as usize - n).copied().unwrap_or(T::one())
+                };
+                holds &=
+                    e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor * l1;
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
@@ -1214,7 +1239,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     // (and before any step for it changed the multipliers) it is redundant: set
                     // it aside for this solve. Otherwise nothing can satisfy it together with
                     // the working set.
-                    let id = c.id as usize;
                     let (_, b) = side(p, n, c);
                     if up == T::zero() {
                         // First make sure the violation is not the round-off of a large
@@ -1235,8 +1259,20 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     }
                     // `b - sum_k r_k b_k > 0` with `r_k <= 0` on every inequality member is a
                     // Farkas certificate: on the data, `n_c'x <= sum_k r_k b_k < b` for every
-                    // point that satisfies the members. Only that is reported infeasible.
-                    if b - comb > s.redundancy_tol * (b.abs() + mag) {
+                    // point that satisfies the members. The dependence holds to
+                    // `dependency_tol`, not exactly, and right-hand sides carry the round-off
+                    // of whatever computed them, so the gap must also exceed the size of the
+                    // terms of `n_c'x` at `x` and at the data's scale of `x` (`xref`, the
+                    // largest finite bound): a level QP whose sides are `1e-13` of round-off
+                    // next to bounds of `50` is not infeasible. Only that is reported.
+                    let id = c.id as usize;
+                    let l1 = if id < n {
+                        T::one()
+                    } else {
+                        self.row_abs.get(id - n).copied().unwrap_or(T::one())
+                    };
+                    let terms = nabs(p, n, c, &self.x).larger(l1 * self.xref);
+                    if b - comb > s.redundancy_tol * (b.abs() + mag + terms) {
                         return Inner::Infeasible;
                     }
                     if id < n {
