@@ -17,14 +17,15 @@ pub struct WbcSettings<T> {
     /// e.g. a repeated task or a TCP row at a kinematic singularity, has no other curvature
     /// in those directions, and its minimiser would not be unique). Default `1e-6`.
     ///
-    /// The solver takes a Cholesky pivot `<= qp.singular_tol * max(1, max H_ii)` for a
-    /// singular `H` and then runs its slow proximal rounds. A pivot of a formulation QP is
-    /// never below `eps` in exact arithmetic, so the threshold must sit below `eps`: in f64
-    /// `1e-12` is far below. In f32 the solver's default `1e-6` would *equal* `eps` (every
-    /// rank-deficient level taken as singular, proximal rounds converging at a rate
-    /// `rho / (rho + eps) = 0.999` per round, i.e. `IterationLimit`), so the formulations'
+    /// The solver takes a Cholesky pivot `<= qp.singular_tol * H_ii` (against its own
+    /// diagonal entry) for a singular `H` and then runs its slow proximal rounds. A pivot of a
+    /// formulation QP is never below `eps` in exact arithmetic, and a partially dependent
+    /// level puts it next to diagonal entries of ~1, so the threshold must sit below `eps`: in
+    /// f64 `1e-12` is far below. In f32 the solver's default `1e-6` would *equal* `eps` (such
+    /// levels taken as singular, proximal rounds converging at a rate
+    /// `rho / (rho + eps) = 0.999` per round), so the formulations'
     /// f32 default is `1e-7`: f32 computes a pivot `H_ii - sum l_ik^2` of a matrix with
-    /// `max H_ii ~ 1` to a few unit round-offs (`u = 6e-8`), i.e. about `1e-7`, so a pivot
+    /// `H_ii ~ 1` to a few unit round-offs (`u = 6e-8`), i.e. about `1e-7`, so a pivot
     /// of `eps = 1e-6` is resolved and one below `1e-7` is round-off. Unit-weight levels of
     /// unit-scale rows (the arm's HQP levels, whose rows are projected onto an orthonormal
     /// basis) keep `max H_ii` near 1; a level with `max H_ii` above ~10 (heavy weights)

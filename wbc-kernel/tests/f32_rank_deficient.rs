@@ -1,9 +1,10 @@
 //! Rank-deficient level QPs in f32: a level whose rows depend on the levels above has no
-//! curvature but the regularisation `eps = 1e-6` in those directions. With the solver's own f32
-//! `singular_tol` (`1e-6 max(1, max H_ii)`, equal to `eps`) every such level was taken as
-//! singular and went through the proximal rounds (a fully dependent level: 200 rounds and
-//! `IterationLimit`); the formulations' f32 default `qp.singular_tol = 1e-7`
-//! (`WbcSettings::regularization` gives the reasoning) factors them directly.
+//! curvature but the regularisation `eps = 1e-6` in those directions. The solver judges each
+//! Cholesky pivot against its own diagonal entry (`pivot <= singular_tol * H_ii`); a pivot of
+//! `eps` next to diagonal entries of ~1 (a partially dependent level) sits at the solver's own
+//! f32 `singular_tol = 1e-6`, so the formulations' f32 default `qp.singular_tol = 1e-7`
+//! (`WbcSettings::regularization` gives the reasoning) keeps a decade between them and factors
+//! such levels directly.
 //!
 //! Each case runs the f32 and the f64 formulation on the same stack, passes every level QP
 //! the formulation solved (through the `on_qp` export) to a cold solver with the formulation's
@@ -110,12 +111,13 @@ fn repeated_row_levels_factor_in_f32() {
     }
 }
 
-/// The solver's own f32 default (`singular_tol = 1e-6`) on the fully dependent level of
-/// `repeated_row(3)`: its Hessian is `eps I` with `eps` equal to the threshold, so it is taken
-/// as singular; the formulations' default factors it. This is the collision the default
-/// avoids.
+/// The fully dependent level of `repeated_row(3)` has the Hessian `eps I`: every pivot equals
+/// its own diagonal entry, so the solver factors it with its own f32 default as well as with
+/// the formulations' (before pivots were judged against their own diagonal, the default's
+/// absolute threshold `1e-6 max(1, max H_ii)` equalled `eps` and sent this level to the
+/// proximal rounds).
 #[test]
-fn the_solver_default_takes_the_dependent_level_for_singular() {
+fn the_fully_dependent_level_factors_with_either_default() {
     let s = WbcSettings::<f32>::default();
     let mut h = HqpNullspace::<f32, 3, 4, 4, 4>::new();
     let mut second = None;
@@ -126,8 +128,7 @@ fn the_solver_default_takes_the_dependent_level_for_singular() {
     });
     let qp = second.expect("level 1 solved");
     assert_eq!(cold(&qp, &s.qp), (Status::Optimal, 0));
-    let (_, rounds) = cold(&qp, &Settings::default());
-    assert!(rounds > 0, "the solver's default threshold equals eps");
+    assert_eq!(cold(&qp, &Settings::default()), (Status::Optimal, 0));
 }
 
 /// One control step of the arm in f32 and f64 at the state `(q, qd)`: the f32 command and

@@ -336,14 +336,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         // Primal feasibility; a multiplier only at its own active side (complementarity).
         // A working-set member is held as an equality, `x = x0 + J_1 z` with `z` solving the
-        // members' equations: its residual is the round-off of that sum, `n eps ||a||_1
-        // max(||x||_inf, ||x0||_inf)` (a row at 0 whose variables are all 0 comes out as
-        // `1e-78`, or as `8e-29` next to an `x0` of `1e4`, which no relative test can tell
-        // from a violation). Constraints outside the working set get no such floor.
+        // members' equations: its residual is round-off, `n eps ||a||_1` times the scale of
+        // x, `max(||x||_inf, xref)` (a row at 0 whose variables are all 0 comes out as
+        // `1e-78`, or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`, which
+        // no relative test can tell from a violation). Not `||x0||`: a huge unconstrained
+        // minimiser would excuse anything. Constraints outside the working set get no floor.
         let tol = s.primal_tol;
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let x0inf = (0..n).fold(T::zero(), |a, i| a.larger(self.x0[i].abs()));
-        let noise = noise_of::<T>(n) * xinf.larger(x0inf);
+        let noise = noise_of::<T>(n) * xinf.larger(self.xref);
         let side_ok = |v: T, lo: T, hi: T, terms: T, floor: T, y: T| {
             let tl = tol * (terms + lo.abs()) + floor;
             let th = tol * (terms + hi.abs()) + floor;
@@ -354,13 +354,16 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             ok_lo && ok_hi && sign_ok
         };
         // A constraint set aside as redundant holds to the tolerance that set it aside
-        // ([`Settings::redundancy_tol`], with the data's scale of x).
-        let aside = s.redundancy_tol * self.xref;
+        // ([`Settings::redundancy_tol`] of its terms, and the round-off of its side).
         for jx in 0..n {
             let floor = if self.in_ws_bound[jx] {
                 noise
             } else if self.skip_bound[jx] {
-                aside + s.redundancy_tol * x[jx].abs()
+                let c = ActiveConstraint {
+                    id: jx as u32,
+                    upper: false,
+                };
+                self.aside_floor(n, c) + s.redundancy_tol * x[jx].abs()
             } else {
                 T::zero()
             };
@@ -374,7 +377,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let floor = if self.in_ws_row[i] {
                 noise * self.row_abs[i]
             } else if self.skip_row[i] {
-                (aside * self.row_abs[i]).larger(s.redundancy_tol * t)
+                let c = ActiveConstraint {
+                    id: (n + i) as u32,
+                    upper: false,
+                };
+                self.aside_floor(n, c) + s.redundancy_tol * t
             } else {
                 T::zero()
             };
@@ -1072,6 +1079,21 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (res, size)
     }
 
+    /// The round-off a right-hand side may carry at the data's scale of `x`:
+    /// `16 n eps ||a||_2 xref` (`xref` the largest finite bound, or row side over its norm;
+    /// 16 for the few operations that computed the side). A dependent constraint whose side
+    /// misses the combination of the working set's by no more than this (plus
+    /// `redundancy_tol` of its terms) is redundant, not infeasible.
+    fn aside_floor(&self, n: usize, c: ActiveConstraint) -> T {
+        let id = c.id as usize;
+        let norm = if id < n {
+            T::one()
+        } else {
+            self.row_norm.get(id - n).copied().unwrap_or(T::one())
+        };
+        T::c(16.0) * noise_of::<T>(n) * norm * self.xref
+    }
+
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
     fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
         let (n, m, _) = self.sizes();
@@ -1260,19 +1282,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     // `b - sum_k r_k b_k > 0` with `r_k <= 0` on every inequality member is a
                     // Farkas certificate: on the data, `n_c'x <= sum_k r_k b_k < b` for every
                     // point that satisfies the members. The dependence holds to
-                    // `dependency_tol`, not exactly, and right-hand sides carry the round-off
-                    // of whatever computed them, so the gap must also exceed the size of the
-                    // terms of `n_c'x` at `x` and at the data's scale of `x` (`xref`, the
-                    // largest finite bound): a level QP whose sides are `1e-13` of round-off
-                    // next to bounds of `50` is not infeasible. Only that is reported.
+                    // `dependency_tol`, not exactly, so the gap must also exceed
+                    // `redundancy_tol` of the terms of `n_c'x` at `x`; and right-hand sides
+                    // carry the round-off of whatever computed them, so it must exceed that
+                    // at the data's scale of `x` too (`aside_floor`): a level QP whose sides
+                    // are `4e-13` of round-off next to bounds of `50` is not infeasible.
                     let id = c.id as usize;
-                    let l1 = if id < n {
-                        T::one()
-                    } else {
-                        self.row_abs.get(id - n).copied().unwrap_or(T::one())
-                    };
-                    let terms = nabs(p, n, c, &self.x).larger(l1 * self.xref);
-                    if b - comb > s.redundancy_tol * (b.abs() + mag + terms) {
+                    let terms = nabs(p, n, c, &self.x);
+                    let floor = self.aside_floor(n, c);
+                    if b - comb > s.redundancy_tol * (b.abs() + mag + terms) + floor {
                         return Inner::Infeasible;
                     }
                     if id < n {
