@@ -73,12 +73,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     m: usize,
     /// Current iterate.
     x: SVector<T, N>,
-    /// Unconstrained minimiser of the current (proximal) objective.
-    x0: SVector<T, N>,
     /// Effective linear term: `f`, or in proximal mode the gradient `H x_k + f` at the centre.
     feff: SVector<T, N>,
-    /// Centre of the proximal round (`x_k`), zero in strictly convex mode: `x0 = base - J J' feff`
-    /// is formed as a small correction of the centre, so round-off does not scale with `1/rho`.
+    /// Centre of the proximal round (`x_k`), zero in strictly convex mode: the iterate is
+    /// formed as a correction of the centre ([`QpSolver::equality_point`]), so round-off does
+    /// not scale with `1/rho`.
     base: SVector<T, N>,
     y_bounds: SVector<T, N>,
     y_rows: SVector<T, M>,
@@ -126,7 +125,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             n: 0,
             m: 0,
             x: zero_matrix(),
-            x0: zero_matrix(),
             feff: zero_matrix(),
             base: zero_matrix(),
             y_bounds: zero_matrix(),
@@ -341,12 +339,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // `1e-78`, or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`, which
         // no relative test can tell from a violation). Not `||x0||`: a huge unconstrained
         // minimiser would excuse anything. Constraints outside the working set get no floor.
-        let tol = s.primal_tol;
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
-        let side_ok = |v: T, lo: T, hi: T, terms: T, floor: T, y: T| {
-            let tl = tol * (terms + lo.abs()) + floor;
-            let th = tol * (terms + hi.abs()) + floor;
+        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
+            let tl = viol_tol(s, n, lo, terms, l1, self.xref) + floor;
+            let th = viol_tol(s, n, hi, terms, l1, self.xref) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
             let sign_ok =
@@ -367,7 +364,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 T::zero()
             };
-            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), floor, yb[jx]) {
+            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), T::one(), floor, yb[jx]) {
                 return false;
             }
         }
@@ -385,7 +382,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 T::zero()
             };
-            if !side_ok(v, p.bl[i], p.bu[i], t, floor, yr[i]) {
+            if !side_ok(v, p.bl[i], p.bu[i], t, self.row_abs[i], floor, yr[i]) {
                 return false;
             }
         }
@@ -768,7 +765,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Runs the dual active-set loop for the strictly convex QP with the current factor and
     /// `feff`, from the installed working set.
     fn solve_strict(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, it: &mut u32) -> Status {
-        self.unconstrained_min();
         self.equality_point(p);
         if !self.restore_dual(p, s, it) {
             return Status::IterationLimit;
@@ -806,36 +802,35 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
-    /// `x0 = -J J' feff`.
-    fn unconstrained_min(&mut self) {
-        let (n, _, _) = self.sizes();
-        let f = &self.feff.as_slice()[..n];
-        self.x0.copy_from(&self.base);
-        for k in 0..n {
-            let jk = col(&self.j, k, n);
-            let t = dot(jk, f);
-            axpy(&mut self.x0.as_mut_slice()[..n], -t, jk);
-        }
-    }
-
-    /// From `x0` and the working set: `x = x0 + J_1 w`, `u = R^{-1} w` with
-    /// `R' w = b_A - N_A' x0` (the minimiser with the working set held as equalities).
+    /// The minimiser with the working set held as equalities, and its multipliers. With
+    /// `t = J' feff` and `R' v = b_A - N_A' base`: `x = base + J_1 v - J_2 t_2` and
+    /// `u = R^{-1} (v + t_1)`. This is `x0 + J_1 R^{-T} (b_A - N_A' x0)` for the unconstrained
+    /// minimiser `x0 = base - J t`, without forming `x0`: its part `J_1 t_1` along the
+    /// members' normals cancels exactly, so a huge `x0` (`|f| = 1e43` over `|H| = 10`) leaves
+    /// no round-off in `x` (it would leave `eps |x0| = 1e27` in a solution of size `1e2`).
     fn equality_point(&mut self, p: &QpProblem<T, N, M>) {
         let (n, _, q) = self.sizes();
         for k in 0..q {
             let c = self.act[k];
             let (_, b) = side(p, n, c);
-            let e = b - ndot(p, n, c, &self.x0);
+            let e = b - ndot(p, n, c, &self.base);
             let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
             self.z[k] = v / at(&self.r, k, k);
         }
-        self.x.copy_from(&self.x0);
-        for k in 0..q {
-            axpy(
-                &mut self.x.as_mut_slice()[..n],
-                self.z[k],
-                col(&self.j, k, n),
-            );
+        self.x.copy_from(&self.base);
+        let f = &self.feff.as_slice()[..n];
+        for k in 0..n {
+            let jk = col(&self.j, k, n);
+            let t = dot(jk, f);
+            let w = if k < q {
+                // `z` becomes `v + t_1`, the right side of `R u = w`.
+                let v = self.z[k];
+                self.z[k] = v + t;
+                v
+            } else {
+                -t
+            };
+            axpy(&mut self.x.as_mut_slice()[..n], w, jk);
         }
         for k in (0..q).rev() {
             let mut v = self.z[k];
@@ -847,13 +842,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     /// One step of iterative refinement of the working set: `x += J_1 w` with
-    /// `R' w = b_A - N_A' x`. The iterate `x0 + J_1 w` carries the round-off of `x0`
-    /// (`eps |H^-1 f|`, huge for a large `f` over a small curvature or `1 / rho`); the
-    /// residual is small, so its correction is accurate.
+    /// `R' w = b_A - N_A' x`. The iterate carries the round-off of the steps that reached it
+    /// (each of the size of the unconstrained minimiser's distance, `|H^-1 f|`, huge for a
+    /// large `f` over a small curvature or `1 / rho`); the residual is small, so its
+    /// correction is accurate.
     fn refine(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) {
         let (n, _, q) = self.sizes();
-        // Each pass shrinks the error by about eps |x0| / |x|; a few passes reach round-off
-        // of x itself even for |x0| ~ 1e18 in f32. The first pass always runs (it also
+        // Each pass shrinks the error by about eps |step| / |x|; a few passes reach round-off
+        // of x itself even for steps of 1e18 in f32. The first pass always runs (it also
         // removes noise below the tolerance, which the proximal rounds' stopping test needs);
         // later ones only while the set does not hold yet.
         // Members are held as equalities: a residual within the round-off of x holds.
@@ -1147,15 +1143,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let v = self.x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
-            let tol = s.primal_tol * v.abs();
-            if lo - v > tol + s.primal_tol * lo.abs()
-                && take(ActiveConstraint { id, upper: false }, lo - v, T::one())
-            {
+            let tol = |b: T| viol_tol(s, n, b, v.abs(), T::one(), self.xref);
+            if lo - v > tol(lo) && take(ActiveConstraint { id, upper: false }, lo - v, T::one()) {
                 return best;
             }
-            if v - hi > tol + s.primal_tol * hi.abs()
-                && take(ActiveConstraint { id, upper: true }, v - hi, T::one())
-            {
+            if v - hi > tol(hi) && take(ActiveConstraint { id, upper: true }, v - hi, T::one()) {
                 return best;
             }
         }
@@ -1168,15 +1160,16 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (lo, hi) = (p.bl[i], p.bu[i]);
             let id = (n + i) as u32;
             let sc = self.row_norm[i];
-            // Past `primal_tol (|b| + ||a||_1 ||x||_inf)` a side is violated, within
-            // `primal_tol |b|` it holds; between the two the exact `sum_j |a_j x_j|` decides.
-            let loose = s.primal_tol * self.row_abs[i] * xinf;
+            // Past the tolerance at `sum_j |a_j x_j| <= ||a||_1 ||x||_inf` a side is violated,
+            // within `primal_tol |b|` it holds; between the two the exact terms decide.
+            let l1 = self.row_abs[i];
             for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
-                let tb = s.primal_tol * b.abs();
-                if viol <= tb {
+                if viol <= s.primal_tol * b.abs() {
                     continue;
                 }
-                if viol <= tb + loose && viol <= tb + s.primal_tol * abs_dot(a, x) {
+                if viol <= viol_tol(s, n, b, l1 * xinf, l1, self.xref)
+                    && viol <= viol_tol(s, n, b, abs_dot(a, x), l1, self.xref)
+                {
                     continue;
                 }
                 if take(ActiveConstraint { id, upper }, viol, sc) {
@@ -1195,12 +1188,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut refined = false;
         loop {
             let Some((c, mut slack)) = self.most_violated(p, s, bland) else {
-                // With an empty working set there is nothing to refine: x is x0 itself.
+                // With an empty working set there is nothing to refine: x is the unconstrained
+                // minimiser itself.
                 if refined || self.q == 0 {
                     return Inner::Optimal;
                 }
                 // Before accepting, restore the working set to round-off of `x` itself (the
-                // iterate was formed from `x0`, whose magnitude can dwarf the solution's)
+                // iterate was reached by steps whose magnitude can dwarf the solution's)
                 // and scan once more.
                 self.refine(p, s);
                 refined = true;
@@ -1371,6 +1365,16 @@ fn side<T: Real, const N: usize, const M: usize>(
 #[inline]
 fn noise_of<T: Real>(n: usize) -> T {
     T::EPSILON * T::c(n as f64)
+}
+
+/// The feasibility tolerance of a constraint with side `b`, terms `sum_j |a_j x_j|` and
+/// `||a||_1 = l1` ([`Settings::primal_tol`]): `primal_tol (|b| + min(terms, l1 xref))`
+/// (relative to the constraint's terms, but never beyond the data's scale of x: a violation
+/// of `2e11` at an `x` of `1e20` is one) plus the round-off of evaluating it,
+/// `16 n eps terms`.
+#[inline]
+fn viol_tol<T: Real>(s: &Settings<T>, n: usize, b: T, terms: T, l1: T, xref: T) -> T {
+    s.primal_tol * (b.abs() + terms.smaller(l1 * xref)) + T::c(16.0) * noise_of::<T>(n) * terms
 }
 
 /// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
