@@ -342,8 +342,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
         let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
-            let tl = viol_tol(s, n, lo, terms, l1, self.xref) + floor;
-            let th = viol_tol(s, n, hi, terms, l1, self.xref) + floor;
+            let sides = sides_of(lo, hi);
+            let tl = viol_tol(s, n, lo, sides, terms, l1, self.xref) + floor;
+            let th = viol_tol(s, n, hi, sides, terms, l1, self.xref) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
             let sign_ok =
@@ -1143,7 +1144,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let v = self.x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
-            let tol = |b: T| viol_tol(s, n, b, v.abs(), T::one(), self.xref);
+            let sides = sides_of(lo, hi);
+            let tol = |b: T| viol_tol(s, n, b, sides, v.abs(), T::one(), self.xref);
             if lo - v > tol(lo) && take(ActiveConstraint { id, upper: false }, lo - v, T::one()) {
                 return best;
             }
@@ -1163,12 +1165,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // Past the tolerance at `sum_j |a_j x_j| <= ||a||_1 ||x||_inf` a side is violated,
             // within `primal_tol |b|` it holds; between the two the exact terms decide.
             let l1 = self.row_abs[i];
+            let sides = sides_of(lo, hi);
             for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
                 if viol <= s.primal_tol * b.abs() {
                     continue;
                 }
-                if viol <= viol_tol(s, n, b, l1 * xinf, l1, self.xref)
-                    && viol <= viol_tol(s, n, b, abs_dot(a, x), l1, self.xref)
+                if viol <= viol_tol(s, n, b, sides, l1 * xinf, l1, self.xref)
+                    && viol <= viol_tol(s, n, b, sides, abs_dot(a, x), l1, self.xref)
                 {
                     continue;
                 }
@@ -1370,11 +1373,29 @@ fn noise_of<T: Real>(n: usize) -> T {
 /// The feasibility tolerance of a constraint with side `b`, terms `sum_j |a_j x_j|` and
 /// `||a||_1 = l1` ([`Settings::primal_tol`]): `primal_tol (|b| + min(terms, l1 xref))`
 /// (relative to the constraint's terms, but never beyond the data's scale of x: a violation
-/// of `2e11` at an `x` of `1e20` is one) plus the round-off of evaluating it,
-/// `16 n eps terms`.
+/// of `2e11` at an `x` of `1e20` is one) plus the round-off of evaluating it and of its sides,
+/// `16 n eps (terms + sides)`, `sides` the larger finite `|lo|`, `|hi|` of the constraint (at a
+/// degenerate vertex where rows `[0, 300]`, `[-160, 0]`, ... meet at `x = 0`, an `x` of
+/// `1e-35` is no violation of any of them).
 #[inline]
-fn viol_tol<T: Real>(s: &Settings<T>, n: usize, b: T, terms: T, l1: T, xref: T) -> T {
-    s.primal_tol * (b.abs() + terms.smaller(l1 * xref)) + T::c(16.0) * noise_of::<T>(n) * terms
+fn viol_tol<T: Real>(
+    s: &Settings<T>,
+    n: usize,
+    b: T,
+    sides: T,
+    terms: T,
+    l1: T,
+    xref: T,
+) -> T {
+    s.primal_tol * (b.abs() + terms.smaller(l1 * xref))
+        + T::c(16.0) * noise_of::<T>(n) * (terms + sides)
+}
+
+/// The larger finite magnitude of a constraint's two sides (0 when both are infinite).
+#[inline]
+fn sides_of<T: Real>(lo: T, hi: T) -> T {
+    let m = |v: T| if v.finite() { v.abs() } else { T::zero() };
+    m(lo).larger(m(hi))
 }
 
 /// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
