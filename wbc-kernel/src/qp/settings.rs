@@ -26,9 +26,8 @@ pub struct Settings<T> {
     /// working-set members (linearly dependent, and no partial step possible) is set aside as
     /// redundant, instead of reported infeasible, when its right-hand side is the same
     /// combination of theirs up to round-off: `b - sum_k r_k b_k <=
-    /// redundancy_tol * (|b| + sum_k |r_k b_k| + sum_j |n_j x_j|) + 16 n eps ||n||_2 xref` (a
-    /// duplicated or combined equality; the terms at `x` because the dependence itself holds
-    /// only to `dependency_tol`, the last because sides carry the round-off of what computed
+    /// redundancy_tol * (|b| + sum_k |r_k b_k|) + 16 n eps ||n||_2 xref` (a duplicated or
+    /// combined equality; the last term because sides carry the round-off of what computed
     /// them: `xref` is the data's scale of `x`, its largest finite bound or row side over the
     /// row's norm).
     /// Beyond it the combination is a Farkas certificate and the problem is infeasible. Every

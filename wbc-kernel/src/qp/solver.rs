@@ -343,8 +343,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
         let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
             let sides = sides_of(lo, hi);
-            let tl = viol_tol(s, n, lo, sides, terms, l1, self.xref) + floor;
-            let th = viol_tol(s, n, hi, sides, terms, l1, self.xref) + floor;
+            let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref) + floor;
+            let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
             let sign_ok =
@@ -361,7 +361,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     id: jx as u32,
                     upper: false,
                 };
-                self.aside_floor(n, c) + s.redundancy_tol * x[jx].abs()
+                self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.lb[jx], p.ub[jx])
             } else {
                 T::zero()
             };
@@ -379,7 +379,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     id: (n + i) as u32,
                     upper: false,
                 };
-                self.aside_floor(n, c) + s.redundancy_tol * t
+                self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.bl[i], p.bu[i])
             } else {
                 T::zero()
             };
@@ -1145,7 +1145,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
             let sides = sides_of(lo, hi);
-            let tol = |b: T| viol_tol(s, n, b, sides, v.abs(), T::one(), self.xref);
+            let tol = |b: T| viol_tol(s, n, b, sides, v, v.abs(), T::one(), self.xref);
             if lo - v > tol(lo) && take(ActiveConstraint { id, upper: false }, lo - v, T::one()) {
                 return best;
             }
@@ -1170,8 +1170,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 if viol <= s.primal_tol * b.abs() {
                     continue;
                 }
-                if viol <= viol_tol(s, n, b, sides, l1 * xinf, l1, self.xref)
-                    && viol <= viol_tol(s, n, b, sides, abs_dot(a, x), l1, self.xref)
+                if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref)
+                    && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref)
                 {
                     continue;
                 }
@@ -1278,16 +1278,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     }
                     // `b - sum_k r_k b_k > 0` with `r_k <= 0` on every inequality member is a
                     // Farkas certificate: on the data, `n_c'x <= sum_k r_k b_k < b` for every
-                    // point that satisfies the members. The dependence holds to
-                    // `dependency_tol`, not exactly, so the gap must also exceed
-                    // `redundancy_tol` of the terms of `n_c'x` at `x`; and right-hand sides
-                    // carry the round-off of whatever computed them, so it must exceed that
-                    // at the data's scale of `x` too (`aside_floor`): a level QP whose sides
-                    // are `4e-13` of round-off next to bounds of `50` is not infeasible.
+                    // point that satisfies the members. Right-hand sides carry the round-off
+                    // of whatever computed them, so the gap must also exceed that at the
+                    // data's scale of `x` (`aside_floor`): a level QP whose sides are `4e-13`
+                    // of round-off next to bounds of `50` is not infeasible.
                     let id = c.id as usize;
-                    let terms = nabs(p, n, c, &self.x);
                     let floor = self.aside_floor(n, c);
-                    if b - comb > s.redundancy_tol * (b.abs() + mag + terms) + floor {
+                    if b - comb > s.redundancy_tol * (b.abs() + mag) + floor {
                         return Inner::Infeasible;
                     }
                     if id < n {
@@ -1370,25 +1367,30 @@ fn noise_of<T: Real>(n: usize) -> T {
     T::EPSILON * T::c(n as f64)
 }
 
-/// The feasibility tolerance of a constraint with side `b`, terms `sum_j |a_j x_j|` and
-/// `||a||_1 = l1` ([`Settings::primal_tol`]): `primal_tol (|b| + min(terms, l1 xref))`
-/// (relative to the constraint's terms, but never beyond the data's scale of x: a violation
-/// of `2e11` at an `x` of `1e20` is one) plus the round-off of evaluating it and of its sides,
-/// `16 n eps (terms + sides)`, `sides` the larger finite `|lo|`, `|hi|` of the constraint (at a
-/// degenerate vertex where rows `[0, 300]`, `[-160, 0]`, ... meet at `x = 0`, an `x` of
-/// `1e-35` is no violation of any of them).
+/// The feasibility tolerance of a constraint with side `b`, value `a'x`, terms
+/// `sum_j |a_j x_j|` and `||a||_1 = l1` ([`Settings::primal_tol`]):
+/// `primal_tol (|b| + min(|a'x|, l1 xref))` (relative to the constraint's side and value, as
+/// OSQP's `eps_rel max(|Ax|, |z|)`, but never beyond the data's scale of x: a violation of
+/// `2e11` at an `x` of `1e20` is one) plus round-off: of the sum, `2 eps terms` (its
+/// result and largest term; more would excuse real violations of f32 rows at `|x| ~ 2e3`), and
+/// of sides computed from data of their size, `16 n eps sides`, `sides` the larger finite
+/// `|lo|`, `|hi|` of the constraint (at a degenerate vertex where rows `[0, 300]`,
+/// `[-160, 0]`, ... meet at `x = 0`, an `x` of `1e-35` is no violation of any of them).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn viol_tol<T: Real>(
     s: &Settings<T>,
     n: usize,
     b: T,
     sides: T,
+    value: T,
     terms: T,
     l1: T,
     xref: T,
 ) -> T {
-    s.primal_tol * (b.abs() + terms.smaller(l1 * xref))
-        + T::c(16.0) * noise_of::<T>(n) * (terms + sides)
+    s.primal_tol * (b.abs() + value.abs().smaller(l1 * xref))
+        + T::c(2.0) * T::EPSILON * terms
+        + T::c(16.0) * noise_of::<T>(n) * sides
 }
 
 /// The larger finite magnitude of a constraint's two sides (0 when both are infinite).
