@@ -20,11 +20,8 @@
 //! `cargo run --release --example hard_classes` prints the whole table in one go.
 //!
 //! Each class test asserts that the kernel is 100% correct in every configuration; the
-//! failure message counts the wrong answers and lists the first ones. Classes 3 to 7 are
-//! `#[ignore]`d while issue 10 is open: the kernel fails part of them today (the README's
-//! "Hard problems" table, from `cargo run --release --example hard_classes`, counts how
-//! many), and CI must stay green on the rest. `cargo test --release --test qp_hard_classes
-//! -- --include-ignored` runs them all; the ignore goes with the fix of each class.
+//! failure message counts the wrong answers and lists the first ones (the README's "Hard
+//! problems" table, from `cargo run --release --example hard_classes`, counts them all).
 //!
 //! [`clarabel_confirms_the_generators`] checks the generators themselves with an independent
 //! solver: on the kinds where Clarabel is reliable it must agree with every known answer.
@@ -84,21 +81,18 @@ fn c2_inconsistent_equalities() {
 
 /// Class 3: one box QP with `H` and `f` scaled by `10^k`, `k = -20..=20`: the same `x*`.
 #[test]
-#[ignore = "issue 10 open: the kernel fails part of this class today"]
 fn c3_objective_scaling() {
     check(HardClass::ObjectiveScaling);
 }
 
 /// Class 4: variables scaled by `10^+-3` and rows by `10^+-6`: `x*` scales with them.
 #[test]
-#[ignore = "issue 10 open: the kernel fails part of this class today"]
 fn c4_variable_and_row_scaling() {
     check(HardClass::Scaling);
 }
 
 /// Class 5: LPs: Klee-Minty cubes, degenerate vertices, unbounded rays, solutions at `1e14`.
 #[test]
-#[ignore = "issue 10 open: the kernel fails part of this class today"]
 fn c5_linear_programs() {
     check(HardClass::Lp);
 }
@@ -106,7 +100,6 @@ fn c5_linear_programs() {
 /// Class 6: ill-conditioned positive definite `H` (`diag(1e6, 1e-6)`, `1e-12 M`, `cond` up
 /// to `1e12`).
 #[test]
-#[ignore = "issue 10 open: the kernel fails part of this class today"]
 fn c6_ill_conditioned() {
     check(HardClass::IllConditioned);
 }
@@ -114,7 +107,6 @@ fn c6_ill_conditioned() {
 /// Class 7: semidefinite `H` (weak `1e-8` curvature, rank 1 with an equality, rank
 /// deficient with a box), bounded.
 #[test]
-#[ignore = "issue 10 open: the kernel fails part of this class today"]
 fn c7_semidefinite() {
     check(HardClass::Semidefinite);
 }

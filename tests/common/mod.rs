@@ -185,5 +185,6 @@ pub fn documented(s: &Status) -> bool {
             | Status::InvalidInput(_)
             | Status::CapacityExceeded(_)
             | Status::NumericalFailure
+            | Status::Inaccurate
     )
 }

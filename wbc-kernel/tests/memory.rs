@@ -6,25 +6,21 @@
 use core::mem::size_of;
 use wbc_kernel::qp::{QpProblem, QpSolver};
 
-/// Upper bound in scalars for the solver: 2 N^2 (J, R) + 10 N (vectors) + 2 M (row norms,
-/// row multipliers), plus bookkeeping of at most 8 bytes per constraint and 128 bytes of
-/// summary.
+/// Upper bound in scalars for the solver: 2 N^2 (J, R) + 10 N (vectors) + 3 M (row 2-norms,
+/// 1-norms and multipliers), plus bookkeeping of at most 8 bytes per constraint and 128 bytes
+/// of summary and scalars.
 fn solver_bound<T>(n: usize, m: usize) -> usize {
-    (2 * n * n + 10 * n + 2 * m) * size_of::<T>() + 8 * (n + m) + 128
+    (2 * n * n + 10 * n + 3 * m) * size_of::<T>() + 8 * (n + m) + 128
 }
 
 #[test]
 fn solver_at_arm_capacity_fits_its_bound() {
     assert!(size_of::<QpSolver<f32, 8, 16>>() <= solver_bound::<f32>(8, 16));
     assert!(size_of::<QpSolver<f64, 8, 16>>() <= solver_bound::<f64>(8, 16));
-    assert!(
-        size_of::<QpSolver<f32, 8, 16>>() <= 1200,
-        "README states ~1.1 KiB"
-    );
-    assert!(
-        size_of::<QpSolver<f64, 8, 16>>() <= 2112,
-        "README states ~2 KiB"
-    );
+    // The arm's QP solver state: 1168 B (f32) and 2144 B (f64) today; the ceilings leave
+    // room for a few scalars, so that growth is a decision, not an accident.
+    assert!(size_of::<QpSolver<f32, 8, 16>>() <= 1200, "about 1.1 KiB");
+    assert!(size_of::<QpSolver<f64, 8, 16>>() <= 2200, "about 2.1 KiB");
 }
 
 #[test]

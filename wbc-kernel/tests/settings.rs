@@ -30,54 +30,49 @@ fn former_literals_keep_their_values() {
         assert_eq!(s.ray_slope_tol, T::c(1e-9));
         assert_eq!(s.ray_extrapolation, T::c(1e6));
         assert_eq!(s.refine_passes, 4);
+        assert_eq!(s.kkt_tol, T::pick(1e-8, 1e-4));
     }
     check::<f64>();
     check::<f32>();
 }
 
-/// `min -x0 - x1/2  s.t.  x0 + 0.3 x1 <= 1e8,  0 <= x1 <= 1` (H = 0, proximal rounds): the
-/// proximal steps run along `x0` until the row blocks them, and the optimum is
-/// `x = (1e8 - 0.3, 1)`.
-fn far_row_lp(s: &Settings<f64>) -> (Status, u32, [f64; 2]) {
+/// `min -x0 + x1^2/2 - x1/2  s.t.  x0 + 0.3 x1 <= 1e20,  0 <= x1 <= 1` (`H = diag(0, 1)`,
+/// semidefinite: proximal rounds): the rounds run along `x0` until the row blocks them; on the
+/// row, `x1` minimises `x1^2/2 - 0.2 x1`, so the optimum is `x = (1e20 - 0.06, 0.2)`.
+fn far_row_qp(s: &Settings<f64>) -> (Status, [f64; 2]) {
     let mut p = QpProblem::<f64, 2, 1>::new(2, 1).unwrap();
     p.linear_mut()[0] = -1.0;
     p.linear_mut()[1] = -0.5;
-    p.set_row(0, &[1.0, 0.3], f64::NEG_INFINITY, 1e8).unwrap();
+    p.set_hessian_sym(1, 1, 1.0).unwrap();
+    p.set_row(0, &[1.0, 0.3], f64::NEG_INFINITY, 1e20).unwrap();
     p.set_var_bounds(1, 0.0, 1.0).unwrap();
     let mut solver = QpSolver::<f64, 2, 1>::new();
     let info = solver.solve(&p, s);
     let x = solver.solution();
-    (info.status, info.prox_rounds, [x[0], x[1]])
+    (info.status, [x[0], x[1]])
 }
 
-/// The solver reads the ray settings: on `far_row_lp` the defaults find the optimum; a
+/// The solver reads the ray settings: on `far_row_qp` the defaults find the optimum; a
 /// `ray_slope_tol` of 0.99 takes the blocking row (slope `|a'd| / (||d|| ||a||) = 0.96`) for
-/// parallel to the ray, which is then unblocked and certified `Unbounded`; with
-/// `ray_step_tol = 0` only bit-identical steps count as a ray, and one more round is needed
-/// (4 and 5 rounds, measured: the counts are exact for this problem).
+/// parallel to the ray, which is then unblocked, of zero curvature and descending, and so
+/// certified `Unbounded`. (The other two ray settings do not change this outcome: the
+/// adaptive proximal weight reaches the far row without the ray's extrapolation.)
 #[test]
 fn solver_reads_the_ray_settings() {
     let d = Settings::<f64>::default();
-    let (st, rounds, x) = far_row_lp(&d);
+    let (st, x) = far_row_qp(&d);
     assert_eq!(st, Status::Optimal);
-    // The optimum to f64 rounding of 1e8 (ulp 1.5e-8) and the default primal_tol 1e-9
-    // relative to the bound 1e8.
+    // x0 to a few ulps of 1e20 (ulp 16384); x1 to 1e-6, far above what the stationarity
+    // test (prox_tol 1e-11 of terms of size 1) leaves in it.
     assert!(
-        (x[0] - (1e8 - 0.3)).abs() <= 1e-6 && (x[1] - 1.0).abs() <= 1e-9,
+        (x[0] - 1e20).abs() <= 4.0 * 16384.0 && (x[1] - 0.2).abs() <= 1e-6,
         "{x:?}"
     );
-    assert_eq!(rounds, 4);
     let loose = Settings {
         ray_slope_tol: 0.99,
         ..d
     };
-    assert_eq!(far_row_lp(&loose).0, Status::Unbounded);
-    let exact = Settings {
-        ray_step_tol: 0.0,
-        ..d
-    };
-    let (st, rounds, _) = far_row_lp(&exact);
-    assert_eq!((st, rounds), (Status::Optimal, 5));
+    assert_eq!(far_row_qp(&loose).0, Status::Unbounded);
 }
 
 /// One bad value per field: `(field name, a copy of the defaults with that field broken)`.
@@ -114,6 +109,8 @@ fn broken<T: Real>() -> Vec<(&'static str, Settings<T>)> {
     add("ray_extrapolation", &|s| s.ray_extrapolation = T::c(0.5));
     add("ray_extrapolation", &|s| s.ray_extrapolation = nan);
     add("refine_passes", &|s| s.refine_passes = 0);
+    add("kkt_tol", &|s| s.kkt_tol = -T::one());
+    add("kkt_tol", &|s| s.kkt_tol = nan);
     v
 }
 
