@@ -155,7 +155,8 @@ pub const AGREE_OBJECTIVE_TOL: f64 = 1e-6;
 /// when [`relative_violation`] is at most this.
 ///
 /// Both solvers normally stop far inside it: the kernel's `Optimal` satisfies every
-/// constraint within `primal_tol = 1e-9` times `||a|| + |b|`, a scale [`relative_violation`]'s
+/// constraint within `primal_tol = 1e-9` times `|b| + |a'x|` (plus round-off), a scale
+/// [`relative_violation`]'s
 /// exceeds; Clarabel's `Solved` has a primal residual below `1e-8` (at the loosest retry)
 /// relative to a global scale (the norms of all of `b`, `x` and the slacks), which exceeds a
 /// row's own scale by a factor of 100 only on badly scaled data, where a flagged point does

@@ -107,9 +107,9 @@ pub struct HardQp {
 ///   kernel's `max_abs_input`, chosen so that squares stay below `f32::MAX`), i.e. up to
 ///   `k = 13`; the larger `k` are refused as out of range by design.
 /// * `Scaling`: no. `x = D y` with `D = 10^+-3` puts components of size `1e-3` next to `1e3`,
-///   and the `f32` tolerances (`primal_tol = 1e-5` relative to `1 + |b| / ||a||`) are then
-///   as large as the small components, so an `f32` answer cannot be held to the `1e-3` of
-///   the other classes.
+///   and the `f32` tolerances (`primal_tol = 1e-5` of a row's side and value, which the
+///   large components dominate) are then as large as the small components, so an `f32`
+///   answer cannot be held to the `1e-3` of the other classes.
 /// * `Lp`: yes (the data are integers, powers of two or `O(1)` multiples of `1e14`, within
 ///   `f32`'s range; rounding moves the vertex by `u32` relative), except the `5^n` Klee-Minty
 ///   cubes with `n >= 12`: their right-hand sides run from `5` to `5^n`, a range `5^(n-1)`

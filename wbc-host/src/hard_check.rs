@@ -29,7 +29,8 @@
 //! # The tolerances ([`TOL_F64`], [`TOL_F32`]) and why
 //!
 //! * `violation` `1e-8` (f64) / `1e-4` (f32): ten times the kernel's own `primal_tol`
-//!   (`1e-9` / `1e-5`, relative to `||a|| + |b|`, a smaller denominator than the one above), so
+//!   (`1e-9` / `1e-5`, relative to `|b| + |a'x|` plus round-off, a smaller denominator than the
+//!   one above), so
 //!   a point that the kernel accepts within its documented tolerance passes, and Clarabel
 //!   (feasibility `1e-12`) passes by far. Rounding the data to f32 moves each constraint by
 //!   `u32 (|b| + sum |a_j x_j|) ~ 6e-8` of this scale, well inside `1e-4`.

@@ -1082,9 +1082,19 @@ mod tests {
         // scaled by 10^k, k = -20..=20.
         for k in -20..=20 {
             let sc = 10f64.powi(k);
-            assert!(warning_of(&diag(sc, -0.99 * PSD_TOL * sc)).is_some(), "k = {k}");
-            assert!(parse_problem(&diag(sc, -1.01 * PSD_TOL * sc)).is_err(), "k = {k}");
-            assert_eq!(warning_of(&diag(sc, -0.99 * PSD_ROUNDOFF * sc)), None, "k = {k}");
+            assert!(
+                warning_of(&diag(sc, -0.99 * PSD_TOL * sc)).is_some(),
+                "k = {k}"
+            );
+            assert!(
+                parse_problem(&diag(sc, -1.01 * PSD_TOL * sc)).is_err(),
+                "k = {k}"
+            );
+            assert_eq!(
+                warning_of(&diag(sc, -0.99 * PSD_ROUNDOFF * sc)),
+                None,
+                "k = {k}"
+            );
         }
         // An off-diagonal indefinite H: eigenvalues 3 and -1.
         let e = err(r#"{"n":2,"H":[[1,2],[2,1]],"f":[0,0]}"#);

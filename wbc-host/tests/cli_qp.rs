@@ -280,8 +280,8 @@ fn asymmetric_and_nonconvex_h_exit_2() {
 
 /// The kernel's convexity test is its own, and the tool keeps it: `H = 11' - 2e-6 I` (4 x 4,
 /// eigenvalues `4 - 2e-6` and `-2e-6`) is inside the reader's tolerance (relative to
-/// `max(1, ||H||_2) = 4`: `4e-6`), so the reader accepts it with a warning, but beyond the
-/// kernel's allowance (`prox_rho = 1e-6` times `max(1, max |H_ii|) = 1`), so the kernel
+/// `||H||_2 = 4`: `4e-6`), so the reader accepts it with a warning, but beyond the
+/// kernel's allowance (`prox_rho = 1e-6` times `max H_ii = 1`), so the kernel
 /// refuses it. The kernel's `invalid_input` exits 2, the reader's warning stays on the message.
 #[test]
 fn kernel_invalid_input_exits_2() {

@@ -280,8 +280,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
         let (status, iterations, rounds) = self.run_inner(p, s, check, false);
         self.certify(p, s, status, iterations, rounds);
-        if self.info.status == Status::Inaccurate && rounds == 0 && iterations < s.max_iterations
-        {
+        if self.info.status == Status::Inaccurate && rounds == 0 && iterations < s.max_iterations {
             // The factor of a nearly singular H (an f32-rounded rank-deficient one) passed its
             // pivot test but gave an inaccurate point: solve again with proximal rounds, which
             // need no inverse of H, within what is left of `max_iterations`.
@@ -347,8 +346,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
-            let sign_ok =
-                y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
+            let sign_ok = y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
             ok_lo && ok_hi && sign_ok
         };
         // A constraint set aside as redundant holds to the tolerance that set it aside
@@ -365,7 +363,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 T::zero()
             };
-            if !side_ok(x[jx], p.lb[jx], p.ub[jx], x[jx].abs(), T::one(), floor, yb[jx]) {
+            if !side_ok(
+                x[jx],
+                p.lb[jx],
+                p.ub[jx],
+                x[jx].abs(),
+                T::one(),
+                floor,
+                yb[jx],
+            ) {
                 return false;
             }
         }
@@ -479,9 +485,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut xref = T::zero();
         for i in 0..m {
             let a = col(&p.at, i, n);
-            let (sq, l1) = a
-                .iter()
-                .fold((T::zero(), T::zero()), |(s2, s1), &v| (s2 + v * v, s1 + v.abs()));
+            let (sq, l1) = a.iter().fold((T::zero(), T::zero()), |(s2, s1), &v| {
+                (s2 + v * v, s1 + v.abs())
+            });
             let nrm = sq.root();
             self.row_norm[i] = nrm;
             self.row_abs[i] = l1;
@@ -865,10 +871,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let l1 = if (c.id as usize) < n {
                     T::one()
                 } else {
-                    self.row_abs.get(c.id as usize - n).copied().unwrap_or(T::one())
+                    self.row_abs
+                        .get(c.id as usize - n)
+                        .copied()
+                        .unwrap_or(T::one())
                 };
-                holds &=
-                    e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor * l1;
+                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor * l1;
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
