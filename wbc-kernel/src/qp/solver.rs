@@ -332,12 +332,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             return false;
         }
         // Primal feasibility; a multiplier only at its own active side (complementarity).
-        // A working-set member is held as an equality, `x = x0 + J_1 z` with `z` solving the
-        // members' equations: its residual is round-off, `n eps ||a||_1` times the scale of
-        // x, `max(||x||_inf, xref)` (a row at 0 whose variables are all 0 comes out as
-        // `1e-78`, or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`, which
-        // no relative test can tell from a violation). Not `||x0||`: a huge unconstrained
-        // minimiser would excuse anything. Constraints outside the working set get no floor.
+        // A working-set member is held as an equality (`x` solves the members' equations, then
+        // is refined): its residual is round-off, `n eps ||a||_1` times the scale of x,
+        // `max(||x||_inf, xref)` (a row at 0 whose variables are all 0 comes out as `1e-78`,
+        // or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`, which no
+        // relative test can tell from a violation). Not the unconstrained minimiser's scale:
+        // a huge one would excuse anything. Constraints outside the working set get no floor.
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
         let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
@@ -350,7 +350,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             ok_lo && ok_hi && sign_ok
         };
         // A constraint set aside as redundant holds to the tolerance that set it aside
-        // ([`Settings::redundancy_tol`] of its terms, and the round-off of its side).
+        // ([`Settings::redundancy_tol`] of its sides, and their round-off at the data's scale).
+        // The others the last scan of the iteration checked at this very `x`, with the same
+        // tolerance ([`QpSolver::most_violated`] found none violated): not repeated.
         for jx in 0..n {
             let floor = if self.in_ws_bound[jx] {
                 noise
@@ -361,7 +363,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 };
                 self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.lb[jx], p.ub[jx])
             } else {
-                T::zero()
+                continue;
             };
             if !side_ok(
                 x[jx],
@@ -376,8 +378,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         }
         for i in 0..m {
+            if !(self.in_ws_row[i] || self.skip_row[i]) {
+                continue;
+            }
             let a = col(&p.at, i, n);
-            let (v, t) = (dot(a, x), abs_dot(a, x));
+            let (v, t) = dot_abs(a, x);
             let floor = if self.in_ws_row[i] {
                 noise * self.row_abs[i]
             } else if self.skip_row[i] {
@@ -387,7 +392,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 };
                 self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.bl[i], p.bu[i])
             } else {
-                T::zero()
+                continue;
             };
             if !side_ok(v, p.bl[i], p.bu[i], t, self.row_abs[i], floor, yr[i]) {
                 return false;
@@ -1057,9 +1062,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut r: SVector<T, N> = SVector::zeros();
         let mut a: SVector<T, N> = SVector::zeros();
         for i in 0..n {
-            let hrow = col(&p.h, i, n);
-            r[i] = dot(hrow, x) + p.f[i];
-            a[i] = abs_dot(hrow, x) + p.f[i].abs();
+            let (v, t) = dot_abs(col(&p.h, i, n), x);
+            r[i] = v + p.f[i];
+            a[i] = t + p.f[i].abs();
         }
         for k in 0..q {
             let c = self.act[k];
@@ -1152,12 +1157,19 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let v = self.x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
             let id = jx as u32;
-            let sides = sides_of(lo, hi);
-            let tol = |b: T| viol_tol(s, n, b, sides, v, v.abs(), T::one(), self.xref);
-            if lo - v > tol(lo) && take(ActiveConstraint { id, upper: false }, lo - v, T::one()) {
+            // A side that holds (`viol <= 0`, nearly every one) costs one comparison.
+            let tol = |b: T| viol_tol(s, n, b, sides_of(lo, hi), v, v.abs(), T::one(), self.xref);
+            let (vl, vh) = (lo - v, v - hi);
+            if vl > T::zero()
+                && vl > tol(lo)
+                && take(ActiveConstraint { id, upper: false }, vl, T::one())
+            {
                 return best;
             }
-            if v - hi > tol(hi) && take(ActiveConstraint { id, upper: true }, v - hi, T::one()) {
+            if vh > T::zero()
+                && vh > tol(hi)
+                && take(ActiveConstraint { id, upper: true }, vh, T::one())
+            {
                 return best;
             }
         }
@@ -1173,11 +1185,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // Past the tolerance at `sum_j |a_j x_j| <= ||a||_1 ||x||_inf` a side is violated,
             // within `primal_tol |b|` it holds; between the two the exact terms decide.
             let l1 = self.row_abs[i];
-            let sides = sides_of(lo, hi);
             for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
-                if viol <= s.primal_tol * b.abs() {
+                if viol <= T::zero() || viol <= s.primal_tol * b.abs() {
                     continue;
                 }
+                let sides = sides_of(lo, hi);
                 if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref)
                     && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref)
                 {
@@ -1414,6 +1426,27 @@ fn abs_dot<T: Real>(a: &[T], v: &[T]) -> T {
     a.iter()
         .zip(v)
         .fold(T::zero(), |acc, (&x, &y)| acc + (x * y).abs())
+}
+
+/// `(a'v, sum_j |a_j v_j|)` in one pass, two accumulators each.
+#[inline]
+fn dot_abs<T: Real>(a: &[T], v: &[T]) -> (T, T) {
+    let (mut s0, mut s1, mut t0, mut t1) = (T::zero(), T::zero(), T::zero(), T::zero());
+    let mut ca = a.chunks_exact(2);
+    let mut cv = v.chunks_exact(2);
+    for (x, y) in (&mut ca).zip(&mut cv) {
+        let (p0, p1) = (x[0] * y[0], x[1] * y[1]);
+        s0 += p0;
+        s1 += p1;
+        t0 += p0.abs();
+        t1 += p1.abs();
+    }
+    for (x, y) in ca.remainder().iter().zip(cv.remainder()) {
+        let p0 = *x * *y;
+        s0 += p0;
+        t0 += p0.abs();
+    }
+    (s0 + s1, t0 + t1)
 }
 
 /// `sum_j |(n_c)_j v_j|` (`|v_id|` for a bound).
