@@ -1093,7 +1093,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// `16 n eps ||a||_2 xref` (`xref` the largest finite bound, or row side over its norm;
     /// 16 for the few operations that computed the side). A dependent constraint whose side
     /// misses the combination of the working set's by no more than this (plus
-    /// `redundancy_tol` of its terms) is redundant, not infeasible.
+    /// `redundancy_tol` of the sides) is redundant, not infeasible.
     fn aside_floor(&self, n: usize, c: ActiveConstraint) -> T {
         let id = c.id as usize;
         let norm = if id < n {
