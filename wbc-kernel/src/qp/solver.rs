@@ -365,15 +365,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 continue;
             };
-            if !side_ok(
-                x[jx],
-                p.lb[jx],
-                p.ub[jx],
-                x[jx].abs(),
-                T::one(),
-                floor,
-                yb[jx],
-            ) {
+            let xj = self.x[jx];
+            if !side_ok(xj, p.lb[jx], p.ub[jx], xj.abs(), T::one(), floor, yb[jx]) {
                 return false;
             }
         }
@@ -1044,7 +1037,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             self.u[k] = v / at(&self.r, k, k);
         }
-        let signs = (0..q).all(|k| self.act_eq[k] || self.u[k] >= T::zero());
+        let signs = self
+            .act_eq
+            .iter()
+            .zip(self.u.iter())
+            .take(q)
+            .all(|(&eq, &u)| eq || u >= T::zero());
         if signs && self.stationarity(p).0 <= before {
             true
         } else {
@@ -1075,9 +1073,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 r[id] -= y;
                 a[id] += y.abs();
             } else {
-                for (i, &v) in col(&p.at, id - n, n).iter().enumerate() {
-                    r[i] -= y * v;
-                    a[i] += (y * v).abs();
+                let row = col(&p.at, id - n, n);
+                for ((ri, ai), &v) in r.iter_mut().zip(a.iter_mut()).zip(row) {
+                    *ri -= y * v;
+                    *ai += (y * v).abs();
                 }
             }
         }
