@@ -36,7 +36,7 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 456 B static, the controller in `.data`, + 2 324 B peak stack), so the aim
-/// is the ceiling; flash does not at `opt-level 3` (measured 115 208 B with the solver's KKT
+/// is the ceiling; flash does not at `opt-level 3` (measured 115 376 B with the solver's KKT
 /// certificate and scale-relative tests of issue 10, 98 920 B before), the ceiling is that
 /// plus ~10 %.
 const FLASH_CEILING: u64 = 124 * 1024;
