@@ -12,11 +12,16 @@ pub struct Settings<T> {
     /// Cap on working-set changes (adds and drops, over all proximal rounds).
     /// Default 1000 (both types). The solve never runs longer than this.
     pub max_iterations: u32,
-    /// A constraint `a'x >= b` counts as violated when `b - a'x` exceeds
-    /// `primal_tol * (|b| + sum_j |a_j x_j|)` (a bound on `x_j`: `a = e_j`): relative to the
-    /// size of the terms that make up the constraint's value, which is what the rounding of
-    /// `a'x` is relative to. No absolute part: the test is the same when the variables, the
-    /// rows or the bounds are scaled by any power of ten. Default `1e-9` (f64), `1e-5` (f32).
+    /// A constraint `a'x >= b` (a bound on `x_j`: `a = e_j`) counts as violated when `b - a'x`
+    /// exceeds `primal_tol * (|b| + min(|a'x|, ||a||_1 xref)) + 2 eps sum_j |a_j x_j| +
+    /// 16 n eps sides`: relative to the constraint's side and value (as OSQP's
+    /// `eps_rel max(|Ax|, |z|)`), never beyond the data's scale of `x` (`xref`, the largest
+    /// finite bound or row side over the row's norm), plus the round-off of the sum and of the
+    /// sides (`sides` the larger finite `|lo|`, `|hi|`). A working-set member, held as an
+    /// equality, may also miss by the round-off of a computed `x`,
+    /// `n eps ||a||_1 max(||x||_inf, xref)`. No absolute part: the test is the same when the
+    /// variables, the rows or the bounds are scaled by any power of ten.
+    /// Default `1e-9` (f64), `1e-5` (f32).
     pub primal_tol: T,
     /// A new constraint normal is linearly dependent on the working set when the part of
     /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
@@ -82,8 +87,8 @@ pub struct Settings<T> {
     /// Along a ray `d`, a bound whose slope `|d_j|` is at most `ray_slope_tol * ||d||_inf`,
     /// or a row whose slope `|a'd|` is at most `ray_slope_tol * ||d||_inf * ||a||`, counts as
     /// parallel to it: it does not block the ray (both plus the round-off of `d`, a difference
-    /// of iterates: `2 n eps ||x||_inf` per unit of `||a||_1`). Every bound and row is tested, the working
-    /// set's included. An unblocked ray certifies unboundedness when it is a descent
+    /// of iterates: `2 n eps ||x||_inf` per unit of `||a||_1`). Every bound and row is tested,
+    /// the working set's included. An unblocked ray certifies unboundedness when it is a descent
     /// direction (`(Hx + f)'d < 0`) of zero curvature: `d'Hd <= sqrt(singular_tol) *
     /// sum_i H_ii d_i^2` (relative to H's own diagonal; exactly zero for an LP).
     /// Default `1e-9` (both).
@@ -101,7 +106,9 @@ pub struct Settings<T> {
     /// optimal it checks the KKT conditions at the returned point, on the problem's data:
     /// stationarity `||H x + f + A' y_r + y_b||_inf <= kkt_tol * s` with `s` the largest
     /// `sum_k |H_ik x_k| + |f_i| + sum_r |A_ri y_r| + |y_b,i|` (the size of the terms that
-    /// cancel), primal feasibility of every bound and row within `primal_tol` (above), and the
+    /// cancel), primal feasibility of every bound and row within `primal_tol` (above; the
+    /// iteration's last scan checked the constraints outside the working set at this `x`, the
+    /// certificate checks the members and the ones set aside as redundant), and the
     /// multipliers' signs (`y >= 0` at an active upper side, `<= 0` at a lower side, zero when
     /// inactive: complementarity). A point that fails is returned with
     /// [`Status::Inaccurate`](super::Status), never as optimal.
