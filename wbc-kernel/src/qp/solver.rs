@@ -109,6 +109,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     skip_row: [bool; M],
     /// Bounds found redundant within `redundancy_tol` during this solve.
     skip_bound: [bool; N],
+    /// Largest violation (constraint units) of a bound or row outside the working set and
+    /// not set aside, at the `x` of the last complete scan ([`QpSolver::most_violated`]):
+    /// at an optimum that scan is at the returned `x`, so the summary's `max_violation`
+    /// needs only the other constraints' values, which the certificate computes anyway.
+    scan_worst: T,
     info: SolveInfo<T>,
 }
 
@@ -149,6 +154,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             in_ws_row: [false; M],
             skip_row: [false; M],
             skip_bound: [false; N],
+            scan_worst: T::ZERO,
             info: SolveInfo {
                 status: Status::Unsolved,
                 iterations: 0,
@@ -294,9 +300,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.info
     }
 
-    /// [`QpSolver::finish`], then for an optimal status the certificate of
+    /// [`QpSolver::finish`], for an optimal status after the certificate of
     /// [`Settings::kkt_tol`]: a point that fails it (after its multipliers were recomputed
-    /// from the gradient) is [`Status::Inaccurate`].
+    /// from the gradient) is [`Status::Inaccurate`]. The certificate's pass over the data
+    /// also gives the summary (objective and largest violation).
     fn certify(
         &mut self,
         p: &QpProblem<T, N, M>,
@@ -305,32 +312,40 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         iterations: u32,
         rounds: u32,
     ) {
-        self.finish(p, status, iterations, rounds);
-        if self.info.status == Status::Optimal && !self.kkt_holds(p, s) {
-            // Multipliers carry the round-off of the unconstrained minimiser they were formed
-            // from; recomputed from the gradient at x they may hold.
-            let ok = self.refine_multipliers(p) && {
-                self.finish(p, Status::Optimal, iterations, rounds);
-                self.kkt_holds(p, s)
-            };
-            if !ok {
-                self.info.status = Status::Inaccurate;
-            }
+        if status != Status::Optimal {
+            self.finish(p, status, iterations, rounds, None);
+            return;
+        }
+        self.set_multipliers();
+        let mut summary = self.kkt_holds(p, s);
+        // Multipliers carry the round-off of the unconstrained minimiser they were formed
+        // from; recomputed from the gradient at x they may hold.
+        if summary.is_none() && self.refine_multipliers(p) {
+            self.set_multipliers();
+            summary = self.kkt_holds(p, s);
+        }
+        match summary {
+            Some(sm) => self.finish(p, Status::Optimal, iterations, rounds, Some(sm)),
+            None => self.finish(p, Status::Inaccurate, iterations, rounds, None),
         }
     }
 
     /// The certificate of [`Settings::kkt_tol`] at the returned point and multipliers:
     /// stationarity relative to the size of its terms, every bound and row within
     /// `primal_tol` of its terms (the ones set aside as redundant included), and the signs of
-    /// the multipliers (each non-zero one at an active side of its own constraint).
-    fn kkt_holds(&self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> bool {
+    /// the multipliers (each non-zero one at an active side of its own constraint). When it
+    /// holds, `Some((objective, largest violation))` at `x`: the violation of the members and
+    /// of the constraints set aside from this pass, of the others from the last scan
+    /// (`scan_worst`, at this `x`).
+    fn kkt_holds(&self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> Option<(T, T)> {
         let (n, m, _) = self.sizes();
         let x = &self.x.as_slice()[..n];
         let (yb, yr) = (&self.y_bounds, &self.y_rows);
-        let (res, size) = self.stationarity(p);
+        let (res, size, objective) = self.stationarity(p);
         if !(res <= s.kkt_tol * size) {
-            return false;
+            return None;
         }
+        let mut worst = self.scan_worst;
         // Primal feasibility; a multiplier only at its own active side (complementarity).
         // A working-set member is held as an equality (`x` solves the members' equations, then
         // is refined): its residual is round-off, `n eps ||a||_1` times the scale of x,
@@ -340,7 +355,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // a huge one would excuse anything. Constraints outside the working set get no floor.
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
-        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
+        let mut side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
+            worst = worst.larger(lo - v).larger(v - hi);
             let sides = sides_of(lo, hi);
             let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref) + floor;
             let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref) + floor;
@@ -367,7 +383,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             };
             let xj = self.x[jx];
             if !side_ok(xj, p.lb[jx], p.ub[jx], xj.abs(), T::one(), floor, yb[jx]) {
-                return false;
+                return None;
             }
         }
         for i in 0..m {
@@ -388,51 +404,63 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             };
             if !side_ok(v, p.bl[i], p.bu[i], t, self.row_abs[i], floor, yr[i]) {
-                return false;
+                return None;
             }
         }
-        true
+        Some((objective, worst))
     }
 
-    /// Zeroes the output on refusal, checks finiteness, fills multipliers and the summary.
+    /// The multipliers of bounds and rows from the working set's `u`.
+    fn set_multipliers(&mut self) {
+        let (n, m, q) = self.sizes();
+        self.y_bounds.as_mut_slice()[..n].fill(T::zero());
+        self.y_rows.as_mut_slice()[..m].fill(T::zero());
+        for k in 0..q {
+            let a = self.act[k];
+            let y = if a.upper { self.u[k] } else { -self.u[k] };
+            let id = a.id as usize;
+            if id < n {
+                self.y_bounds[id] = y;
+            } else if let Some(yr) = self.y_rows.get_mut(id - n) {
+                *yr = y;
+            }
+        }
+    }
+
+    /// Zeroes the output on refusal, checks finiteness, fills multipliers and the summary
+    /// (`summary`: the objective and largest violation at `x` when the caller has them).
     fn finish(
         &mut self,
         p: &QpProblem<T, N, M>,
         mut status: Status,
         iterations: u32,
         prox_rounds: u32,
+        summary: Option<(T, T)>,
     ) {
         let (n, m, q) = self.sizes();
         let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
         if !finite && !status.is_refused() {
             status = Status::NumericalFailure;
         }
-        self.y_bounds.as_mut_slice()[..n].fill(T::zero());
-        self.y_rows.as_mut_slice()[..m].fill(T::zero());
         let zeroed = matches!(
             status,
             Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         if zeroed {
+            self.y_bounds.as_mut_slice()[..n].fill(T::zero());
+            self.y_rows.as_mut_slice()[..m].fill(T::zero());
             self.x.fill(T::zero());
             self.q = 0;
-        } else {
-            for k in 0..q {
-                let a = self.act[k];
-                let y = if a.upper { self.u[k] } else { -self.u[k] };
-                let id = a.id as usize;
-                if id < n {
-                    self.y_bounds[id] = y;
-                } else if let Some(yr) = self.y_rows.get_mut(id - n) {
-                    *yr = y;
-                }
-            }
+        } else if summary.is_none() {
+            self.set_multipliers();
         }
-        let (objective, max_violation) = if zeroed {
-            (T::zero(), T::zero())
-        } else {
-            let xs = &self.x.as_slice()[..n];
-            (p.objective(xs), p.max_violation(xs))
+        let (objective, max_violation) = match summary {
+            _ if zeroed => (T::zero(), T::zero()),
+            Some(sm) => sm,
+            None => {
+                let xs = &self.x.as_slice()[..n];
+                (p.objective(xs), p.max_violation(xs))
+            }
         };
         // Huge but finite inputs can still overflow the summary: report, never propagate.
         let (objective, max_violation, status) = if objective.finite() && max_violation.finite() {
@@ -616,7 +644,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // also what round-off left; the next round, centred at x, corrects the latter.
             // A residual that stalls (not halved by a round) within `kkt_tol` is round-off of
             // the working set's solve (a Klee-Minty cube's `2^n` multipliers leave `1e-11`).
-            let (mut res, size) = self.stationarity(p);
+            let (mut res, size, _) = self.stationarity(p);
             if res > s.prox_tol * size && self.refine_multipliers(p) {
                 res = self.stationarity(p).0;
             }
@@ -874,7 +902,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                         .copied()
                         .unwrap_or(T::one())
                 };
-                holds &= e.abs() <= s.primal_tol * (nabs(p, n, c, &self.x) + b.abs()) + floor * l1;
+                // Within `primal_tol |b|` plus round-off it holds whatever its terms are (the
+                // common case, one comparison); otherwise the exact terms decide.
+                let base = s.primal_tol * b.abs() + floor * l1;
+                holds &= e.abs() <= base || e.abs() <= base + s.primal_tol * nabs(p, n, c, &self.x);
                 let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
@@ -1053,16 +1084,19 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The original problem's stationarity residual at `x` with the working set's multipliers,
     /// `||H x + f - sum_k u_k n_k||_inf`, and the size of its terms (the largest
-    /// `sum_k |H_ik x_k| + |f_i| + sum_k |u_k (n_k)_i|`), computed on the data.
-    fn stationarity(&self, p: &QpProblem<T, N, M>) -> (T, T) {
+    /// `sum_k |H_ik x_k| + |f_i| + sum_k |u_k (n_k)_i|`), computed on the data; and the
+    /// objective `1/2 x'Hx + f'x` from the same products.
+    fn stationarity(&self, p: &QpProblem<T, N, M>) -> (T, T, T) {
         let (n, _, q) = self.sizes();
         let x = &self.x.as_slice()[..n];
         let mut r: SVector<T, N> = SVector::zeros();
         let mut a: SVector<T, N> = SVector::zeros();
+        let mut objective = T::zero();
         for i in 0..n {
             let (v, t) = dot_abs(col(&p.h, i, n), x);
             r[i] = v + p.f[i];
             a[i] = t + p.f[i].abs();
+            objective += x[i] * (T::c(0.5) * v + p.f[i]);
         }
         for k in 0..q {
             let c = self.act[k];
@@ -1085,7 +1119,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             res = res.larger(r[i].abs());
             size = size.larger(a[i]);
         }
-        (res, size)
+        (res, size, objective)
     }
 
     /// The round-off a right-hand side may carry at the data's scale of `x`:
@@ -1129,46 +1163,60 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// The most violated constraint outside the working set, by violation normalised with the
     /// row norm; in Bland mode the lowest-index violated one. `None` when all hold (each
     /// within `primal_tol` relative to its terms, [`Settings::primal_tol`]).
+    ///
+    /// The scan is the loop's hot path: a side is screened by `viol > primal_tol |b|` (which
+    /// every violated side passes), and the full tolerance of [`viol_tol`] is evaluated only
+    /// for a side that would become the candidate (its normalised violation beats the best so
+    /// far), so the answer is the one the full test on every side gives. With `lo <= hi` at
+    /// most one side of a constraint is violated: the larger of the two violations is it.
+    /// A complete scan (one that finds no violated constraint, or is not in Bland mode) leaves
+    /// the largest violation it saw in `scan_worst`.
     fn most_violated(
-        &self,
+        &mut self,
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
         bland: bool,
     ) -> Option<(ActiveConstraint, T)> {
         let (n, m, _) = self.sizes();
         let x = &self.x.as_slice()[..n];
-        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let mut best: Option<(ActiveConstraint, T)> = None;
         let mut best_v = T::zero();
-        let mut take = |c: ActiveConstraint, viol: T, scale: T| -> bool {
-            // viol > 0 is the amount by which n'x >= b fails (already past its tolerance).
-            let nv = viol / scale;
-            if best.is_none() || nv > best_v {
-                best_v = nv;
-                best = Some((c, -viol));
-            }
-            bland
-        };
+        let mut worst = T::zero();
+        // `||x||_inf`, computed when a row first needs it (a bound on the size of its terms).
+        let mut xinf = -T::one();
         for jx in 0..n {
             if self.in_ws_bound[jx] || self.skip_bound[jx] {
                 continue;
             }
-            let v = self.x[jx];
+            let v = x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
-            let id = jx as u32;
-            // A side that holds (`viol <= 0`, nearly every one) costs one comparison.
-            let tol = |b: T| viol_tol(s, n, b, sides_of(lo, hi), v, v.abs(), T::one(), self.xref);
             let (vl, vh) = (lo - v, v - hi);
-            if vl > T::zero()
-                && vl > tol(lo)
-                && take(ActiveConstraint { id, upper: false }, vl, T::one())
-            {
-                return best;
+            let (viol, b, upper) = if vl > vh {
+                (vl, lo, false)
+            } else {
+                (vh, hi, true)
+            };
+            // A side that holds (`viol <= 0`, nearly every one) costs one comparison.
+            // (`!(>)`: a NaN is never taken for a violation.)
+            if !(viol > T::zero()) {
+                continue;
             }
-            if vh > T::zero()
-                && vh > tol(hi)
-                && take(ActiveConstraint { id, upper: true }, vh, T::one())
-            {
+            worst = worst.larger(viol);
+            if !(viol > s.primal_tol * b.abs()) || (best.is_some() && viol <= best_v) {
+                continue;
+            }
+            if viol <= viol_tol(s, n, b, sides_of(lo, hi), v, v.abs(), T::one(), self.xref) {
+                continue;
+            }
+            best_v = viol;
+            best = Some((
+                ActiveConstraint {
+                    id: jx as u32,
+                    upper,
+                },
+                -viol,
+            ));
+            if bland {
                 return best;
             }
         }
@@ -1179,26 +1227,48 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let a = col(&p.at, i, n);
             let ax = dot(a, x);
             let (lo, hi) = (p.bl[i], p.bu[i]);
-            let id = (n + i) as u32;
-            let sc = self.row_norm[i];
+            let (vl, vh) = (lo - ax, ax - hi);
+            let (viol, b, upper) = if vl > vh {
+                (vl, lo, false)
+            } else {
+                (vh, hi, true)
+            };
+            if !(viol > T::zero()) {
+                continue;
+            }
+            worst = worst.larger(viol);
+            if !(viol > s.primal_tol * b.abs()) {
+                continue;
+            }
+            let nv = viol / self.row_norm[i];
+            if best.is_some() && nv <= best_v {
+                continue;
+            }
             // Past the tolerance at `sum_j |a_j x_j| <= ||a||_1 ||x||_inf` a side is violated,
             // within `primal_tol |b|` it holds; between the two the exact terms decide.
             let l1 = self.row_abs[i];
-            for (upper, viol, b) in [(false, lo - ax, lo), (true, ax - hi, hi)] {
-                if viol <= T::zero() || viol <= s.primal_tol * b.abs() {
-                    continue;
-                }
-                let sides = sides_of(lo, hi);
-                if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref)
-                    && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref)
-                {
-                    continue;
-                }
-                if take(ActiveConstraint { id, upper }, viol, sc) {
-                    return best;
-                }
+            if xinf < T::zero() {
+                xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
+            }
+            let sides = sides_of(lo, hi);
+            if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref)
+                && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref)
+            {
+                continue;
+            }
+            best_v = nv;
+            best = Some((
+                ActiveConstraint {
+                    id: (n + i) as u32,
+                    upper,
+                },
+                -viol,
+            ));
+            if bland {
+                return best;
             }
         }
+        self.scan_worst = worst;
         best
     }
 
