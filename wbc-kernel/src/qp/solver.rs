@@ -341,9 +341,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let (n, m, _) = self.sizes();
         let x = &self.x.as_slice()[..n];
         let (yb, yr) = (&self.y_bounds, &self.y_rows);
-        let (res, size, objective) = self.stationarity(p);
-        if !(res <= s.kkt_tol * size) {
-            return None;
+        // The quick residual's lower bound of the size of the terms (`|sum| <= sum |.|`):
+        // passing against it passes the test against the exact size, which decides otherwise.
+        let (res, lower, objective) = self.stationarity_quick(p);
+        if !(res <= s.kkt_tol * lower) {
+            let (res, size, _) = self.stationarity(p);
+            if !(res <= s.kkt_tol * size) {
+                return None;
+            }
         }
         let mut worst = self.scan_worst;
         // Primal feasibility; a multiplier only at its own active side (complementarity).
@@ -391,7 +396,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             }
             let a = col(&p.at, i, n);
-            let (v, t) = dot_abs(a, x);
+            let v = dot(a, x);
             let floor = if self.in_ws_row[i] {
                 noise * self.row_abs[i]
             } else if self.skip_row[i] {
@@ -403,7 +408,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 continue;
             };
-            if !side_ok(v, p.bl[i], p.bu[i], t, self.row_abs[i], floor, yr[i]) {
+            // `|a'x|` is at most the size of the terms: holding with it, the side holds with
+            // them (every test is monotone in the tolerance); otherwise they decide.
+            let (lo, hi, l1) = (p.bl[i], p.bu[i], self.row_abs[i]);
+            if !side_ok(v, lo, hi, v.abs(), l1, floor, yr[i])
+                && !side_ok(v, lo, hi, abs_dot(a, x), l1, floor, yr[i])
+            {
                 return None;
             }
         }
@@ -988,7 +998,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.q = q + 1;
     }
 
-    /// Removes working-set entry `l` and restores the triangle of `R` by Givens rotations.
+    /// Removes working-set entry `l` and restores the triangle of `R` by Givens rotations,
+    /// applied to `J`'s columns and to `d` alike: `d = J'n_c` stays `J'n_c` for the rotated
+    /// `J` (a partial step goes on with the same `c` without recomputing it).
     fn drop_constraint(&mut self, l: usize) {
         let (n, _, q) = self.sizes();
         // Only called with a member `l < q`.
@@ -1016,6 +1028,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 *at_mut(&mut self.r, k + 1, col) = cs * b - sn * a;
             }
             rotate_columns(&mut self.j, k, n, cs, sn);
+            let (a, b) = (self.d[k], self.d[k + 1]);
+            self.d[k] = cs * a + sn * b;
+            self.d[k + 1] = cs * b - sn * a;
         }
         self.q = q - 1;
     }
@@ -1120,6 +1135,40 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             size = size.larger(a[i]);
         }
         (res, size, objective)
+    }
+
+    /// [`QpSolver::stationarity`] without the absolute terms: the residual, a lower bound of
+    /// the size of its terms (the largest of `|(H x)_i|`, `|f_i|`, `|sum_k u_k (n_k)_i|`,
+    /// each at most the sum of its terms' magnitudes), and the objective; half the work.
+    fn stationarity_quick(&self, p: &QpProblem<T, N, M>) -> (T, T, T) {
+        let (n, _, q) = self.sizes();
+        let x = &self.x.as_slice()[..n];
+        let mut r: SVector<T, N> = SVector::zeros();
+        let mut ny: SVector<T, N> = SVector::zeros();
+        let (mut objective, mut lower) = (T::zero(), T::zero());
+        for i in 0..n {
+            let v = dot(col(&p.h, i, n), x);
+            r[i] = v + p.f[i];
+            lower = lower.larger(v.abs()).larger(p.f[i].abs());
+            objective += x[i] * (T::c(0.5) * v + p.f[i]);
+        }
+        for k in 0..q {
+            let c = self.act[k];
+            let (sg, _) = side(p, n, c);
+            let y = sg * self.u[k];
+            let id = c.id as usize;
+            if id < n {
+                ny[id] += y;
+            } else {
+                axpy(&mut ny.as_mut_slice()[..n], y, col(&p.at, id - n, n));
+            }
+        }
+        let mut res = T::zero();
+        for i in 0..n {
+            res = res.larger((r[i] - ny[i]).abs());
+            lower = lower.larger(ny[i].abs());
+        }
+        (res, lower, objective)
     }
 
     /// The round-off a right-hand side may carry at the data's scale of `x`:
@@ -1295,12 +1344,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             refined = false;
             let eq = is_equality(p, n, c);
             let mut up = T::zero();
-            // Step loop: partial steps drop constraints until `c` can be added.
+            self.compute_d(p, c);
+            // Step loop: partial steps drop constraints until `c` can be added (each drop
+            // rotates `d` with `J`, so it is computed once per candidate).
             loop {
                 if *it >= s.max_iterations {
                     return Inner::IterationLimit;
                 }
-                self.compute_d(p, c);
                 let (_, _, q) = self.sizes();
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
