@@ -277,7 +277,18 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     /// `settings.symmetry_tol`, `lb <= ub`, `bl <= bu`, magnitudes below
     /// `settings.max_abs_input`. Convexity is checked by the solver's factorisation.
     pub fn validate(&self, settings: &Settings<T>) -> Result<(), InputError> {
-        if self.quick_check(settings) {
+        if self.quick_check(settings, true) {
+            Ok(())
+        } else {
+            self.validate_named(settings)
+        }
+    }
+
+    /// [`QpProblem::validate`] for a QP whose `H` the caller wrote symmetric (the
+    /// formulations mirror its lower triangle, `reduced.rs`): the same checks without the
+    /// symmetry pass, which cannot fail there; a failure names the entry as `validate` does.
+    pub(crate) fn validate_mirrored(&self, settings: &Settings<T>) -> Result<(), InputError> {
+        if self.quick_check(settings, false) {
             Ok(())
         } else {
             self.validate_named(settings)
@@ -287,7 +298,8 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     /// `true` exactly when [`QpProblem::validate`] accepts: the same conditions in one pass
     /// over whole fixed-length columns, without naming an offender (`|v| <= big` is false
     /// for NaN and infinities; `lo <= hi` is false for NaN).
-    fn quick_check(&self, settings: &Settings<T>) -> bool {
+    /// (`symmetry`: also the symmetry test, off only for a mirrored `H`.)
+    fn quick_check(&self, settings: &Settings<T>, symmetry: bool) -> bool {
         let (n, m) = (self.n.min(N), self.m.min(M));
         let big = settings.max_abs_input;
         let mut ok = true;
@@ -312,7 +324,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         }
         let stol = settings.symmetry_tol * (T::one() + hmax);
         let cols = &self.h.data.0;
-        for (j, cj) in cols.iter().enumerate().take(n) {
+        for (j, cj) in cols.iter().enumerate().take(if symmetry { n } else { 0 }) {
             for (i, ci) in cols.iter().enumerate().take(j) {
                 // H[i][j] (column j, row i) against H[j][i] (column i, row j).
                 if let (Some(&a), Some(&b)) = (cj.get(i), ci.get(j)) {

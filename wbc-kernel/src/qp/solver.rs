@@ -79,6 +79,8 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     /// formed as a correction of the centre ([`QpSolver::equality_point`]), so round-off does
     /// not scale with `1/rho`.
     base: SVector<T, N>,
+    /// `base` is zero (strictly convex mode): `N_A' base` needs no products.
+    base_zero: bool,
     y_bounds: SVector<T, N>,
     y_rows: SVector<T, M>,
     /// `J = L^{-T} Q`.
@@ -132,6 +134,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             x: zero_matrix(),
             feff: zero_matrix(),
             base: zero_matrix(),
+            base_zero: true,
             y_bounds: zero_matrix(),
             y_rows: zero_matrix(),
             j: zero_matrix(),
@@ -187,8 +190,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
-    /// validated already ([`Settings::validate`]): the formulations check their
-    /// `WbcSettings` once per control step instead of once per level QP.
+    /// validated already ([`Settings::validate`]) and an `H` it wrote symmetric (the
+    /// formulations check their `WbcSettings` once per control step instead of once per level
+    /// QP, and mirror `H`'s lower triangle): the problem's other checks all run
+    /// ([`QpProblem::validate_mirrored`]).
     pub(crate) fn solve_prevalidated(
         &mut self,
         p: &QpProblem<T, N, M>,
@@ -386,8 +391,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 continue;
             };
-            let xj = self.x[jx];
-            if !side_ok(xj, p.lb[jx], p.ub[jx], xj.abs(), T::one(), floor, yb[jx]) {
+            let (xj, lo, hi, y) = (self.x[jx], p.lb[jx], p.ub[jx], yb[jx]);
+            // A member refined onto its side holds it exactly (`refine` sets it): feasible
+            // (`lo <= hi`) with zero violation, its multiplier at that side.
+            let exact = (xj == hi && y >= T::zero()) || (xj == lo && y <= T::zero());
+            let holds = (self.in_ws_bound[jx] && exact)
+                || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y);
+            if !holds {
                 return None;
             }
         }
@@ -490,7 +500,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         };
     }
 
-    /// The solve; `check` validates the settings first (off only when the caller did).
+    /// The solve; `check` validates the settings and the whole problem first; off (the caller
+    /// validated the settings and wrote `H` symmetric, or this solve repeats a validated one)
+    /// the problem's checks run without the symmetry pass.
     fn run_inner(
         &mut self,
         p: &QpProblem<T, N, M>,
@@ -510,8 +522,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let prev_optimal = self.info.status == Status::Optimal;
         self.n = n;
         self.m = m;
-        let settings = if check { s.validate() } else { Ok(()) };
-        if let Err(e) = settings.and_then(|()| p.validate(s)) {
+        let valid = if check {
+            s.validate().and_then(|()| p.validate(s))
+        } else {
+            p.validate_mirrored(s)
+        };
+        if let Err(e) = valid {
             self.q = 0;
             return (e.into(), 0, 0);
         }
@@ -535,20 +551,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     return (Status::Infeasible, 0, 0);
                 }
             } else {
-                for b in [p.bl[i], p.bu[i]] {
-                    if b.finite() {
-                        xref = xref.larger(b.abs() / nrm);
-                    }
-                }
+                xref = xref.larger(sides_of(p.bl[i], p.bu[i]) / nrm);
             }
         }
         // `xref`: the data's own scale of `x` (finite bounds, and rows' sides over their norms).
         for jx in 0..n {
-            for b in [p.lb[jx], p.ub[jx]] {
-                if b.finite() {
-                    xref = xref.larger(b.abs());
-                }
-            }
+            xref = xref.larger(sides_of(p.lb[jx], p.ub[jx]));
         }
 
         self.xref = xref;
@@ -616,6 +624,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if rho == T::zero() {
             self.feff.copy_from(&p.f);
             self.base.fill(T::zero());
+            self.base_zero = true;
             let st = self.solve_strict(p, s, &mut iterations);
             return (st, iterations, 0);
         }
@@ -638,6 +647,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 self.feff[i] = p.f[i] + dot(col(&p.h, i, n), &xk.as_slice()[..n]);
             }
             self.base.copy_from(&xk);
+            self.base_zero = false;
             let st = self.solve_strict(p, s, &mut iterations);
             if st != Status::Optimal {
                 return (st, iterations, rounds);
@@ -856,7 +866,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         for k in 0..q {
             let c = self.act[k];
             let (_, b) = side(p, n, c);
-            let e = b - ndot(p, n, c, &self.base);
+            let e = if self.base_zero {
+                b
+            } else {
+                b - ndot(p, n, c, &self.base)
+            };
             let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
             self.z[k] = v / at(&self.r, k, k);
         }
@@ -1143,15 +1157,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn stationarity_quick(&self, p: &QpProblem<T, N, M>) -> (T, T, T) {
         let (n, _, q) = self.sizes();
         let x = &self.x.as_slice()[..n];
-        let mut r: SVector<T, N> = SVector::zeros();
         let mut ny: SVector<T, N> = SVector::zeros();
-        let (mut objective, mut lower) = (T::zero(), T::zero());
-        for i in 0..n {
-            let v = dot(col(&p.h, i, n), x);
-            r[i] = v + p.f[i];
-            lower = lower.larger(v.abs()).larger(p.f[i].abs());
-            objective += x[i] * (T::c(0.5) * v + p.f[i]);
-        }
         for k in 0..q {
             let c = self.act[k];
             let (sg, _) = side(p, n, c);
@@ -1163,10 +1169,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 axpy(&mut ny.as_mut_slice()[..n], y, col(&p.at, id - n, n));
             }
         }
-        let mut res = T::zero();
+        let (mut res, mut objective, mut lower) = (T::zero(), T::zero(), T::zero());
         for i in 0..n {
-            res = res.larger((r[i] - ny[i]).abs());
-            lower = lower.larger(ny[i].abs());
+            let (v, f) = (dot(col(&p.h, i, n), x), p.f[i]);
+            res = res.larger((v + f - ny[i]).abs());
+            lower = lower.larger(v.abs()).larger(f.abs()).larger(ny[i].abs());
+            objective += x[i] * (T::c(0.5) * v + f);
         }
         (res, lower, objective)
     }
