@@ -1225,7 +1225,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// every violated side passes), and the full tolerance of [`viol_tol`] is evaluated only
     /// for a side that would become the candidate (its normalised violation beats the best so
     /// far), so the answer is the one the full test on every side gives. With `lo <= hi` at
-    /// most one side of a constraint is violated: the larger of the two violations is it.
+    /// most one side of a constraint is violated ([`worse_side`]).
     /// A complete scan (one that finds no violated constraint, or is not in Bland mode) leaves
     /// the largest violation it saw in `scan_worst`.
     fn most_violated(
@@ -1247,12 +1247,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let v = x[jx];
             let (lo, hi) = (p.lb[jx], p.ub[jx]);
-            let (vl, vh) = (lo - v, v - hi);
-            let (viol, b, upper) = if vl > vh {
-                (vl, lo, false)
-            } else {
-                (vh, hi, true)
-            };
+            let (viol, b, upper) = worse_side(lo, hi, v);
             // A side that holds (`viol <= 0`, nearly every one) costs one comparison.
             // (`!(>)`: a NaN is never taken for a violation.)
             if !(viol > T::zero()) {
@@ -1284,12 +1279,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let a = col(&p.at, i, n);
             let ax = dot(a, x);
             let (lo, hi) = (p.bl[i], p.bu[i]);
-            let (vl, vh) = (lo - ax, ax - hi);
-            let (viol, b, upper) = if vl > vh {
-                (vl, lo, false)
-            } else {
-                (vh, hi, true)
-            };
+            let (viol, b, upper) = worse_side(lo, hi, ax);
             if !(viol > T::zero()) {
                 continue;
             }
@@ -1538,6 +1528,18 @@ fn viol_tol<T: Real>(
     s.primal_tol * (b.abs() + value.abs().smaller(l1 * xref))
         + T::c(2.0) * T::EPSILON * terms
         + T::c(16.0) * noise_of::<T>(n) * sides
+}
+
+/// The side of `lo <= v <= hi` that may be violated (with `lo <= hi` at most one is: the one
+/// with the larger violation): `(violation, side, upper)`, the violation `<= 0` when it holds.
+#[inline(always)]
+fn worse_side<T: Real>(lo: T, hi: T, v: T) -> (T, T, bool) {
+    let (vl, vh) = (lo - v, v - hi);
+    if vl > vh {
+        (vl, lo, false)
+    } else {
+        (vh, hi, true)
+    }
 }
 
 /// The larger finite magnitude of a constraint's two sides (0 when both are infinite).
