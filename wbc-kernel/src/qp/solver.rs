@@ -104,13 +104,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     act: [ActiveConstraint; N],
     act_eq: [bool; N],
     q: usize,
-    in_ws_bound: [bool; N],
-    in_ws_row: [bool; M],
-    /// Rows with a zero normal, or found redundant within `redundancy_tol` during this solve,
-    /// which never enter the working set.
-    skip_row: [bool; M],
-    /// Bounds found redundant within `redundancy_tol` during this solve.
-    skip_bound: [bool; N],
+    /// Per bound and per row: [`FREE`], [`MEMBER`] of the working set, or [`ASIDE`] (a zero
+    /// row, or a constraint found redundant within `redundancy_tol` during this solve, which
+    /// never enters the working set). One byte each, so the scan tests one.
+    bound_state: [u8; N],
+    row_state: [u8; M],
     /// Largest violation (constraint units) of a bound or row outside the working set and
     /// not set aside, at the `x` of the last complete scan ([`QpSolver::most_violated`]):
     /// at an optimum that scan is at the returned `x`, so the summary's `max_violation`
@@ -153,10 +151,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }; N],
             act_eq: [false; N],
             q: 0,
-            in_ws_bound: [false; N],
-            in_ws_row: [false; M],
-            skip_row: [false; M],
-            skip_bound: [false; N],
+            bound_state: [FREE; N],
+            row_state: [FREE; M],
             scan_worst: T::ZERO,
             info: SolveInfo {
                 status: Status::Unsolved,
@@ -291,7 +287,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
         let (status, iterations, rounds) = self.run_inner(p, s, check, false);
         self.certify(p, s, status, iterations, rounds);
-        if self.info.status == Status::Inaccurate && rounds == 0 && iterations < s.max_iterations {
+        if matches!(self.info.status, Status::Inaccurate)
+            && rounds == 0
+            && iterations < s.max_iterations
+        {
             // The factor of a nearly singular H (an f32-rounded rank-deficient one) passed its
             // pivot test but gave an inaccurate point: solve again with proximal rounds, which
             // need no inverse of H, within what is left of `max_iterations`.
@@ -317,7 +316,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         iterations: u32,
         rounds: u32,
     ) {
-        if status != Status::Optimal {
+        if !matches!(status, Status::Optimal) {
             self.finish(p, status, iterations, rounds, None);
             return;
         }
@@ -365,8 +364,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // a huge one would excuse anything. Constraints outside the working set get no floor.
         let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
         let noise = noise_of::<T>(n) * xinf.larger(self.xref);
-        let mut side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
-            worst = worst.larger(lo - v).larger(v - hi);
+        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
             let sides = sides_of(lo, hi);
             let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref) + floor;
             let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref) + floor;
@@ -380,9 +378,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // The others the last scan of the iteration checked at this very `x`, with the same
         // tolerance ([`QpSolver::most_violated`] found none violated): not repeated.
         for jx in 0..n {
-            let floor = if self.in_ws_bound[jx] {
+            let state = self.bound_state[jx];
+            let floor = if state == MEMBER {
                 noise
-            } else if self.skip_bound[jx] {
+            } else if state == ASIDE {
                 let c = ActiveConstraint {
                     id: jx as u32,
                     upper: false,
@@ -392,24 +391,26 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             };
             let (xj, lo, hi, y) = (self.x[jx], p.lb[jx], p.ub[jx], yb[jx]);
+            worst = worst.larger(lo - xj).larger(xj - hi);
             // A member refined onto its side holds it exactly (`refine` sets it): feasible
             // (`lo <= hi`) with zero violation, its multiplier at that side.
             let exact = (xj == hi && y >= T::zero()) || (xj == lo && y <= T::zero());
-            let holds = (self.in_ws_bound[jx] && exact)
-                || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y);
+            let holds =
+                (state == MEMBER && exact) || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y);
             if !holds {
                 return None;
             }
         }
         for i in 0..m {
-            if !(self.in_ws_row[i] || self.skip_row[i]) {
+            let state = self.row_state[i];
+            if state == FREE {
                 continue;
             }
             let a = col(&p.at, i, n);
             let v = dot(a, x);
-            let floor = if self.in_ws_row[i] {
+            let floor = if state == MEMBER {
                 noise * self.row_abs[i]
-            } else if self.skip_row[i] {
+            } else if state == ASIDE {
                 let c = ActiveConstraint {
                     id: (n + i) as u32,
                     upper: false,
@@ -418,11 +419,24 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 continue;
             };
-            // `|a'x|` is at most the size of the terms: holding with it, the side holds with
-            // them (every test is monotone in the tolerance); otherwise they decide.
-            let (lo, hi, l1) = (p.bl[i], p.bu[i], self.row_abs[i]);
-            if !side_ok(v, lo, hi, v.abs(), l1, floor, yr[i])
-                && !side_ok(v, lo, hi, abs_dot(a, x), l1, floor, yr[i])
+            // A member at its multiplier's side within `primal_tol` of that side plus the
+            // floor, and inside the other, passes every test below (each tolerance is at least
+            // that much); `|a'x|` is at most the size of the terms: holding with it, the side
+            // holds with them (every test is monotone in the tolerance); otherwise they decide.
+            let (lo, hi, l1, y) = (p.bl[i], p.bu[i], self.row_abs[i], yr[i]);
+            worst = worst.larger(lo - v).larger(v - hi);
+            let near = |b: T| (v - b).abs() <= s.primal_tol * b.abs() + floor;
+            let quick = state == MEMBER
+                && if y > T::zero() {
+                    near(hi) && lo <= v
+                } else if y < T::zero() {
+                    near(lo) && v <= hi
+                } else {
+                    lo <= v && v <= hi
+                };
+            if !quick
+                && !side_ok(v, lo, hi, v.abs(), l1, floor, y)
+                && !side_ok(v, lo, hi, abs_dot(a, x), l1, floor, y)
             {
                 return None;
             }
@@ -519,7 +533,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let warm_len = self.q.min(N);
         let prev_x = self.x;
         // A proximal warm start is centred at the previous solution only when it was one.
-        let prev_optimal = self.info.status == Status::Optimal;
+        let prev_optimal = matches!(self.info.status, Status::Optimal);
         self.n = n;
         self.m = m;
         let valid = if check {
@@ -543,8 +557,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let nrm = sq.root();
             self.row_norm[i] = nrm;
             self.row_abs[i] = l1;
-            self.skip_row[i] = nrm == T::zero();
-            if self.skip_row[i] {
+            self.row_state[i] = if nrm == T::zero() { ASIDE } else { FREE };
+            if nrm == T::zero() {
                 if p.bl[i] > T::zero() || p.bu[i] < T::zero() {
                     self.q = 0;
                     self.x.fill(T::zero());
@@ -562,12 +576,6 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.xref = xref;
         // Factorise H, each pivot against its own diagonal entry; a singular H switches to
         // proximal rounds with H + rho I.
-        let mut hmax = T::zero();
-        let mut fmax = T::zero();
-        for i in 0..n {
-            hmax = hmax.larger(at(&p.h, i, i));
-            fmax = fmax.larger(p.f[i].abs());
-        }
         let neg = s.singular_tol.root();
         let mut rho = T::zero();
         let first = if proximal {
@@ -580,6 +588,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // A clearly negative pivot of a semidefinite H can be round-off (rank-deficient H
             // in f32): H counts as convex when H + rho I factors, and is refused otherwise.
             Factor::Indefinite | Factor::Singular => {
+                let (mut hmax, mut fmax) = (T::zero(), T::zero());
+                for i in 0..n {
+                    hmax = hmax.larger(at(&p.h, i, i));
+                    fmax = fmax.larger(p.f[i].abs());
+                }
                 // The curvature scale: H's largest diagonal entry, or for H = 0 the slope of
                 // the objective over the data's scale of x.
                 let curv = if hmax > T::zero() {
@@ -614,9 +627,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut warm = [ActiveConstraint::default(); N];
         warm[..warm_len].copy_from_slice(&self.act[..warm_len]);
         self.q = 0;
-        self.in_ws_bound[..n].fill(false);
-        self.skip_bound[..n].fill(false);
-        self.in_ws_row[..m].fill(false);
+        self.bound_state[..n].fill(FREE);
         for c in warm.iter().take(warm_len) {
             self.try_install(p, s, *c);
         }
@@ -649,7 +660,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.base.copy_from(&xk);
             self.base_zero = false;
             let st = self.solve_strict(p, s, &mut iterations);
-            if st != Status::Optimal {
+            if !matches!(st, Status::Optimal) {
                 return (st, iterations, rounds);
             }
             let mut step: SVector<T, N> = SVector::zeros();
@@ -736,15 +747,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             Factor::Ok
         ) {
             self.q = 0;
-            self.in_ws_bound[..n].fill(false);
-            self.in_ws_row[..m].fill(false);
+            self.clear_members(n, m);
             return false;
         }
         let mut ws = [ActiveConstraint::default(); N];
         ws[..q].copy_from_slice(&self.act[..q]);
         self.q = 0;
-        self.in_ws_bound[..n].fill(false);
-        self.in_ws_row[..m].fill(false);
+        self.clear_members(n, m);
         for c in ws.iter().take(q) {
             self.try_install(p, s, *c);
         }
@@ -1052,10 +1061,21 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn set_member(&mut self, c: ActiveConstraint, v: bool) {
         let (n, _, _) = self.sizes();
         let id = c.id as usize;
+        let state = if v { MEMBER } else { FREE };
         if id < n {
-            self.in_ws_bound[id] = v;
-        } else if let Some(w) = self.in_ws_row.get_mut(id - n) {
-            *w = v;
+            self.bound_state[id] = state;
+        } else if let Some(w) = self.row_state.get_mut(id - n) {
+            *w = state;
+        }
+    }
+
+    /// Every member back to [`FREE`] (the working set emptied; constraints set aside stay).
+    fn clear_members(&mut self, n: usize, m: usize) {
+        let states = self.bound_state[..n.min(N)]
+            .iter_mut()
+            .chain(self.row_state[..m.min(M)].iter_mut());
+        for st in states.filter(|st| **st == MEMBER) {
+            *st = FREE;
         }
     }
 
@@ -1063,9 +1083,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let (n, _, _) = self.sizes();
         let id = c.id as usize;
         if id < n {
-            self.in_ws_bound[id]
+            self.bound_state[id] == MEMBER
         } else {
-            self.in_ws_row.get(id - n).copied().unwrap_or(false)
+            self.row_state.get(id - n) == Some(&MEMBER)
         }
     }
 
@@ -1201,7 +1221,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if id >= n + m
             || self.q >= n
             || self.is_member(c)
-            || (id >= n && self.skip_row.get(id - n).copied().unwrap_or(true))
+            || (id >= n && self.row_state.get(id - n) != Some(&FREE))
         {
             return;
         }
@@ -1242,7 +1262,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // `||x||_inf`, computed when a row first needs it (a bound on the size of its terms).
         let mut xinf = -T::one();
         for jx in 0..n {
-            if self.in_ws_bound[jx] || self.skip_bound[jx] {
+            if self.bound_state[jx] != FREE {
                 continue;
             }
             let v = x[jx];
@@ -1273,7 +1293,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
         }
         for i in 0..m {
-            if self.in_ws_row[i] || self.skip_row[i] {
+            if self.row_state[i] != FREE {
                 continue;
             }
             let a = col(&p.at, i, n);
@@ -1425,9 +1445,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                         return Inner::Infeasible;
                     }
                     if id < n {
-                        self.skip_bound[id] = true;
-                    } else if let Some(sk) = self.skip_row.get_mut(id - n) {
-                        *sk = true;
+                        self.bound_state[id] = ASIDE;
+                    } else if let Some(sk) = self.row_state.get_mut(id - n) {
+                        *sk = ASIDE;
                     }
                     *it += 1;
                     if up != T::zero() {
@@ -1472,6 +1492,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 }
+
+/// A bound or row outside the working set (`bound_state`, `row_state`).
+const FREE: u8 = 0;
+/// A member of the working set.
+const MEMBER: u8 = 1;
+/// A constraint set aside for this solve (a zero row, or redundant within `redundancy_tol`).
+const ASIDE: u8 = 2;
 
 /// Sign and right side of constraint `c` written as `n'x >= b`.
 #[inline]
