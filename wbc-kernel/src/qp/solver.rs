@@ -94,6 +94,8 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     rv: SVector<T, N>,
     row_norm: SVector<T, M>,
     /// 1-norms of the rows: `||a||_1 ||x||_inf` bounds the size of the terms of `a'x`.
+    /// Computed when a row is first needed in a solve (a candidate of the scan, `d` of a row
+    /// about to enter the working set): negative until then (0 for a zero row).
     row_abs: SVector<T, M>,
     /// Floor of the proximal weight in this solve (`Settings::singular_tol` times the
     /// curvature scale).
@@ -378,7 +380,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // The others the last scan of the iteration checked at this very `x`, with the same
         // tolerance ([`QpSolver::most_violated`] found none violated): not repeated.
         for jx in 0..n {
-            let state = self.bound_state[jx];
+            // (`get`: at opt-level "s" the optimiser does not carry `jx < N` to this array.)
+            let Some(&state) = self.bound_state.get(jx) else {
+                continue;
+            };
             let floor = if state == MEMBER {
                 noise
             } else if state == ASIDE {
@@ -551,12 +556,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut xref = T::zero();
         for i in 0..m {
             let a = col(&p.at, i, n);
-            let (sq, l1) = a.iter().fold((T::zero(), T::zero()), |(s2, s1), &v| {
-                (s2 + v * v, s1 + v.abs())
-            });
-            let nrm = sq.root();
+            let nrm = a.iter().fold(T::zero(), |s2, &v| s2 + v * v).root();
             self.row_norm[i] = nrm;
-            self.row_abs[i] = l1;
+            self.row_abs[i] = if nrm == T::zero() {
+                T::zero()
+            } else {
+                -T::one()
+            };
             self.row_state[i] = if nrm == T::zero() { ASIDE } else { FREE };
             if nrm == T::zero() {
                 if p.bl[i] > T::zero() || p.bu[i] < T::zero() {
@@ -800,7 +806,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 ad += ak * dk;
                 ax += ak * xk;
             }
-            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] + noise * self.row_abs[i] {
+            let l1 = if self.row_abs[i] < T::zero() {
+                abs_sum(a)
+            } else {
+                self.row_abs[i]
+            };
+            if ad.abs() > s.ray_slope_tol * dn * self.row_norm[i] + noise * l1 {
                 consider(ax, ad, p.bl[i], p.bu[i]);
             }
         }
@@ -979,6 +990,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let a = col(&p.at, id - n, n);
             for k in 0..n {
                 self.d[k] = sg * dot(col(&self.j, k, n), a);
+            }
+            // A row that may enter the working set: its 1-norm, for the members' tests.
+            if let Some(l1) = self.row_abs.get_mut(id - n) {
+                if *l1 < T::zero() {
+                    *l1 = abs_sum(a);
+                }
             }
         }
     }
@@ -1313,6 +1330,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             // Past the tolerance at `sum_j |a_j x_j| <= ||a||_1 ||x||_inf` a side is violated,
             // within `primal_tol |b|` it holds; between the two the exact terms decide.
+            if self.row_abs[i] < T::zero() {
+                self.row_abs[i] = abs_sum(a);
+            }
             let l1 = self.row_abs[i];
             if xinf < T::zero() {
                 xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
@@ -1574,6 +1594,12 @@ fn worse_side<T: Real>(lo: T, hi: T, v: T) -> (T, T, bool) {
 fn sides_of<T: Real>(lo: T, hi: T) -> T {
     let m = |v: T| if v.finite() { v.abs() } else { T::zero() };
     m(lo).larger(m(hi))
+}
+
+/// `||a||_1`.
+#[inline]
+fn abs_sum<T: Real>(a: &[T]) -> T {
+    a.iter().fold(T::zero(), |acc, &v| acc + v.abs())
 }
 
 /// `sum_j |a_j v_j|`: the size of the terms of `a'v`, what its rounding is relative to.
