@@ -26,8 +26,8 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included): set at the measured maxima (WQP-1 17 604, HQP-nullspace
 /// 37 889 at release) plus about 40 % for toolchain and code-layout changes, so a real
-/// regression fails; with the solver's KKT certificate of issue 10 the maxima are 17 152 and
-/// 35 056, 31 % and 34 % below. The aims are printed next to the measurements (HQP's is met,
+/// regression fails; with the solver's KKT certificate of issue 10 the maxima are 16 703 and
+/// 33 455, 33 % and 37 % below. The aims are printed next to the measurements (HQP's is met,
 /// WQP's is not; see examples/firmware/README.md).
 const WQP_STEP_CEILING: u64 = 25_000;
 const HQP_STEP_CEILING: u64 = 53_000;
@@ -35,8 +35,8 @@ const HQP_STEP_CEILING: u64 = 53_000;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 504 B static, the controller in `.data`, + 2 328 B peak stack), so the aim
-/// is the ceiling; flash does not at `opt-level 3` (measured 114 368 B with the solver's KKT
+/// (measured 10 360 B static, the controller in `.data`, + 2 292 B peak stack), so the aim
+/// is the ceiling; flash does not at `opt-level 3` (measured 114 520 B with the solver's KKT
 /// certificate and scale-relative tests of issue 10, 98 920 B before; 115 376 B at its
 /// largest), the ceiling is that plus ~10 %.
 const FLASH_CEILING: u64 = 124 * 1024;
