@@ -1165,10 +1165,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             objective += x[i] * (T::c(0.5) * v + p.f[i]);
         }
         for k in 0..q {
-            let c = self.act[k];
-            let (sg, _) = side(p, n, c);
-            let y = sg * self.u[k];
-            let id = c.id as usize;
+            let (id, y) = self.member_multiplier(p, n, k);
             if id < n {
                 r[id] -= y;
                 a[id] += y.abs();
@@ -1188,6 +1185,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (res, size, objective)
     }
 
+    /// Working-set entry `k`'s constraint id and its multiplier on the normal `n_k` as the
+    /// data writes it (`u_k` signed by the side: `H x + f = sum_k y_k n_k` at an optimum).
+    #[inline(always)]
+    fn member_multiplier(&self, p: &QpProblem<T, N, M>, n: usize, k: usize) -> (usize, T) {
+        let c = self.act[k];
+        let (sg, _) = side(p, n, c);
+        (c.id as usize, sg * self.u[k])
+    }
+
     /// [`QpSolver::stationarity`] without the absolute terms: the residual, a lower bound of
     /// the size of its terms (the largest of `|(H x)_i|`, `|f_i|`, `|sum_k u_k (n_k)_i|`,
     /// each at most the sum of its terms' magnitudes), and the objective; half the work.
@@ -1196,10 +1202,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let x = &self.x.as_slice()[..n];
         let mut ny: SVector<T, N> = SVector::zeros();
         for k in 0..q {
-            let c = self.act[k];
-            let (sg, _) = side(p, n, c);
-            let y = sg * self.u[k];
-            let id = c.id as usize;
+            let (id, y) = self.member_multiplier(p, n, k);
             if id < n {
                 ny[id] += y;
             } else {
