@@ -384,16 +384,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let Some(&state) = self.bound_state.get(jx) else {
                 continue;
             };
-            let floor = if state == MEMBER {
-                noise
-            } else if state == ASIDE {
-                let c = ActiveConstraint {
-                    id: jx as u32,
-                    upper: false,
-                };
-                self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.lb[jx], p.ub[jx])
-            } else {
-                continue;
+            let floor = match state {
+                MEMBER => noise,
+                ASIDE => self.aside_tol(s, n, jx, p.lb[jx], p.ub[jx]),
+                _ => continue,
             };
             let (xj, lo, hi, y) = (self.x[jx], p.lb[jx], p.ub[jx], yb[jx]);
             worst = worst.larger(lo - xj).larger(xj - hi);
@@ -413,16 +407,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let a = col(&p.at, i, n);
             let v = dot(a, x);
+            // (`state` is MEMBER or ASIDE here.)
             let floor = if state == MEMBER {
                 noise * self.row_abs[i]
-            } else if state == ASIDE {
-                let c = ActiveConstraint {
-                    id: (n + i) as u32,
-                    upper: false,
-                };
-                self.aside_floor(n, c) + s.redundancy_tol * sides_of(p.bl[i], p.bu[i])
             } else {
-                continue;
+                self.aside_tol(s, n, n + i, p.bl[i], p.bu[i])
             };
             // A member at its multiplier's side within `primal_tol` of that side plus the
             // floor, and inside the other, passes every test below (each tolerance is at least
@@ -1232,6 +1221,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.row_norm.get(id - n).copied().unwrap_or(T::one())
         };
         T::c(16.0) * noise_of::<T>(n) * norm * self.xref
+    }
+
+    /// The tolerance that sets constraint `id` (sides `lo`, `hi`) aside as redundant:
+    /// `redundancy_tol` of its sides plus [`QpSolver::aside_floor`]; the certificate holds a
+    /// constraint set aside to it.
+    fn aside_tol(&self, s: &Settings<T>, n: usize, id: usize, lo: T, hi: T) -> T {
+        let c = ActiveConstraint {
+            id: id as u32,
+            upper: false,
+        };
+        self.aside_floor(n, c) + s.redundancy_tol * sides_of(lo, hi)
     }
 
     /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
