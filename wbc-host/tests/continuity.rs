@@ -296,8 +296,12 @@ fn rhp2_is_continuous_before_alpha_1_and_jumps_at_1() {
 
 /// HQP has no transition: the limit task is absent, or on the highest level, and nothing in
 /// between. Its two states are RHP-1's end points (`Psi_0` of (33) is the strict hierarchy
-/// without the limit, `Psi_1` of (34) the limit on top): equal to 1e-9 relative (the same QPs
-/// in two parametrisations, see `transition_hierarchy.rs`), while the switch between them
+/// without the limit, `Psi_1` of (34) the limit on top): equal to `1e-8` relative (the same
+/// QPs in two parametrisations, see `transition_hierarchy.rs`; each solve is accurate to
+/// about `n eps cond`, with `cond ~ 1 / regularization = 1e6` from the `1e-6` that curves
+/// the directions no task sees: `8 * 2.2e-16 * 1e6 = 1.8e-9` per solve, so two solves
+/// through different working-set orders may differ by twice that; measured up to `1.5e-9`),
+/// while the switch between them
 /// moves `x` by more than 1 at every state (measured 7.5 to 1.6e3).
 #[test]
 fn hqp_switch_is_a_jump_between_rhp1_end_points() {
@@ -316,12 +320,12 @@ fn hqp_switch_is_a_jump_between_rhp1_end_points() {
         let (r0, _) = solve(Method::Rhp1, st, 0.0, &mut sv);
         let (r1, _) = solve(Method::Rhp1, st, 1.0, &mut sv);
         assert!(
-            rel(&off, &r0) <= 1e-9,
+            rel(&off, &r0) <= 1e-8,
             "state {i}: HQP off vs RHP-1 at 0: {:e}",
             rel(&off, &r0)
         );
         assert!(
-            rel(&on, &r1) <= 1e-9,
+            rel(&on, &r1) <= 1e-8,
             "state {i}: HQP on vs RHP-1 at 1: {:e}",
             rel(&on, &r1)
         );

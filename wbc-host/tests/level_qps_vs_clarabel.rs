@@ -11,12 +11,16 @@
 //!
 //! * **the kernel is optimal**: its objective is never above Clarabel's by more than
 //!   `1e-12 (1 + |f|)` (measured <= 2.3e-14; Clarabel's points are feasible to 5e-14, so they
-//!   cannot undercut the true optimum by more than that times a multiplier);
+//!   cannot undercut the true optimum by more than that times a multiplier) plus the round-off
+//!   of evaluating the two objectives in f64, `n eps` times the size of their terms
+//!   `1/2 |x|'|H||x| + |f|'|x|` each (RHP's levels reach `|x| ~ 6e3` along directions only
+//!   the regularisation curves, where that is `1e-8`, far above `1e-12 (1 + |f|)`);
 //! * **the kernel is feasible**: every bound and row within `1e-9` (measured 1.8e-14);
 //! * **the two solutions are the same point in the QP's own metric**: for a strictly convex QP
 //!   with optimum `z*`, every feasible `z` has `f(z) - f(z*) >= 1/2 |z - z*|_H^2`, so
 //!   `|z_clarabel - z_kernel|_H <= sqrt(2 (f_clarabel - f_kernel))` (asserted with 1 %
-//!   for round-off, and `1e-12 (1 + |f|)` added to the gap; measured ratio <= 0.99999);
+//!   for round-off, and `1e-12 (1 + |f|)` and the evaluation round-off added to the gap;
+//!   measured ratio <= 0.99999);
 //! * where every direction is curved by a task (WQP-1, the no-priority task QPs), also
 //!   `max_i |z_i - z_ref_i| / (1 + |z_ref|_inf) <= 1e-6`, the project's cross-check tolerance
 //!   (`scenario_a_crosscheck.rs`; measured 2.3e-13 and 3.2e-7).
@@ -40,6 +44,20 @@ fn h_norm(qp: &DenseQp, a: &[f64], b: &[f64]) -> f64 {
         }
     }
     s.max(0.0).sqrt()
+}
+
+/// The size of the terms of the objective at `x`: `1/2 |x|'|H||x| + |f|'|x|` (its
+/// evaluation in floating point is exact to `n eps` times this).
+fn objective_terms(qp: &DenseQp, x: &[f64]) -> f64 {
+    let n = qp.n;
+    let mut s = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            s += 0.5 * (x[i] * qp.h[i * n + j] * x[j]).abs();
+        }
+        s += (qp.f[i] * x[i]).abs();
+    }
+    s
 }
 
 #[derive(Default, Debug)]
@@ -66,10 +84,13 @@ fn check(sc: ScenarioId, algo: Algo) -> (Worst, usize) {
         let (fk, fc) = (qp.objective(x), qp.objective(&xc));
         let scale = 1.0 + fc.abs();
         let excess = (fk - fc) / scale;
+        let noise =
+            2.0 * qp.n as f64 * f64::EPSILON * objective_terms(qp, x).max(objective_terms(qp, &xc));
         assert!(
-            excess <= 1e-12,
-            "{}: kernel objective above Clarabel's by {excess:e}",
-            at()
+            excess <= 1e-12 + noise / scale,
+            "{}: kernel objective above Clarabel's by {excess:e} (evaluation round-off {:e})",
+            at(),
+            noise / scale
         );
         let viol = qp.max_violation(x);
         assert!(
@@ -77,7 +98,8 @@ fn check(sc: ScenarioId, algo: Algo) -> (Worst, usize) {
             "{}: kernel violates a constraint by {viol:e}",
             at()
         );
-        let ratio = h_norm(qp, x, &xc) / (2.0 * ((fc - fk).max(0.0) + 1e-12 * scale)).sqrt();
+        let ratio =
+            h_norm(qp, x, &xc) / (2.0 * ((fc - fk).max(0.0) + 1e-12 * scale + noise)).sqrt();
         assert!(ratio <= 1.01, "{}: |dz|_H / sqrt(2 df) = {ratio}", at());
         let d = rel(&xc, x);
         if curved {
