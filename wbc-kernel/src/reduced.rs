@@ -313,7 +313,15 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             // The flat index of the row's first entry.
             return Err(InputError::new("A", row * n, InputErrorKind::Length));
         }
-        dst[..r].copy_from_slice(&self.ahat.as_slice()[..r]);
+        // A loop of the compile-time length of `ahat` (unrolled), not a copy of the runtime
+        // length `r` (a call to the target's `memcpy`, dearer than the copy at these sizes).
+        for (i, &v) in self.ahat.data.0[0].iter().enumerate() {
+            if i < r {
+                if let Some(d) = dst.get_mut(i) {
+                    *d = v;
+                }
+            }
+        }
         Ok(())
     }
 }

@@ -93,6 +93,8 @@ fn broken<T: Real>() -> Vec<(&'static str, Settings<T>)> {
     add("primal_tol", &|s| s.primal_tol = T::INFINITY);
     add("dependency_tol", &|s| s.dependency_tol = T::one());
     add("dependency_tol", &|s| s.dependency_tol = nan);
+    add("install_tol", &|s| s.install_tol = T::one());
+    add("install_tol", &|s| s.install_tol = -T::c(1e-2));
     add("redundancy_tol", &|s| s.redundancy_tol = -T::one());
     add("symmetry_tol", &|s| s.symmetry_tol = nan);
     add("singular_tol", &|s| s.singular_tol = -T::c(1e-12));
@@ -149,6 +151,7 @@ fn bad_settings_are_refused_by_name() {
         let edge = Settings {
             primal_tol: T::zero(),
             dependency_tol: T::zero(),
+            install_tol: T::zero(),
             prox_tol: T::zero(),
             cycling_guard: 0,
             ray_extrapolation: T::one(),

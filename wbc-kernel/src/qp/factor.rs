@@ -65,10 +65,8 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
     }
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
-    // Only the leading n x n block is ever read: clear just that (N can be far larger).
-    for c in j.data.0.iter_mut().take(n) {
-        c[..n].fill(T::zero());
-    }
+    // Nothing is cleared first: the products read only entries written before them (rows
+    // `c..i` of column `c`), and the transposition writes every entry off the diagonal.
     for c in 0..n {
         for i in c..n {
             let s = {

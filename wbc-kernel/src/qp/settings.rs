@@ -27,6 +27,14 @@ pub struct Settings<T> {
     /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
     /// Default `1e-20` (f64), `1e-10` (f32): squared, so about `1e-10` / `1e-5` in norm.
     pub dependency_tol: T,
+    /// Equality rows join the working set before the first scan (a cold start finds them
+    /// without a scan and a step each) when the part of `J'n` outside the set so far has
+    /// squared norm `> install_tol * ||J'n||^2`, i.e. each costs the working set at most a
+    /// factor `1 / sqrt(install_tol)` of conditioning. A nearly dependent one (a redundant
+    /// copy, a row perturbed by round-off) is left to the iteration, which sets it aside when
+    /// it is consistent and proves the problem infeasible when it is not.
+    /// Default `1e-2` (both): a new row at least `0.1` of its norm off the others' span.
+    pub install_tol: T,
     /// A violated constraint `n'x >= b` whose normal is a combination `n = sum_k r_k n_k` of
     /// working-set members (linearly dependent, and no partial step possible) is set aside as
     /// redundant, instead of reported infeasible, when its right-hand side is the same
@@ -130,9 +138,9 @@ impl<T: Real> Settings<T> {
     ///   may be 0: Bland's rule from the first zero-length step);
     /// * `primal_tol`, `redundancy_tol`, `symmetry_tol`, `singular_tol`, `prox_tol`,
     ///   `ray_step_tol`, `kkt_tol`: finite and `>= 0`;
-    /// * `dependency_tol`, `ray_slope_tol`: finite, `>= 0` and `< 1` (they compare a part of a
-    ///   vector with the whole: 1 or more would take every constraint for dependent, or every
-    ///   constraint for parallel to a ray);
+    /// * `dependency_tol`, `install_tol`, `ray_slope_tol`: finite, `>= 0` and `< 1` (they
+    ///   compare a part of a vector with the whole: 1 or more would take every constraint for
+    ///   dependent, or every constraint for parallel to a ray);
     /// * `prox_rho`, `divergence_limit`, `max_abs_input`: finite and `> 0`;
     /// * `ray_extrapolation`: finite and `>= 1` (1 disables the extrapolation).
     ///
@@ -165,6 +173,7 @@ impl<T: Real> Settings<T> {
         require!(self.max_iterations >= 1, "max_iterations");
         require!(nonneg(self.primal_tol), "primal_tol");
         require!(fraction(self.dependency_tol), "dependency_tol");
+        require!(fraction(self.install_tol), "install_tol");
         require!(nonneg(self.redundancy_tol), "redundancy_tol");
         require!(nonneg(self.symmetry_tol), "symmetry_tol");
         require!(nonneg(self.singular_tol), "singular_tol");
@@ -192,6 +201,7 @@ impl<T: Real> Settings<T> {
             max_iterations: 0,
             primal_tol: T::ZERO,
             dependency_tol: T::ZERO,
+            install_tol: T::ZERO,
             redundancy_tol: T::ZERO,
             symmetry_tol: T::ZERO,
             singular_tol: T::ZERO,
@@ -217,6 +227,7 @@ impl<T: Real> Default for Settings<T> {
             max_iterations: 1000,
             primal_tol: pick(1e-9, 1e-5),
             dependency_tol: pick(1e-20, 1e-10),
+            install_tol: T::c(1e-2),
             redundancy_tol: pick(1e-8, 1e-4),
             symmetry_tol: pick(1e-9, 1e-5),
             singular_tol: pick(1e-12, 1e-6),

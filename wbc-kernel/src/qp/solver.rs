@@ -43,7 +43,10 @@ pub struct SolveInfo<T> {
     /// The outcome; see [`Status`] for what `x` guarantees in each case.
     pub status: Status,
     /// Working-set changes (constraint adds and drops) made, over all proximal rounds.
-    /// Installing a warm-start working set is not counted; dropping its members is.
+    /// Installing a warm-start working set is not counted; dropping its members is, and so is
+    /// each equality row installed before the first scan
+    /// ([`Settings::install_tol`](super::Settings::install_tol)) that the warm start did not
+    /// hold.
     pub iterations: u32,
     /// Proximal rounds used (0 when H is positive definite).
     pub prox_rounds: u32,
@@ -83,6 +86,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     base_zero: bool,
     y_bounds: SVector<T, N>,
     y_rows: SVector<T, M>,
+    /// Where `y_bounds`, `y_rows` may be non-zero (every other entry is zero): a bound `j`
+    /// as `j`, a row `i` as `N + i`, independent of the sizes of the solve that wrote it.
+    /// At most one entry per working-set member, so `N` of them.
+    y_set: [u32; N],
+    y_len: usize,
     /// `J = L^{-T} Q`.
     j: SMatrix<T, N, N>,
     /// Upper-triangular `R` of the working set (leading `q x q`); also scratch for `L`.
@@ -137,6 +145,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             base_zero: true,
             y_bounds: zero_matrix(),
             y_rows: zero_matrix(),
+            y_set: [0; N],
+            y_len: 0,
             j: zero_matrix(),
             r: zero_matrix(),
             u: zero_matrix(),
@@ -440,19 +450,40 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The multipliers of bounds and rows from the working set's `u`.
     fn set_multipliers(&mut self) {
-        let (n, m, q) = self.sizes();
-        self.y_bounds.as_mut_slice()[..n].fill(T::zero());
-        self.y_rows.as_mut_slice()[..m].fill(T::zero());
+        let (n, _, q) = self.sizes();
+        self.clear_multipliers();
         for k in 0..q {
             let a = self.act[k];
             let y = if a.upper { self.u[k] } else { -self.u[k] };
             let id = a.id as usize;
-            if id < n {
-                self.y_bounds[id] = y;
-            } else if let Some(yr) = self.y_rows.get_mut(id - n) {
-                *yr = y;
+            let at = if id < n {
+                self.y_bounds.get_mut(id).map(|v| (v, id))
+            } else {
+                self.y_rows.get_mut(id - n).map(|v| (v, N + id - n))
+            };
+            if let (Some((v, key)), Some(slot)) = (at, self.y_set.get_mut(self.y_len)) {
+                *v = y;
+                *slot = key as u32;
+                self.y_len += 1;
             }
         }
+    }
+
+    /// Every multiplier back to zero: only the entries `y_set` lists can be non-zero, so
+    /// `O(q)` instead of `O(n + m)`.
+    fn clear_multipliers(&mut self) {
+        for &key in &self.y_set[..self.y_len.min(N)] {
+            let key = key as usize;
+            let v = if key < N {
+                self.y_bounds.get_mut(key)
+            } else {
+                self.y_rows.get_mut(key - N)
+            };
+            if let Some(v) = v {
+                *v = T::zero();
+            }
+        }
+        self.y_len = 0;
     }
 
     /// Zeroes the output on refusal, checks finiteness, fills multipliers and the summary
@@ -465,7 +496,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         prox_rounds: u32,
         summary: Option<(T, T)>,
     ) {
-        let (n, m, q) = self.sizes();
+        let (n, _, q) = self.sizes();
         let finite = (0..n).all(|i| self.x[i].finite()) && (0..q).all(|k| self.u[k].finite());
         if !finite && !status.is_refused() {
             status = Status::NumericalFailure;
@@ -475,8 +506,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         if zeroed {
-            self.y_bounds.as_mut_slice()[..n].fill(T::zero());
-            self.y_rows.as_mut_slice()[..m].fill(T::zero());
+            self.clear_multipliers();
             self.x.fill(T::zero());
             self.q = 0;
         } else if summary.is_none() {
@@ -543,7 +573,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // Row norms (2-norm: the unit of a row's violation; 1-norm: a cheap bound on the size
         // of the terms of `a'x`). A zero row is either always satisfied or infeasible.
         let mut xref = T::zero();
+        // The first equality row (`m`: none).
+        let mut first_eq = m;
         for i in 0..m {
+            if first_eq == m && p.bl[i] == p.bu[i] {
+                first_eq = i;
+            }
             let a = col(&p.at, i, n);
             let nrm = a.iter().fold(T::zero(), |s2, &v| s2 + v * v).root();
             self.row_norm[i] = nrm;
@@ -619,14 +654,34 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
         // Install the warm-start working set (no iterations counted), then make it dual
         // feasible.
-        let mut warm = [ActiveConstraint::default(); N];
-        warm[..warm_len].copy_from_slice(&self.act[..warm_len]);
+        // In place: entry `k` is read before anything is written to `act[q]`, `q <= k`.
         self.q = 0;
-        self.bound_state[..n].fill(FREE);
-        for c in warm.iter().take(warm_len) {
-            self.try_install(p, s, *c);
+        // (Conditional stores: a call to the target's `memset` costs more at these sizes.)
+        for st in &mut self.bound_state[..n] {
+            if *st != FREE {
+                *st = FREE;
+            }
         }
+        for k in 0..warm_len {
+            let c = self.act[k];
+            let _ = self.try_install(p, s.dependency_tol, c);
+        }
+        // The equalities every solution satisfies, before the first scan (each would
+        // otherwise cost a scan of every constraint and a step); a nearly dependent one is left
+        // to the iteration ([`Settings::install_tol`]). Each one installed is a working-set
+        // change and counts against `max_iterations`, as it would in the iteration.
         let mut iterations = 0u32;
+        for i in first_eq..m {
+            if p.bl[i] == p.bu[i] && iterations < s.max_iterations {
+                let c = ActiveConstraint {
+                    id: (n + i) as u32,
+                    upper: false,
+                };
+                if self.try_install(p, s.install_tol, c) {
+                    iterations += 1;
+                }
+            }
+        }
         if rho == T::zero() {
             self.feff.copy_from(&p.f);
             self.base.fill(T::zero());
@@ -745,12 +800,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             self.clear_members(n, m);
             return false;
         }
-        let mut ws = [ActiveConstraint::default(); N];
-        ws[..q].copy_from_slice(&self.act[..q]);
+        // In place, as in `run_inner`: entry `k` is read before `act[q]`, `q <= k`, is written.
         self.q = 0;
         self.clear_members(n, m);
-        for c in ws.iter().take(q) {
-            self.try_install(p, s, *c);
+        for k in 0..q {
+            let c = self.act[k];
+            let _ = self.try_install(p, s.dependency_tol, c);
         }
         true
     }
@@ -1234,8 +1289,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.aside_floor(n, c) + s.redundancy_tol * sides_of(lo, hi)
     }
 
-    /// Adds a warm-start entry when it fits the problem and is independent of the set so far.
-    fn try_install(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, c: ActiveConstraint) {
+    /// Adds a working-set entry without a step (a warm start's, an equality) when it fits the
+    /// problem and is independent of the set so far: `||d_2||^2 > tol ||d||^2`.
+    fn try_install(&mut self, p: &QpProblem<T, N, M>, tol: T, c: ActiveConstraint) -> bool {
         let (n, m, _) = self.sizes();
         let id = c.id as usize;
         if id >= n + m
@@ -1243,18 +1299,19 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             || self.is_member(c)
             || (id >= n && self.row_state.get(id - n) != Some(&FREE))
         {
-            return;
+            return false;
         }
         let (_, b) = side(p, n, c);
         if !b.finite() {
-            return;
+            return false;
         }
         self.compute_d(p, c);
         let (d2, dd) = self.d_norms();
-        if d2 <= s.dependency_tol * dd || d2 == T::zero() {
-            return;
+        if d2 <= tol * dd || d2 == T::zero() {
+            return false;
         }
         self.add_constraint(c, is_equality(p, n, c), T::zero());
+        true
     }
 
     /// The most violated constraint outside the working set, by violation normalised with the
@@ -1396,8 +1453,15 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
                 let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
-                    self.z.as_mut_slice()[..n].fill(T::zero());
-                    for k in q..n {
+                    // (`d2 > 0`: `q < n`.) The first term written, not a cleared `z` added to.
+                    let dq = self.d[q];
+                    for (zi, ji) in self.z.as_mut_slice()[..n]
+                        .iter_mut()
+                        .zip(col(&self.j, q, n))
+                    {
+                        *zi = dq * *ji;
+                    }
+                    for k in q + 1..n {
                         axpy(
                             &mut self.z.as_mut_slice()[..n],
                             self.d[k],
