@@ -26,8 +26,8 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included): set at the measured maxima (WQP-1 17 604, HQP-nullspace
 /// 37 889 at release) plus about 40 % for toolchain and code-layout changes, so a real
-/// regression fails; with the solver's KKT certificate of issue 10 the maxima are 16 703 and
-/// 33 455, 33 % and 37 % below. The aims are printed next to the measurements (HQP's is met,
+/// regression fails; with the solver's KKT certificate of issue 10 the maxima are 16 555 and
+/// 32 618 (`f30ed86`), 34 % and 38 % below. The aims are printed next to the measurements (HQP's is met,
 /// WQP's is not; see examples/firmware/README.md).
 const WQP_STEP_CEILING: u64 = 25_000;
 const HQP_STEP_CEILING: u64 = 53_000;
@@ -35,10 +35,10 @@ const HQP_STEP_CEILING: u64 = 53_000;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 40_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 360 B static, the controller in `.data`, + 2 292 B peak stack), so the aim
-/// is the ceiling; flash does not at `opt-level 3` (measured 114 520 B with the solver's KKT
-/// certificate and scale-relative tests of issue 10, 98 920 B before; 115 376 B at its
-/// largest), the ceiling is that plus ~10 %.
+/// (measured 10 580 B static, the controller in `.data`, + 2 236 B peak stack), so the aim
+/// is the ceiling; flash does not at `opt-level 3` (measured 116 124 B with the solver's KKT
+/// certificate and scale-relative tests of issue 10 at `f30ed86`, 98 920 B before), the
+/// ceiling is about 9 % above that.
 const FLASH_CEILING: u64 = 124 * 1024;
 const RAM_CEILING: u64 = 16 * 1024;
 const FLASH_AIM: u64 = 64 * 1024;
