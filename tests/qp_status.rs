@@ -251,6 +251,53 @@ fn warm_start_beats_cold_start() {
     both!(warm_start);
 }
 
+/// Installing the equality rows before the first scan (`Settings::install_tol`) changes the
+/// path, not the answer: on seeded problems with equalities (some duplicated, so that one of
+/// a pair is left to the iteration) the solve with the default `install_tol` and one with
+/// `install_tol` just below 1 (only the first equality, whose `J'n` lies wholly outside the
+/// empty working set, and rows orthogonal to the ones before it in `J`'s metric are
+/// installed; the others go the ordinary way) reach the same status and `x` (to `1e-8` /
+/// `1e-3` relative, the warm-start test's rounding tolerances), and the default never takes
+/// more working-set changes in total (the installed rows save the add/drop churn).
+fn equality_install<T: Real>() {
+    let tol = if T::SINGLE { 1e-3 } else { 1e-8 };
+    let (mut with, mut without) = (0u64, 0u64);
+    for seed in 0..40u64 {
+        let (n, m_eq, m_ineq) = [(8, 4, 8), (12, 6, 10), (20, 10, 20)][seed as usize % 3];
+        let mut qp = random_qp(9_100 + seed, n, m_eq, m_ineq, &RandomQpOptions::default());
+        if seed % 2 == 1 {
+            // Duplicate the first equality row (consistent): the copy is dependent.
+            let row: Vec<f64> = qp.a[..n].to_vec();
+            qp.a.extend_from_slice(&row);
+            qp.bl.push(qp.bl[0]);
+            qp.bu.push(qp.bu[0]);
+            qp.m += 1;
+        }
+        let d = Settings::<T>::default();
+        let none = Settings {
+            install_tol: T::c(1.0 - 1e-6),
+            ..d
+        };
+        let a = solve_with::<T>(&qp, &d);
+        let b = solve_with::<T>(&qp, &none);
+        assert_eq!(a.info.status, Status::Optimal, "seed {seed}");
+        assert_eq!(b.info.status, Status::Optimal, "seed {seed}");
+        let e = rel_err(&a.x, &b.x);
+        assert!(e <= tol, "seed {seed}: x differs by {e:.2e}");
+        with += a.info.iterations as u64;
+        without += b.info.iterations as u64;
+    }
+    assert!(
+        with <= without,
+        "{with} changes with the install, {without} without"
+    );
+}
+
+#[test]
+fn equality_install_changes_the_path_not_the_answer() {
+    both!(equality_install);
+}
+
 fn seeded_warm_start<T: Real>() -> u32 {
     use wbc_kernel::qp::ActiveConstraint;
     // Warm and cold x agree to rounding (as in `warm_start`): 1e-8 (f64) / 1e-3 (f32).
