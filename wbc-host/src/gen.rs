@@ -828,16 +828,59 @@ pub fn drifting_sequence_opts(
     drift: f64,
     options: &RandomQpOptions,
 ) -> Vec<DenseQp> {
-    let mut rng = SmallRng::seed_from_u64(seed);
-    let (mut qp, _) = build_random(&mut rng, n, m_eq, m_ineq, options);
-    let fscale = drift * (1.0 + qp.f.iter().fold(0.0f64, |a, v| a.max(v.abs())));
-    let mut out = Vec::with_capacity(steps);
-    for k in 0..steps {
+    DriftingSequence::new(seed, n, m_eq, m_ineq, drift, options)
+        .take(steps)
+        .collect()
+}
+
+/// The steps of [`drifting_sequence_opts`] one at a time, without end: its first `steps`
+/// items are that function's result, bit for bit (it is this iterator, collected), so a long
+/// sequence can be streamed (`wbc qp gen`) without holding it in memory.
+pub(crate) struct DriftingSequence {
+    rng: SmallRng,
+    qp: DenseQp,
+    fscale: f64,
+    drift: f64,
+    params: (u64, usize, usize),
+    k: usize,
+}
+
+impl DriftingSequence {
+    /// The sequence of [`drifting_sequence_opts`] with these arguments.
+    pub(crate) fn new(
+        seed: u64,
+        n: usize,
+        m_eq: usize,
+        m_ineq: usize,
+        drift: f64,
+        options: &RandomQpOptions,
+    ) -> Self {
+        let mut rng = SmallRng::seed_from_u64(seed);
+        let (qp, _) = build_random(&mut rng, n, m_eq, m_ineq, options);
+        let fscale = drift * (1.0 + qp.f.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+        Self {
+            rng,
+            qp,
+            fscale,
+            drift,
+            params: (seed, m_eq, m_ineq),
+            k: 0,
+        }
+    }
+}
+
+impl Iterator for DriftingSequence {
+    type Item = DenseQp;
+
+    fn next(&mut self) -> Option<DenseQp> {
+        let (seed, m_eq, m_ineq) = self.params;
+        let (n, k) = (self.qp.n, self.k);
+        let (qp, rng) = (&mut self.qp, &mut self.rng);
         if k > 0 {
             for v in &mut qp.f {
-                *v += fscale * normal(&mut rng);
+                *v += self.fscale * normal(rng);
             }
-            let dx: Vec<f64> = (0..n).map(|_| drift * normal(&mut rng)).collect();
+            let dx: Vec<f64> = (0..n).map(|_| self.drift * normal(rng)).collect();
             for c in 0..n {
                 qp.lb[c] += dx[c];
                 qp.ub[c] += dx[c];
@@ -852,9 +895,9 @@ pub fn drifting_sequence_opts(
         step.name = Some(format!(
             "drifting_sequence_opts(seed={seed}, n={n}, m_eq={m_eq}, m_ineq={m_ineq}, step={k})"
         ));
-        out.push(step);
+        self.k += 1;
+        Some(step)
     }
-    out
 }
 
 #[cfg(test)]
