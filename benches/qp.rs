@@ -2,9 +2,10 @@
 //!
 //! # Problems
 //!
-//! [`random_qp`] / [`drifting_sequence_opts`] with `H = J'J + 1e-3 I` (Gaussian `J` with `2n`
-//! rows), `bounded_var_prob = 1.0` (every variable gets a box; each side is finite with
-//! probability 0.9) and two families:
+//! The families of `wbc_host::bench_families` (defined there once, for this bench, `wbc qp
+//! gen` and `benches/compare_solvers.sh`): `random_qp` / `drifting_sequence_opts` with
+//! `H = J'J + 1e-3 I` (Gaussian `J` with `2n` rows), `bounded_var_prob = 1.0` (every variable
+//! gets a box; each side is finite with probability 0.9) in two sizes:
 //!
 //! | family | n | equalities | inequality rows | kernel capacity |
 //! |---|---|---|---|---|
@@ -12,8 +13,9 @@
 //! | `n8_f32` | 8 | 4 | 8 | `QpProblem<f32, 8, 12>` (the same problems, rounded to `f32`) |
 //! | `n40_f64` | 40 | 20 | 60 | `QpProblem<f64, 40, 80>` |
 //!
-//! Each family has a *cold pool* of 64 independently seeded problems and a *drift pool* of
-//! 8 sequences of 32 steps (drift `0.01`, see [`drifting_sequence_opts`]). Every timed
+//! Each family has a *cold pool* of 64 independently seeded problems (seeds 8 000.. and
+//! 40 000..) and a *drift pool* of 8 sequences of 32 steps (drift `0.01`, seeds 9 000.. and
+//! 41 000.., see `drifting_sequence_opts`). Every timed
 //! iteration moves to the next problem of the pool, so branch predictors and caches do not
 //! learn a single problem.
 //!
@@ -55,20 +57,14 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
+use wbc_host::bench_families::{
+    Size, COLD_POOL as POOL, DRIFT_SEQUENCES as SEQS, DRIFT_STEPS as STEPS, N40, N8,
+};
 use wbc_host::clarabel_qp;
 use wbc_host::dense::DenseQp;
-use wbc_host::gen::{drifting_sequence_opts, random_qp, RandomQpOptions};
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 use wbc_kernel::Real;
 
-/// Problems in a cold pool.
-const POOL: usize = 64;
-/// Sequences in a drift pool.
-const SEQS: usize = 8;
-/// Steps per drifting sequence.
-const STEPS: usize = 32;
-/// Drift per step (see `drifting_sequence_opts`).
-const DRIFT: f64 = 0.01;
 /// Summary: timed runs per problem for the kernel and for Clarabel.
 const REPS_KERNEL: usize = 31;
 const REPS_CLARABEL: usize = 5;
@@ -78,38 +74,12 @@ const CLARABEL_DRIFT_STRIDE: usize = 4;
 const DAQP_N8_US: f64 = 2.2;
 const DAQP_N40_US: f64 = 40.0;
 
-/// A family of problems: size and seeds.
-#[derive(Clone, Copy)]
-struct Spec {
-    label: &'static str,
-    n: usize,
-    m_eq: usize,
-    m_ineq: usize,
-    seed: u64,
-    daqp_us: f64,
-}
-
-const N8: Spec = Spec {
-    label: "n8",
-    n: 8,
-    m_eq: 4,
-    m_ineq: 8,
-    seed: 8_000,
-    daqp_us: DAQP_N8_US,
-};
-const N40: Spec = Spec {
-    label: "n40",
-    n: 40,
-    m_eq: 20,
-    m_ineq: 60,
-    seed: 40_000,
-    daqp_us: DAQP_N40_US,
-};
-
-fn options() -> RandomQpOptions {
-    RandomQpOptions {
-        bounded_var_prob: 1.0,
-        ..RandomQpOptions::default()
+/// DAQP's time for a size's cold problems (microseconds).
+fn daqp_us(s: Size) -> f64 {
+    if s.n == 8 {
+        DAQP_N8_US
+    } else {
+        DAQP_N40_US
     }
 }
 
@@ -137,15 +107,12 @@ struct Pools {
 }
 
 impl Pools {
-    fn new(s: Spec) -> Self {
-        let o = options();
+    fn new(s: Size) -> Self {
         let cold = (0..POOL as u64)
-            .map(|k| random_qp(s.seed + k, s.n, s.m_eq, s.m_ineq, &o))
+            .map(|k| s.cold_problem(s.seed + k))
             .collect();
         let drift = (0..SEQS as u64)
-            .map(|k| {
-                drifting_sequence_opts(s.seed + 1_000 + k, s.n, s.m_eq, s.m_ineq, STEPS, DRIFT, &o)
-            })
+            .map(|k| s.drift_sequence(s.drift_seed(k), STEPS))
             .collect();
         Self { cold, drift }
     }
@@ -548,8 +515,8 @@ fn summary() {
                 clar.drift.1,
                 clar.cold.0 / t.cold.0,
                 clar.drift.0 / t.warm.0,
-                t.cold.0 / spec.daqp_us,
-                spec.daqp_us,
+                t.cold.0 / daqp_us(spec),
+                daqp_us(spec),
             );
         }
         notes.push(format!(

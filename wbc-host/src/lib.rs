@@ -6,8 +6,10 @@
 //! simulations of both scenarios with their tables and figures ([`sim`]), the dense QP exchange
 //! format ([`qpjson`], [`dense`]), the Clarabel cross-check backend ([`clarabel_qp`]), the seeded
 //! test problems ([`gen`], and the hard classes of issue 10 in [`gen_hard`] with their judge
-//! [`hard_check`]) and the `wbc` command-line tool ([`cli`], [`cli_sim`]).
+//! [`hard_check`]; the benchmark families of issue 11 in [`bench_families`]) and the `wbc`
+//! command-line tool ([`cli`], [`cli_sim`]).
 
+pub mod bench_families;
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
 pub mod cli;
