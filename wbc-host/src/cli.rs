@@ -2,7 +2,11 @@
 //!
 //! ```text
 //! wbc qp solve FILE [--solver kernel|clarabel|both] [--warm] [--max-iter K]
+//! wbc qp gen FAMILY [--seed S] [--count K] [--out FILE]
 //! ```
+//!
+//! `wbc qp gen` writes benchmark problems; see [`run_gen`]. The rest of this page is
+//! about `wbc qp solve`.
 //!
 //! `FILE` is a `.json` document with one problem or a `.jsonl` file with one per line (see
 //! [`crate::qpjson`] for what is accepted; a leading UTF-8 byte-order mark is skipped); `-`
@@ -106,6 +110,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde::Serialize;
 use wbc_kernel::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Settings, Status};
 
+use crate::bench_families::{self, Family};
 use crate::dense::DenseQp;
 use crate::qpjson::{self, FileEntry};
 
@@ -198,6 +203,48 @@ pub enum QpCommand {
     /// Solve every problem of a .json or .jsonl file and print one JSON result per problem and
     /// solver.
     Solve(SolveArgs),
+    /// Write a benchmark family (the problems of benches/qp.rs) as .jsonl, one problem per
+    /// line.
+    Gen(GenArgs),
+}
+
+/// Arguments of `wbc qp gen` (see [`run_gen`]).
+#[derive(Clone, Debug, Args)]
+pub struct GenArgs {
+    /// The family: n8 (n = 8, 4 equalities, 8 inequality rows), n40 (n = 40, 20, 60),
+    /// n8-drift, n40-drift (one drifting sequence of those sizes, for --warm).
+    #[arg(value_name = "FAMILY", value_parser = parse_family)]
+    pub family: Family,
+    /// Seed: cold problem k is seeded S + k, a drifting sequence is seeded S. Default: the
+    /// benchmark's (8000, 40000; 9000, 41000 for the drift families).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Number of problems (steps of the sequence for a drift family), at least 1. Default:
+    /// the benchmark's (64 cold, 32 drift).
+    #[arg(long, value_name = "K", value_parser = parse_count)]
+    pub count: Option<u64>,
+    /// Write to FILE instead of standard output (`-` is standard output).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `FAMILY` of `wbc qp gen`: a name of [`bench_families::FAMILIES`].
+fn parse_family(s: &str) -> Result<Family, String> {
+    bench_families::family(s).ok_or_else(|| {
+        format!(
+            "unknown family '{s}' (the families are {})",
+            bench_families::family_names()
+        )
+    })
+}
+
+/// `--count` of `wbc qp gen`: a whole number, at least 1.
+fn parse_count(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(0) => Err("--count must be at least 1".into()),
+        Ok(k) => Ok(k),
+        Err(e) => Err(format!("--count must be a whole number >= 1 ({e})")),
+    }
 }
 
 /// Which solver(s) `wbc qp solve` runs.
@@ -900,6 +947,69 @@ pub fn run_solve(args: &SolveArgs, out: &mut dyn Write, err: &mut dyn Write) -> 
     code
 }
 
+/// Runs `wbc qp gen`: writes the `--count` problems of the family from `--seed` (defaults: the
+/// benchmark's, [`Family::default_seed`] and [`Family::default_count`]) to `--out` or to `out`,
+/// one exchange-format line each ([`qpjson::to_json`]: shortest round-trip numbers, so the
+/// reader gets the same `f64`s back bit for bit; unbounded sides `null`), named
+/// [`Family::problem_name`] (`n8-s8000-k3`). The problems are generated and written one at
+/// a time.
+///
+/// Returns [`EXIT_OK`], or [`EXIT_INVALID`] with a message on `err` when the seed and count
+/// do not fit together ([`Family::problems`]), `FILE` cannot be created, or writing fails
+/// (the file is then incomplete). A closed standard output (a pipe into `head`) ends the
+/// output quietly with [`EXIT_OK`], as `wbc qp solve` does.
+pub fn run_gen(args: &GenArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let family = args.family;
+    let seed = args.seed.unwrap_or_else(|| family.default_seed());
+    let count = args.count.unwrap_or_else(|| family.default_count());
+    let problems = match family.problems(seed, count) {
+        Ok(p) => p,
+        Err(e) => {
+            let _ = writeln!(err, "wbc: qp gen {}: {e}", family.name);
+            return EXIT_INVALID;
+        }
+    };
+    let to_file = args.out.as_ref().filter(|p| p.as_os_str() != "-");
+    let mut file = match to_file {
+        Some(path) => match std::fs::File::create(path) {
+            Ok(f) => Some(std::io::BufWriter::new(f)),
+            Err(e) => {
+                let _ = writeln!(err, "wbc: cannot create {}: {e}", path.display());
+                return EXIT_INVALID;
+            }
+        },
+        None => None,
+    };
+    let sink: &mut dyn Write = match file.as_mut() {
+        Some(f) => f,
+        None => out,
+    };
+    let mut result = Ok(());
+    for qp in problems {
+        result = writeln!(sink, "{}", qpjson::to_json(&qp));
+        if result.is_err() {
+            break;
+        }
+    }
+    let result = result.and_then(|()| sink.flush());
+    match (result, to_file) {
+        (Ok(()), _) => EXIT_OK,
+        (Err(e), None) if e.kind() == std::io::ErrorKind::BrokenPipe => EXIT_OK,
+        (Err(e), None) => {
+            let _ = writeln!(err, "wbc: cannot write to standard output: {e}");
+            EXIT_INVALID
+        }
+        (Err(e), Some(path)) => {
+            let _ = writeln!(
+                err,
+                "wbc: cannot write {}: {e} (the file is incomplete)",
+                path.display()
+            );
+            EXIT_INVALID
+        }
+    }
+}
+
 /// Parses `argv` (program name first) and runs the command on a worker thread with a large
 /// stack, writing to the process's standard output and error; returns the exit code. Usage
 /// errors exit 2 (`--help` and `--version` exit 0), as clap does.
@@ -931,6 +1041,9 @@ where
                 Command::Qp {
                     command: QpCommand::Solve(args),
                 } => run_solve(args, &mut out, &mut err),
+                Command::Qp {
+                    command: QpCommand::Gen(args),
+                } => run_gen(args, &mut out, &mut err),
                 Command::Sim(args) => crate::cli_sim::run_sim(args, &mut out, &mut err),
             };
             let _ = out.flush();
