@@ -21,40 +21,10 @@ import clarabel
 import daqp
 import numpy as np
 import quadprog
-import scipy.sparse as sp
+
+from qp_problems import conic_arrays, daqp_arrays, load_problem, quadprog_arrays
 
 INF = math.inf
-# DAQP's representation of an infinite bound (DAQP_INF in its constants.h).
-DAQP_INF = 1e30
-
-
-def load_problem(line):
-    """A problem of the exchange format as numpy arrays (null bounds become +-inf)."""
-    d = json.loads(line)
-    n = d["n"]
-    H = np.array(d["H"], dtype=float).reshape(n, n)
-    f = np.array(d["f"], dtype=float)
-    A = np.array(d.get("A", []), dtype=float).reshape(-1, n)
-    m = A.shape[0]
-
-    def side(key, length, default):
-        v = d.get(key)
-        if v is None:
-            return np.full(length, default)
-        return np.array([default if x is None else x for x in v], dtype=float)
-
-    return {
-        "name": d.get("name"),
-        "n": n,
-        "m": m,
-        "H": H,
-        "f": f,
-        "A": A,
-        "bl": side("bl", m, -INF),
-        "bu": side("bu", m, INF),
-        "lb": side("lb", n, -INF),
-        "ub": side("ub", n, INF),
-    }
 
 
 # --- The verdict (wbc_host::hard_check) ---------------------------------------------------
@@ -144,17 +114,9 @@ def solve_daqp(p, primal_tol=None, eq_sense=5):
     as two-sided rows with equal sides, gave the same answer on every problem here, so the
     table does not list it.) `primal_tol` None keeps DAQP's default (1e-6, absolute); 1e-9
     is the kernel's."""
-    n = p["n"]
-    bu = np.concatenate([p["ub"], p["bu"]])
-    bl = np.concatenate([p["lb"], p["bl"]])
-    sense = np.where(bl == bu, eq_sense, 0).astype(np.int32)
-    bu = np.where(np.isinf(bu), DAQP_INF, bu)
-    bl = np.where(np.isinf(bl), -DAQP_INF, bl)
-    A = np.ascontiguousarray(p["A"]) if p["m"] > 0 else np.zeros((0, n))
+    H, f, A, bu, bl, sense = daqp_arrays(p, eq_sense)
     settings = {} if primal_tol is None else {"primal_tol": primal_tol}
-    x, _fval, flag, info = daqp.solve(
-        np.ascontiguousarray(p["H"]), p["f"].copy(), A, bu, bl, sense, **settings
-    )
+    x, _fval, flag, info = daqp.solve(H, f, A, bu, bl, sense, **settings)
     # DAQP's exit flags (include/constants.h): 2 soft optimal, 1 optimal, -1 infeasible,
     # -2 cycle, -3 unbounded, -4 iteration limit, -5 non-convex, -6 overdetermined initial
     # working set (its equalities are linearly dependent), -7 time limit, -8 unsupported.
@@ -167,27 +129,9 @@ def solve_quadprog(p):
     """quadprog (Goldfarb-Idnani, dense): needs H positive definite; every finite side as
     a 'C'x >= b' column, equalities first (meq). Its 'inconsistent' error is infeasible; its
     'not positive definite' error, and any other, is 'other'."""
-    n = p["n"]
-    eq_c, eq_b, in_c, in_b = [], [], [], []
-    rows = [(p["A"][i], p["bl"][i], p["bu"][i]) for i in range(p["m"])]
-    rows += [(np.eye(n)[j], p["lb"][j], p["ub"][j]) for j in range(n)]
-    for a, lo, hi in rows:
-        if lo == hi:
-            eq_c.append(a)
-            eq_b.append(lo)
-            continue
-        if math.isfinite(lo):
-            in_c.append(a)
-            in_b.append(lo)
-        if math.isfinite(hi):
-            in_c.append(-a)
-            in_b.append(-hi)
-    C = np.array(eq_c + in_c, dtype=float).reshape(-1, n).T
-    b = np.array(eq_b + in_b, dtype=float)
+    G, a, C, b, meq = quadprog_arrays(p)
     try:
-        x, _f, _xu, it, _lag, _iact = quadprog.solve_qp(
-            np.ascontiguousarray(p["H"]), -p["f"], np.ascontiguousarray(C), b, len(eq_b)
-        )
+        x, _f, _xu, it, _lag, _iact = quadprog.solve_qp(G, a, C, b, meq)
     except ValueError as e:
         msg = str(e)
         if "inconsistent" in msg:
@@ -215,31 +159,16 @@ def clarabel_settings(tol):
 def solve_clarabel(p):
     """Clarabel's Python API with the conic form and the tolerance retries of
     wbc_host::clarabel_qp (1e-12, then 1e-10, then Clarabel's defaults when it stalls)."""
-    n = p["n"]
-    eq, ineq = [], []
-    rows = [(p["A"][i], p["bl"][i], p["bu"][i]) for i in range(p["m"])]
-    rows += [(np.eye(n)[j], p["lb"][j], p["ub"][j]) for j in range(n)]
-    for a, lo, hi in rows:
-        if lo == hi:
-            eq.append((a, hi))
-            continue
-        if math.isfinite(hi):
-            ineq.append((a, hi))
-        if math.isfinite(lo):
-            ineq.append((-a, -lo))
-    G = np.array([r[0] for r in eq + ineq], dtype=float).reshape(-1, n)
-    h = np.array([r[1] for r in eq + ineq], dtype=float)
+    P, q, Gs, h, n_eq, n_ineq = conic_arrays(p)
     cones = []
-    if eq:
-        cones.append(clarabel.ZeroConeT(len(eq)))
-    if ineq:
-        cones.append(clarabel.NonnegativeConeT(len(ineq)))
-    P = sp.csc_matrix(np.triu(0.5 * (p["H"] + p["H"].T)))
-    Gs = sp.csc_matrix(G)
+    if n_eq:
+        cones.append(clarabel.ZeroConeT(n_eq))
+    if n_ineq:
+        cones.append(clarabel.NonnegativeConeT(n_ineq))
     iterations = 0
     result = None
     for tol in (1e-12, 1e-10, None):
-        solver = clarabel.DefaultSolver(P, p["f"], Gs, h, cones, clarabel_settings(tol))
+        solver = clarabel.DefaultSolver(P, q, Gs, h, cones, clarabel_settings(tol))
         sol = solver.solve()
         iterations += sol.iterations
         status = str(sol.status).split(".")[-1]
