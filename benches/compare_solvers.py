@@ -1,0 +1,805 @@
+"""Issue 11: the wbc kernel against DAQP, quadprog, Clarabel, OSQP, ProxQP and PIQP, side by side.
+
+Usage: compare_solvers.py --wbc BIN [--dir DIR] [--quick] [--rounds R] [--count K]
+                          [--sequences S] [--steps T] [--seed SEED]
+
+Run by benches/compare_solvers.sh (which makes the venv and builds BIN, the release `wbc`).
+
+# Problems
+The families of wbc_host::bench_families, written by `wbc qp gen` into DIR (default
+target/compare): `n8` and `n40` cold pools of K problems (default 64, the bench's pools), and
+S drifting sequences of T steps per size (default 8 x 32, seeds FAMILY's default + 0..S-1, the
+bench's drift pools), one file per sequence, for the warm starts. Every solver solves the same
+files.
+
+# What is timed (setup + solve of one problem, conversion of the JSON to numpy excluded)
+* kernel: `wbc qp solve FILE` (cold) or `wbc qp solve FILE --warm` (each problem from the
+  working set of the line before), its `solve_time_us`: the Rust process's own clock
+  (std::time::Instant) around copying the problem into the kernel's container plus the solve
+  (validation, factorisation, iterations, KKT check). Parsing and process start excluded.
+* Python solvers: time.perf_counter around the call(s) that set the problem up and solve it,
+  the inputs already converted to the arrays that solver takes (qp_problems.py) before the
+  clock starts; this includes the Python binding's own overhead (argument conversion, result
+  arrays), which at n = 8 is of the order of the solve itself. So each Python solver's table
+  row also gives its *own clock* where it reports one (DAQP: setup_time + solve_time of its C
+  timer; Clarabel: solve_time, which leaves out DefaultSolver's setup; OSQP and PIQP:
+  run_time = setup (or update) + solve; ProxQP: run_time with compute_timings on).
+  - daqp: `daqp.solve(H, f, A, bupper, blower, sense)`; simple bounds first, equalities sense 5.
+  - daqp warm: a `daqp.Model` set up on step 0 of the sequence (untimed); on every later step
+    `update(f=, bupper=, blower=)` + `solve()` (H and A are the same along a sequence, so DAQP
+    keeps its factorisation and the working set), and as a like-for-like with the kernel's
+    `--warm`, which refactors every step, `update(H=, f=, A=, bupper=, blower=)` + `solve()`
+    (DAQP then refactors H and A Rinv but keeps the working set). DAQP's own clock is its
+    solve_time only: `update` is not timed by DAQP.
+  - quadprog: `quadprog.solve_qp(G, a, C, b, meq)`.
+  - clarabel: `clarabel.DefaultSolver(P, q, A, b, cones, settings)` + `solve()`.
+  - osqp: `osqp.OSQP()` + `setup(P, q, A, l, u)` + `solve()`; warm: set up on step 0 (untimed),
+    then `update(q=, l=, u=)` + `solve()` (OSQP warm-starts from the previous x, y).
+  - proxqp: `proxqp.dense.QP(n, n_eq, n_in, box_constraints=True)` + `init(..)` + `solve()`;
+    warm: initial_guess WARM_START_WITH_PREVIOUS_RESULT, `update(g=, b=, l=, u=, l_box=,
+    u_box=)` + `solve()`.
+  - piqp: `piqp.DenseSolver()` + `setup(..)` + `solve()` (interior point: no warm start).
+  Python's garbage collector is off while a solver runs.
+On the drift files, the first step of each sequence (a cold solve for everyone) is not in
+the statistics.
+
+# Settings and the agreement check
+Every solver at its defaults (output off). Each optimal answer's x is compared with the
+kernel's (cold) x on the same problem, and its objective 1/2 x'Hx + f'x (computed here from
+the data) with the kernel's: relative errors |x - x_kernel|_inf / max(1, |x_kernel|_inf) and
+|obj - obj_kernel| / max(1, |obj_kernel|), both at most the solver's tolerance in TOLERANCES
+(the reason is given there). A solver that returns no optimal status, raises, or misses the
+tolerance on a problem is counted per problem ("agree" column: agreeing / total) and marked
+in the table with "!"; its times are still shown (every problem it was given), not dropped.
+
+# Interleaving and statistics
+One untimed warm-up round, then R rounds (default 21; --quick: 3 rounds, 8 cold problems,
+2 sequences of 8 steps). In each round every (solver, file) pair runs once, in an order
+shuffled by random.Random(SEED + round), so that drift of the machine's load hits every
+solver alike. Per problem the median over the rounds; over problems the median and the 99th
+percentile (nearest rank). Ratios are of those medians: solver / kernel, and kernel / DAQP
+(both clocks). The tables go to DIR/summary.md and standard output.
+"""
+
+import argparse
+import datetime
+import gc
+import importlib
+import importlib.metadata
+import json
+import math
+import os
+import platform
+import random
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from qp_problems import conic_arrays, daqp_arrays, load_jsonl, quadprog_arrays
+
+# Relative tolerance of the agreement check (x and objective), per solver, with the reason.
+TOLERANCES = {
+    "kernel": (
+        1e-6,
+        "the kernel --warm against the kernel cold: the same active-set answer, round-off apart",
+    ),
+    "daqp": (
+        1e-6,
+        "active set, exact up to round-off once its working set is right; a constraint it "
+        "leaves out is violated by at most its primal_tol 1e-6",
+    ),
+    "quadprog": (1e-6, "active set (Goldfarb-Idnani), exact up to round-off"),
+    "clarabel": (
+        1e-4,
+        "interior point stopped at a gap of 1e-8: on a weakly active constraint slack and "
+        "multiplier are each ~sqrt(1e-8) = 1e-4",
+    ),
+    "piqp": (
+        1e-4,
+        "interior point stopped at eps_abs 1e-8, eps_rel 1e-9: the same sqrt(1e-8) argument",
+    ),
+    "proxqp": (
+        1e-3,
+        "proximal augmented Lagrangian stopped at eps_abs 1e-5 on its residuals; a factor "
+        "100 for the conditioning of H and of the active rows",
+    ),
+    "osqp": (
+        5e-2,
+        "ADMM stopped at eps_abs = eps_rel = 1e-3 (its default, no polishing) on scaled "
+        "residuals; a factor 50 for the conditioning",
+    ),
+}
+
+SIZES = {
+    "n8": "n = 8, 4 eq, 8 ineq, box",
+    "n40": "n = 40, 20 eq, 60 ineq, box",
+}
+
+
+def nearest_rank(values, q):
+    v = sorted(values)
+    return v[max(0, math.ceil(q * len(v)) - 1)]
+
+
+def load_average():
+    try:
+        with open("/proc/loadavg") as fh:
+            return " ".join(fh.read().split()[:3])
+    except OSError:
+        return "unknown"
+
+
+def nproc():
+    """What `nproc` prints: the processors this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count()
+
+
+def cpu_model():
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def version(dist):
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def objective(p, x):
+    x = np.asarray(x, dtype=float)
+    return float(0.5 * x @ p["H"] @ x + p["f"] @ x)
+
+
+def daqp_status(flag):
+    """DAQP's exit flags (include/constants.h): 1 optimal, 2 soft optimal; -1 infeasible,
+    -2 cycle, -3 unbounded, -4 iteration limit, -5 non-convex, -6 overdetermined initial
+    working set, -7 time limit, -8 unsupported."""
+    return "optimal" if flag in (1, 2) else f"exitflag {flag}"
+
+
+# --- The solvers ------------------------------------------------------------------------------
+#
+# Each solver is an object with: name (row label), family ("daqp", "osqp", ...: which tolerance
+# and which module), modes (the file kinds it runs on: "cold" pools, "drift" sequences),
+# prepare(path, problems) -> data (untimed conversion, once per file) and run(data) -> one
+# (perf_counter us, own-clock us or None, status, x) per problem, in file order; status is
+# "optimal" or the solver's own word for what happened.
+
+
+def solver_family(name):
+    """The first word of a row's name: `kernel`, `daqp`, ..."""
+    return name.split()[0]
+
+
+def timed(fn):
+    """Runs fn() with the garbage collector off; (result, microseconds by perf_counter)."""
+    gc.disable()
+    try:
+        t = time.perf_counter_ns()
+        r = fn()
+        t = time.perf_counter_ns() - t
+    finally:
+        gc.enable()
+    return r, t / 1e3
+
+
+class Kernel:
+    family = "kernel"
+
+    def __init__(self, wbc, warm):
+        self.wbc = wbc
+        self.warm = warm
+        self.name = "kernel --warm" if warm else "kernel"
+        self.modes = ("drift",) if warm else ("cold", "drift")
+
+    def prepare(self, path, problems):
+        return path, len(problems)
+
+    def run(self, data):
+        path, count = data
+        cmd = [self.wbc, "qp", "solve", path] + (["--warm"] if self.warm else [])
+        out = subprocess.run(cmd, capture_output=True, text=True)
+        recs = [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
+        if len(recs) != count:
+            raise RuntimeError(f"{' '.join(cmd)}: {len(recs)} results for {count} problems")
+        return [
+            (r["solve_time_us"], r["solve_time_us"], r["status"], r["x"])
+            for r in recs
+        ]
+
+
+class Daqp:
+    family = "daqp"
+    modes = ("cold", "drift")
+    name = "daqp"
+
+    def __init__(self, mod):
+        self.daqp = mod
+
+    def prepare(self, path, problems):
+        return [daqp_arrays(p) for p in problems]
+
+    def run(self, data):
+        out = []
+        for H, f, A, bu, bl, sense in data:
+            (x, _fval, flag, info), us = timed(lambda: self.daqp.solve(H, f, A, bu, bl, sense))
+            own = (info["setup_time"] + info["solve_time"]) * 1e6
+            out.append((us, own, daqp_status(flag), list(x)))
+        return out
+
+
+class DaqpWarm:
+    family = "daqp"
+    modes = ("drift",)
+
+    def __init__(self, mod, all_data):
+        self.daqp = mod
+        self.all_data = all_data
+        self.name = "daqp warm (update all)" if all_data else "daqp warm (update f, bounds)"
+
+    def prepare(self, path, problems):
+        return [daqp_arrays(p) for p in problems]
+
+    def run(self, data):
+        H, f, A, bu, bl, sense = data[0]
+        model = self.daqp.Model()
+        model.setup(H, f, A, bu, bl, sense)
+        x, _fval, flag, _info = model.solve()
+        out = [(math.nan, math.nan, daqp_status(flag), list(x))]
+        for H, f, A, bu, bl, _sense in data[1:]:
+            if self.all_data:
+
+                def step():
+                    model.update(H=H, f=f, A=A, bupper=bu, blower=bl)
+                    return model.solve()
+
+            else:
+
+                def step():
+                    model.update(f=f, bupper=bu, blower=bl)
+                    return model.solve()
+
+            (x, _fval, flag, info), us = timed(step)
+            out.append((us, info["solve_time"] * 1e6, daqp_status(flag), list(x)))
+        return out
+
+
+class Quadprog:
+    family = "quadprog"
+    modes = ("cold", "drift")
+    name = "quadprog"
+
+    def __init__(self, mod):
+        self.quadprog = mod
+
+    def prepare(self, path, problems):
+        return [quadprog_arrays(p) for p in problems]
+
+    def run(self, data):
+        out = []
+        for G, a, C, b, meq in data:
+
+            def call():
+                try:
+                    return self.quadprog.solve_qp(G, a, C, b, meq)
+                except ValueError as e:  # "constraints are inconsistent", "not positive definite"
+                    return str(e)
+
+            r, us = timed(call)
+            if isinstance(r, str):
+                out.append((us, None, f"error: {r}", None))
+            else:
+                out.append((us, None, "optimal", list(r[0])))
+        return out
+
+
+class Clarabel:
+    family = "clarabel"
+    modes = ("cold", "drift")
+    name = "clarabel"
+
+    def __init__(self, mod):
+        self.clarabel = mod
+
+    def prepare(self, path, problems):
+        data = []
+        for p in problems:
+            P, q, G, h, n_eq, n_ineq = conic_arrays(p)
+            cones = []
+            if n_eq:
+                cones.append(self.clarabel.ZeroConeT(n_eq))
+            if n_ineq:
+                cones.append(self.clarabel.NonnegativeConeT(n_ineq))
+            s = self.clarabel.DefaultSettings()
+            s.verbose = False
+            data.append((P, q, G, h, cones, s))
+        return data
+
+    def run(self, data):
+        out = []
+        for P, q, G, h, cones, s in data:
+            sol, us = timed(lambda: self.clarabel.DefaultSolver(P, q, G, h, cones, s).solve())
+            status = str(sol.status).split(".")[-1]
+            status = "optimal" if status == "Solved" else status
+            out.append((us, sol.solve_time * 1e6, status, list(sol.x)))
+        return out
+
+
+def osqp_arrays(p):
+    """OSQP's (P, q, A, l, u): A's rows then the identity for the bounds, P upper triangular,
+    both CSC; infinite sides stay +-inf (OSQP clips them to its OSQP_INFTY)."""
+    import scipy.sparse as sp
+
+    n = p["n"]
+    A = sp.csc_matrix(np.vstack([p["A"], np.eye(n)]))
+    P = sp.csc_matrix(np.triu(p["H"]))
+    lo = np.concatenate([p["bl"], p["lb"]])
+    hi = np.concatenate([p["bu"], p["ub"]])
+    return P, p["f"].copy(), A, lo, hi
+
+
+class Osqp:
+    family = "osqp"
+
+    def __init__(self, mod, warm):
+        self.osqp = mod
+        self.warm = warm
+        self.name = "osqp warm" if warm else "osqp"
+        self.modes = ("drift",) if warm else ("cold", "drift")
+
+    def prepare(self, path, problems):
+        return [osqp_arrays(p) for p in problems]
+
+    def run(self, data):
+        out = []
+        solver = None
+        for k, (P, q, A, lo, hi) in enumerate(data):
+            if self.warm and k > 0:
+
+                def step():
+                    solver.update(q=q, l=lo, u=hi)
+                    return solver.solve()
+
+                r, us = timed(step)
+            else:
+
+                def cold():
+                    s = self.osqp.OSQP()
+                    s.setup(P, q, A, lo, hi, verbose=False)
+                    return s, s.solve()
+
+                (solver, r), us = timed(cold)
+            status = "optimal" if r.info.status == "solved" else r.info.status
+            out.append((us, r.info.run_time * 1e6, status, list(r.x)))
+        return out
+
+
+def split_rows(p):
+    """(A_eq, b_eq, C, l, u) of the rows: equalities (bl == bu) apart from the inequalities."""
+    eq = p["bl"] == p["bu"]
+    return p["A"][eq], p["bu"][eq].copy(), p["A"][~eq], p["bl"][~eq].copy(), p["bu"][~eq].copy()
+
+
+class Proxqp:
+    family = "proxqp"
+
+    def __init__(self, mod, warm):
+        self.proxqp = mod
+        self.warm = warm
+        self.name = "proxqp warm" if warm else "proxqp"
+        self.modes = ("drift",) if warm else ("cold", "drift")
+
+    def prepare(self, path, problems):
+        return [(p["n"], p["H"], p["f"].copy(), *split_rows(p), p["lb"], p["ub"]) for p in problems]
+
+    def run(self, data):
+        px = self.proxqp
+        out = []
+        qp = None
+        for k, (n, H, g, Aeq, b, C, lo, hi, lb, ub) in enumerate(data):
+            if self.warm and k > 0:
+
+                def step():
+                    qp.update(g=g, b=b, l=lo, u=hi, l_box=lb, u_box=ub)
+                    qp.solve()
+                    return qp
+
+                r, us = timed(step)
+            else:
+
+                def cold():
+                    q = px.dense.QP(n, Aeq.shape[0], C.shape[0], True)
+                    q.settings.verbose = False
+                    q.settings.compute_timings = True
+                    if self.warm:
+                        q.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                    q.init(H, g, Aeq, b, C, lo, hi, lb, ub)
+                    q.solve()
+                    return q
+
+                qp, us = timed(cold)
+                r = qp
+            info = r.results.info
+            ok = info.status == px.QPSolverOutput.PROXQP_SOLVED
+            status = "optimal" if ok else str(info.status).split(".")[-1]
+            out.append((us, info.run_time, status, list(r.results.x)))
+        return out
+
+
+class Piqp:
+    family = "piqp"
+    modes = ("cold", "drift")
+    name = "piqp"
+
+    def __init__(self, mod):
+        self.piqp = mod
+
+    def prepare(self, path, problems):
+        data = []
+        for p in problems:
+            Aeq, b, C, lo, hi = split_rows(p)
+            F = np.asfortranarray
+            data.append((F(p["H"]), p["f"].copy(), F(Aeq), b, F(C), lo, hi, p["lb"], p["ub"]))
+        return data
+
+    def run(self, data):
+        out = []
+        for P, c, A, b, G, lo, hi, lb, ub in data:
+
+            def cold():
+                s = self.piqp.DenseSolver()
+                s.settings.verbose = False
+                s.settings.compute_timings = True
+                s.setup(P, c, A, b, G, lo, hi, lb, ub)
+                return s, s.solve()
+
+            (s, status), us = timed(cold)
+            status = "optimal" if status == self.piqp.PIQP_SOLVED else str(status).split(".")[-1]
+            out.append((us, s.result.info.run_time * 1e6, status, list(s.result.x)))
+        return out
+
+
+# Python solvers: (module, distribution on PyPI, constructors).
+PYTHON_SOLVERS = [
+    ("daqp", "daqp", lambda m: [Daqp(m), DaqpWarm(m, False), DaqpWarm(m, True)]),
+    ("quadprog", "quadprog", lambda m: [Quadprog(m)]),
+    ("clarabel", "clarabel", lambda m: [Clarabel(m)]),
+    ("osqp", "osqp", lambda m: [Osqp(m, False), Osqp(m, True)]),
+    ("proxsuite.proxqp", "proxsuite", lambda m: [Proxqp(m, False), Proxqp(m, True)]),
+    ("piqp", "piqp", lambda m: [Piqp(m)]),
+]
+
+# Row order of the tables.
+ORDER = [
+    "kernel",
+    "kernel --warm",
+    "daqp",
+    "daqp warm (update f, bounds)",
+    "daqp warm (update all)",
+    "quadprog",
+    "clarabel",
+    "osqp",
+    "osqp warm",
+    "proxqp",
+    "proxqp warm",
+    "piqp",
+]
+
+
+# --- The run ----------------------------------------------------------------------------------
+
+
+def gen(wbc, family, path, seed=None, count=None):
+    cmd = [wbc, "qp", "gen", family, "--out", path]
+    if seed is not None:
+        cmd += ["--seed", str(seed)]
+    if count is not None:
+        cmd += ["--count", str(count)]
+    subprocess.run(cmd, check=True)
+
+
+def default_seed(wbc, family):
+    """The family's default seed, from the name of its first problem (`n8-drift-s9000-k0`)."""
+    out = subprocess.run(
+        [wbc, "qp", "gen", family, "--count", "1"], capture_output=True, text=True, check=True
+    )
+    name = json.loads(out.stdout)["name"]
+    return int(re.fullmatch(rf"{re.escape(family)}-s(\d+)-k0", name).group(1))
+
+
+def write_files(args):
+    """[(size, mode, path)] of the problem files, written with `wbc qp gen`."""
+    os.makedirs(args.dir, exist_ok=True)
+    files = []
+    for size in SIZES:
+        path = os.path.join(args.dir, f"{size}.jsonl")
+        gen(args.wbc, size, path, count=args.count)
+        files.append((size, "cold", path))
+    for size in SIZES:
+        family = f"{size}-drift"
+        base = default_seed(args.wbc, family)
+        for k in range(args.sequences):
+            path = os.path.join(args.dir, f"{family}-s{base + k}.jsonl")
+            gen(args.wbc, family, path, seed=base + k, count=args.steps)
+            files.append((size, "drift", path))
+    return files
+
+
+def git_commit():
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        rev = subprocess.run(
+            ["git", "-C", here, "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", here, "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()
+        return rev + (" (with uncommitted changes)" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def fmt(v):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "—"
+    if v >= 100:
+        return f"{v:,.0f}".replace(",", " ")
+    if v >= 10:
+        return f"{v:.1f}"
+    return f"{v:.2f}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--wbc", required=True, help="the release wbc binary")
+    ap.add_argument("--dir", default="target/compare")
+    ap.add_argument("--quick", action="store_true", help="a smoke run: 3 rounds, few problems")
+    ap.add_argument("--rounds", type=int)
+    ap.add_argument("--count", type=int, help="problems per cold pool")
+    ap.add_argument("--sequences", type=int, help="drifting sequences per size")
+    ap.add_argument("--steps", type=int, help="steps per drifting sequence")
+    ap.add_argument("--seed", type=int, default=11, help="seed of the shuffled order")
+    args = ap.parse_args()
+    quick = {"rounds": 3, "count": 8, "sequences": 2, "steps": 8}
+    full = {"rounds": 21, "count": 64, "sequences": 8, "steps": 32}
+    for k, v in (quick if args.quick else full).items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    if min(args.rounds, args.count, args.sequences) < 1 or args.steps < 2:
+        sys.exit("compare_solvers.py: --rounds, --count, --sequences >= 1 and --steps >= 2")
+
+    started = time.time()
+    load_before = load_average()
+    solvers = [Kernel(args.wbc, False), Kernel(args.wbc, True)]
+    missing = []
+    versions = {}
+    for module, dist, make in PYTHON_SOLVERS:
+        try:
+            # `proxsuite.proxqp` is an attribute of the extension module, not a submodule.
+            top, _, attr = module.partition(".")
+            mod = importlib.import_module(top)
+            if attr:
+                mod = getattr(mod, attr)
+        except (ImportError, AttributeError) as e:
+            missing.append(f"{dist} (not importable: {e}; see the install step's output)")
+            continue
+        versions[dist] = version(dist)
+        solvers += make(mod)
+
+    files = write_files(args)
+    problems = {path: load_jsonl(path) for _, _, path in files}
+    prepared = {}
+    for s in solvers:
+        for _, mode, path in files:
+            if mode in s.modes:
+                prepared[(s.name, path)] = s.prepare(path, problems[path])
+    tasks = sorted(prepared)
+
+    # times[(solver, path)][k] = list over rounds; outcome[(solver, path)][k] = None (agrees)
+    # or why not, from every round.
+    times = {t: [[] for _ in problems[t[1]]] for t in tasks}
+    own = {t: [[] for _ in problems[t[1]]] for t in tasks}
+    results = {}
+    failed_any = {}  # (task, k) -> the first status that was not optimal
+    for rnd in range(args.rounds + 1):
+        order = list(tasks)
+        random.Random(args.seed + rnd).shuffle(order)
+        for task in order:
+            solver = next(s for s in solvers if s.name == task[0])
+            try:
+                res = solver.run(prepared[task])
+            except Exception as e:  # a crash is an answer too: every problem failed
+                res = [(math.nan, None, f"exception: {e}", None)] * len(problems[task[1]])
+            if rnd == 0:
+                continue  # warm-up round, untimed
+            for k, (us, own_us, status, x) in enumerate(res):
+                times[task][k].append(us)
+                own[task][k].append(own_us)
+                if status != "optimal":
+                    failed_any.setdefault((task, k), status)
+            results.setdefault(task, res)
+    load_after = load_average()
+
+    # Agreement against the kernel's cold answers.
+    by_solver = {}
+    for task in tasks:
+        name, path = task
+        solver = next(s for s in solvers if s.name == name)
+        tol = TOLERANCES[solver.family][0]
+        ref = results[("kernel", path)]
+        for k, (p, (_, _, _, x)) in enumerate(zip(problems[path], results[task])):
+            _, _, ref_status, xk = ref[k]
+            why = None
+            if (task, k) in failed_any:
+                why = f"failed: {failed_any[(task, k)]}"
+            elif ref_status == "optimal":
+                ex = float(np.abs(np.subtract(x, xk)).max() / max(1.0, np.abs(xk).max()))
+                ok_obj, obj_k = objective(p, x), objective(p, xk)
+                eo = abs(ok_obj - obj_k) / max(1.0, abs(obj_k))
+                if not (ex <= tol and eo <= tol):
+                    why = f"disagrees (x {ex:.1e}, objective {eo:.1e}; tolerance {tol:.0e})"
+            by_solver.setdefault(name, []).append((path, k, p["name"], why))
+
+    # Statistics per (size, mode, solver).
+    drift_skip = 1  # the first step of a sequence is cold for everyone
+    rows = {}
+    for (name, path), series in times.items():
+        size, mode = next((s, m) for s, m, f in files if f == path)
+        skip = drift_skip if mode == "drift" else 0
+        key = (size, mode, name)
+        r = rows.setdefault(key, {"t": [], "own": [], "n": 0, "bad": []})
+        for k in range(skip, len(series)):
+            r["t"].append(float(np.median(series[k])))
+            o = [v for v in own[(name, path)][k] if v is not None]
+            if o:
+                r["own"].append(float(np.median(o)))
+            r["n"] += 1
+        bad = [b for b in by_solver[name] if b[0] == path and b[1] >= skip and b[3]]
+        r["bad"] += bad
+
+    lines = []
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    pkgs = ", ".join(f"{d} {v}" for d, v in sorted(versions.items()))
+    pkgs += f", numpy {version('numpy')}, scipy {version('scipy')}"
+    lines.append(
+        f"Run {now}; machine: {nproc()} cores (nproc; shared), {cpu_model()}; load "
+        f"average {load_before} before, {load_after} after; Python {platform.python_version()};"
+        f" {pkgs}; kernel at commit {git_commit()}; {args.rounds} rounds (+1 warm-up), "
+        f"{args.count} cold problems per size, {args.sequences} drifting sequences x "
+        f"{args.steps} steps; {time.time() - started:.0f} s."
+    )
+    if missing:
+        lines.append("")
+        lines.append("Not run: " + "; ".join(missing) + ".")
+    overview = []
+    # The DAQP row each kernel row is held against, per mode.
+    pairs = {
+        "cold": {"kernel": "daqp"},
+        "drift": {"kernel --warm": "daqp warm (update f, bounds)", "kernel": "daqp"},
+    }
+    for size, label in SIZES.items():
+        for mode in ("cold", "drift"):
+            kname = "kernel" if mode == "cold" else "kernel --warm"
+            kmed = float(np.median(rows[(size, mode, kname)]["t"]))
+            title = "cold" if mode == "cold" else "drifting sequences, warm (first step excluded)"
+            lines += ["", f"### {label}: {title}", ""]
+            lines.append(
+                "| solver | agree | median us | p99 us | solver / kernel | own clock median us "
+                "| kernel / DAQP |"
+            )
+            lines.append("|---|---|---:|---:|---:|---:|---|")
+            for name in ORDER:
+                r = rows.get((size, mode, name))
+                if r is None:
+                    continue
+                med, p99 = float(np.median(r["t"])), nearest_rank(r["t"], 0.99)
+                own_med = float(np.median(r["own"])) if r["own"] else None
+                nbad = len(r["bad"])
+                mark = " !" if nbad else ""
+                kd = ""
+                drow = rows.get((size, mode, pairs[mode].get(name)))
+                if drow is not None:
+                    dmed = float(np.median(drow["t"]))
+                    down = float(np.median(drow["own"]))
+                    clock = "DAQP's own clock" + (", solve only" if "warm" in name else "")
+                    kd = f"{med / dmed:.2f} ({med / down:.2f} on {clock})"
+                    if name == kname:
+                        overview.append((label, mode, pairs[mode][name], dmed, down, med))
+                if mode == "drift" and name == "kernel":
+                    name_shown = "kernel (cold)"
+                elif mode == "drift" and name in ("daqp", "osqp", "proxqp"):
+                    name_shown = f"{name} (cold)"
+                elif mode == "drift" and name in ("quadprog", "clarabel", "piqp"):
+                    name_shown = f"{name} (cold; no warm start)"
+                else:
+                    name_shown = name
+                own_shown = "=" if solver_family(name) == "kernel" else fmt(own_med)
+                lines.append(
+                    f"| {name_shown}{mark} | {r['n'] - nbad}/{r['n']} | {fmt(med)} | {fmt(p99)} "
+                    f"| {med / kmed:.2f} | {own_shown} | {kd} |"
+                )
+    lines += ["", "### Overview (medians over problems, us)", ""]
+    lines.append(
+        "| family | DAQP (perf_counter) | DAQP (own clock; warm: solve only) | kernel "
+        "| kernel / DAQP | kernel / DAQP (own clock) |"
+    )
+    lines.append("|---|---:|---:|---:|---:|---:|")
+    for size, label in SIZES.items():
+        # DAQP warm updating all of its data each step: the kernel's --warm refactors too.
+        r = rows.get((size, "drift", "daqp warm (update all)"))
+        k = rows[(size, "drift", "kernel --warm")]
+        if r is not None:
+            med = [float(np.median(v)) for v in (r["t"], r["own"], k["t"])]
+            overview.append((label, "drift-all", "daqp warm (update all)", *med))
+    labels = list(SIZES.values())
+    modes = ["cold", "drift", "drift-all"]
+    overview.sort(key=lambda o: (labels.index(o[0]), modes.index(o[1])))
+    whats = {
+        "cold": "cold",
+        "drift": "drifting, warm (DAQP: update f, bounds)",
+        "drift-all": "drifting, warm (DAQP: update all)",
+    }
+    for label, mode, _dname, dmed, down, kmed in overview:
+        what = whats[mode]
+        lines.append(
+            f"| {label}, {what} | {fmt(dmed)} | {fmt(down)} | {fmt(kmed)} | {kmed / dmed:.2f} "
+            f"| {kmed / down:.2f} |"
+        )
+    lines += ["", "Notes:", ""]
+    lines.append(
+        "* Timed: setup + solve per problem. kernel: `wbc qp solve` (`--warm`), its own "
+        "clock (`solve_time_us`: fill + solve in the Rust process). Python solvers: "
+        "time.perf_counter around the setup and solve calls (inputs converted to numpy "
+        "beforehand, not timed; the binding's overhead included), and their own clock where "
+        "they report one: DAQP setup_time + solve_time (warm: solve_time only, `update` is "
+        "not timed by DAQP), Clarabel solve_time (setup excluded), OSQP / PIQP / ProxQP "
+        "run_time. Warm DAQP: `daqp.Model` updated with f and bounds only (its factorisation "
+        "kept, as H and A do not change along a sequence) or with all data (refactored every "
+        "step, as the kernel's `--warm` does); OSQP warm: `update(q, l, u)`; ProxQP warm: "
+        "`update` + WARM_START_WITH_PREVIOUS_RESULT; the others are cold on every step."
+    )
+    lines.append(
+        "* Settings: every solver's defaults (DAQP primal_tol 1e-6; Clarabel gap/feasibility "
+        "1e-8; OSQP eps_abs = eps_rel = 1e-3, no polishing; ProxQP eps_abs 1e-5; PIQP eps_abs "
+        "1e-8, eps_rel 1e-9)."
+    )
+    lines.append(
+        "* Agreement with the kernel's cold x and objective, relative to max(1, |.|): "
+        + "; ".join(f"{k} {v[0]:.0e} ({v[1]})" for k, v in TOLERANCES.items())
+        + ". `!`: some problems failed or disagree (listed below); their times are included."
+    )
+    lines.append(
+        f"* Per problem the median over {args.rounds} interleaved rounds (order shuffled per "
+        "round), then median and p99 (nearest rank) over problems; ratios of those medians. "
+        "A shared 2-core machine: read the ratios of one run, not the microseconds."
+    )
+    bad_lines = []
+    for (size, mode, name), r in sorted(rows.items()):
+        for path, k, pname, why in r["bad"]:
+            bad_lines.append(f"* {name} on {pname} ({os.path.basename(path)}): {why}")
+    if bad_lines:
+        lines += ["", "Failures and disagreements:", ""] + bad_lines
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(args.dir, "summary.md"), "w") as fh:
+        fh.write(text)
+    print(text, end="")
+    print(f"(written to {os.path.join(args.dir, 'summary.md')})")
+
+
+if __name__ == "__main__":
+    main()
