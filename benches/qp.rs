@@ -45,10 +45,11 @@
 //! After the criterion groups (in `cargo bench` mode only, not `cargo test --benches` or
 //! `--list`) a summary times every problem of every pool a fixed number of times with
 //! `std::time::Instant` (the pools are cycled, one problem per measurement), takes the median
-//! per problem and reports the median (and 90th percentile) over problems, the ratios to
-//! Clarabel and to a DAQP reference, and writes the table to `target/qp-bench-summary.txt`.
-//! Nothing here asserts on timing; a sanity pass before timing checks that every problem
-//! solves and prints the largest difference from Clarabel's solution.
+//! per problem and reports the median (and 90th percentile) over problems and the ratios to
+//! Clarabel, and writes the table to `target/qp-bench-summary.txt`. DAQP and the other
+//! solvers are timed side by side on the same problems by `benches/compare_solvers.sh`
+//! (through `wbc qp gen`). Nothing here asserts on timing; a sanity pass before timing checks
+//! that every problem solves and prints the largest difference from Clarabel's solution.
 
 mod common;
 use common::{bench_mode, config, load_average, median_of_medians, slots};
@@ -70,19 +71,6 @@ const REPS_KERNEL: usize = 31;
 const REPS_CLARABEL: usize = 5;
 /// Summary: Clarabel (which has no warm start) runs on every this-many-th drift step only.
 const CLARABEL_DRIFT_STRIDE: usize = 4;
-/// DAQP 0.11 (C), setup + solve, cold, median, measured on this machine, microseconds.
-const DAQP_N8_US: f64 = 2.2;
-const DAQP_N40_US: f64 = 40.0;
-
-/// DAQP's time for a size's cold problems (microseconds).
-fn daqp_us(s: Size) -> f64 {
-    if s.n == 8 {
-        DAQP_N8_US
-    } else {
-        DAQP_N40_US
-    }
-}
-
 /// Clarabel's timing settings: `clarabel_qp::settings()` (silent, `max_iter` 500) with
 /// Clarabel's default accuracy put back (the `DefaultSettings::default()` values). A macro
 /// because the root package does not depend on `clarabel` and cannot name the type.
@@ -458,9 +446,9 @@ fn summary() {
          the previous drift step's working set).\n\
          Clarabel: DefaultSolver::new + solve (dense->CSC conversion excluded), Clarabel's \
          default tolerances (1e-8); no warm start, so 'warm' compares against Clarabel on the same drift problems.\n\
-         Ratios: Clarabel time / kernel time (>1: kernel faster); kernel / DAQP (<1: kernel \
-         faster). Kernel {REPS_KERNEL} runs, Clarabel {REPS_CLARABEL} runs per problem; {POOL} \
-         cold problems, {SEQS}x{} warm steps per family (Clarabel: every \
+         Ratios: Clarabel time / kernel time (>1: kernel faster); DAQP and the other \
+         solvers: benches/compare_solvers.sh. Kernel {REPS_KERNEL} runs, Clarabel \
+         {REPS_CLARABEL} runs per problem; {POOL} cold problems, {SEQS}x{} warm steps per family (Clarabel: every \
          {CLARABEL_DRIFT_STRIDE}th).\nLoad average at the start: {}\n",
         STEPS - 1,
         load_average()
@@ -468,10 +456,9 @@ fn summary() {
     let _ = writeln!(
         out,
         "| problem | kernel cold | kernel warm | kernel cold (drift pool) | Clarabel cold | \
-         Clarabel (drift pool) | Clarabel / kernel cold | Clarabel / kernel warm | \
-         kernel cold / DAQP |"
+         Clarabel (drift pool) | Clarabel / kernel cold | Clarabel / kernel warm |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     for spec in [N8, N40] {
         let pools = Pools::new(spec);
         let clar = time_clarabel(&pools);
@@ -502,7 +489,7 @@ fn summary() {
             let _ = writeln!(
                 out,
                 "| {label} | {:.2} [{:.2}] | {:.2} [{:.2}] | {:.2} [{:.2}] | {:.1} [{:.1}] | \
-                 {:.1} [{:.1}] | {:.1}x | {:.1}x | {:.2} (DAQP {} us) |",
+                 {:.1} [{:.1}] | {:.1}x | {:.1}x |",
                 t.cold.0,
                 t.cold.1,
                 t.warm.0,
@@ -515,8 +502,6 @@ fn summary() {
                 clar.drift.1,
                 clar.cold.0 / t.cold.0,
                 clar.drift.0 / t.warm.0,
-                t.cold.0 / daqp_us(spec),
-                daqp_us(spec),
             );
         }
         notes.push(format!(
