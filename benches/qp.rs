@@ -2,9 +2,10 @@
 //!
 //! # Problems
 //!
-//! [`random_qp`] / [`drifting_sequence_opts`] with `H = J'J + 1e-3 I` (Gaussian `J` with `2n`
-//! rows), `bounded_var_prob = 1.0` (every variable gets a box; each side is finite with
-//! probability 0.9) and two families:
+//! The families of `wbc_host::bench_families` (defined there once, for this bench, `wbc qp
+//! gen` and `benches/compare_solvers.sh`): `random_qp` / `drifting_sequence_opts` with
+//! `H = J'J + 1e-3 I` (Gaussian `J` with `2n` rows), `bounded_var_prob = 1.0` (every variable
+//! gets a box; each side is finite with probability 0.9) in two sizes:
 //!
 //! | family | n | equalities | inequality rows | kernel capacity |
 //! |---|---|---|---|---|
@@ -12,8 +13,9 @@
 //! | `n8_f32` | 8 | 4 | 8 | `QpProblem<f32, 8, 12>` (the same problems, rounded to `f32`) |
 //! | `n40_f64` | 40 | 20 | 60 | `QpProblem<f64, 40, 80>` |
 //!
-//! Each family has a *cold pool* of 64 independently seeded problems and a *drift pool* of
-//! 8 sequences of 32 steps (drift `0.01`, see [`drifting_sequence_opts`]). Every timed
+//! Each family has a *cold pool* of 64 independently seeded problems (seeds 8 000.. and
+//! 40 000..) and a *drift pool* of 8 sequences of 32 steps (drift `0.01`, seeds 9 000.. and
+//! 41 000.., see `drifting_sequence_opts`). Every timed
 //! iteration moves to the next problem of the pool, so branch predictors and caches do not
 //! learn a single problem.
 //!
@@ -43,10 +45,11 @@
 //! After the criterion groups (in `cargo bench` mode only, not `cargo test --benches` or
 //! `--list`) a summary times every problem of every pool a fixed number of times with
 //! `std::time::Instant` (the pools are cycled, one problem per measurement), takes the median
-//! per problem and reports the median (and 90th percentile) over problems, the ratios to
-//! Clarabel and to a DAQP reference, and writes the table to `target/qp-bench-summary.txt`.
-//! Nothing here asserts on timing; a sanity pass before timing checks that every problem
-//! solves and prints the largest difference from Clarabel's solution.
+//! per problem and reports the median (and 90th percentile) over problems and the ratios to
+//! Clarabel, and writes the table to `target/qp-bench-summary.txt`. DAQP and the other
+//! solvers are timed side by side on the same problems by `benches/compare_solvers.sh`
+//! (through `wbc qp gen`). Nothing here asserts on timing; a sanity pass before timing checks
+//! that every problem solves and prints the largest difference from Clarabel's solution.
 
 mod common;
 use common::{bench_mode, config, load_average, median_of_medians, slots};
@@ -55,64 +58,19 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
+use wbc_host::bench_families::{
+    Size, COLD_POOL as POOL, DRIFT_SEQUENCES as SEQS, DRIFT_STEPS as STEPS, N40, N8,
+};
 use wbc_host::clarabel_qp;
 use wbc_host::dense::DenseQp;
-use wbc_host::gen::{drifting_sequence_opts, random_qp, RandomQpOptions};
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 use wbc_kernel::Real;
 
-/// Problems in a cold pool.
-const POOL: usize = 64;
-/// Sequences in a drift pool.
-const SEQS: usize = 8;
-/// Steps per drifting sequence.
-const STEPS: usize = 32;
-/// Drift per step (see `drifting_sequence_opts`).
-const DRIFT: f64 = 0.01;
 /// Summary: timed runs per problem for the kernel and for Clarabel.
 const REPS_KERNEL: usize = 31;
 const REPS_CLARABEL: usize = 5;
 /// Summary: Clarabel (which has no warm start) runs on every this-many-th drift step only.
 const CLARABEL_DRIFT_STRIDE: usize = 4;
-/// DAQP 0.11 (C), setup + solve, cold, median, measured on this machine, microseconds.
-const DAQP_N8_US: f64 = 2.2;
-const DAQP_N40_US: f64 = 40.0;
-
-/// A family of problems: size and seeds.
-#[derive(Clone, Copy)]
-struct Spec {
-    label: &'static str,
-    n: usize,
-    m_eq: usize,
-    m_ineq: usize,
-    seed: u64,
-    daqp_us: f64,
-}
-
-const N8: Spec = Spec {
-    label: "n8",
-    n: 8,
-    m_eq: 4,
-    m_ineq: 8,
-    seed: 8_000,
-    daqp_us: DAQP_N8_US,
-};
-const N40: Spec = Spec {
-    label: "n40",
-    n: 40,
-    m_eq: 20,
-    m_ineq: 60,
-    seed: 40_000,
-    daqp_us: DAQP_N40_US,
-};
-
-fn options() -> RandomQpOptions {
-    RandomQpOptions {
-        bounded_var_prob: 1.0,
-        ..RandomQpOptions::default()
-    }
-}
-
 /// Clarabel's timing settings: `clarabel_qp::settings()` (silent, `max_iter` 500) with
 /// Clarabel's default accuracy put back (the `DefaultSettings::default()` values). A macro
 /// because the root package does not depend on `clarabel` and cannot name the type.
@@ -137,15 +95,12 @@ struct Pools {
 }
 
 impl Pools {
-    fn new(s: Spec) -> Self {
-        let o = options();
+    fn new(s: Size) -> Self {
         let cold = (0..POOL as u64)
-            .map(|k| random_qp(s.seed + k, s.n, s.m_eq, s.m_ineq, &o))
+            .map(|k| s.cold_problem(s.seed + k))
             .collect();
         let drift = (0..SEQS as u64)
-            .map(|k| {
-                drifting_sequence_opts(s.seed + 1_000 + k, s.n, s.m_eq, s.m_ineq, STEPS, DRIFT, &o)
-            })
+            .map(|k| s.drift_sequence(s.drift_seed(k), STEPS))
             .collect();
         Self { cold, drift }
     }
@@ -491,9 +446,9 @@ fn summary() {
          the previous drift step's working set).\n\
          Clarabel: DefaultSolver::new + solve (dense->CSC conversion excluded), Clarabel's \
          default tolerances (1e-8); no warm start, so 'warm' compares against Clarabel on the same drift problems.\n\
-         Ratios: Clarabel time / kernel time (>1: kernel faster); kernel / DAQP (<1: kernel \
-         faster). Kernel {REPS_KERNEL} runs, Clarabel {REPS_CLARABEL} runs per problem; {POOL} \
-         cold problems, {SEQS}x{} warm steps per family (Clarabel: every \
+         Ratios: Clarabel time / kernel time (>1: kernel faster); DAQP and the other \
+         solvers: benches/compare_solvers.sh. Kernel {REPS_KERNEL} runs, Clarabel \
+         {REPS_CLARABEL} runs per problem; {POOL} cold problems, {SEQS}x{} warm steps per family (Clarabel: every \
          {CLARABEL_DRIFT_STRIDE}th).\nLoad average at the start: {}\n",
         STEPS - 1,
         load_average()
@@ -501,10 +456,9 @@ fn summary() {
     let _ = writeln!(
         out,
         "| problem | kernel cold | kernel warm | kernel cold (drift pool) | Clarabel cold | \
-         Clarabel (drift pool) | Clarabel / kernel cold | Clarabel / kernel warm | \
-         kernel cold / DAQP |"
+         Clarabel (drift pool) | Clarabel / kernel cold | Clarabel / kernel warm |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     for spec in [N8, N40] {
         let pools = Pools::new(spec);
         let clar = time_clarabel(&pools);
@@ -535,7 +489,7 @@ fn summary() {
             let _ = writeln!(
                 out,
                 "| {label} | {:.2} [{:.2}] | {:.2} [{:.2}] | {:.2} [{:.2}] | {:.1} [{:.1}] | \
-                 {:.1} [{:.1}] | {:.1}x | {:.1}x | {:.2} (DAQP {} us) |",
+                 {:.1} [{:.1}] | {:.1}x | {:.1}x |",
                 t.cold.0,
                 t.cold.1,
                 t.warm.0,
@@ -548,8 +502,6 @@ fn summary() {
                 clar.drift.1,
                 clar.cold.0 / t.cold.0,
                 clar.drift.0 / t.warm.0,
-                t.cold.0 / spec.daqp_us,
-                spec.daqp_us,
             );
         }
         notes.push(format!(
