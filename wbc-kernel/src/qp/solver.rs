@@ -1454,7 +1454,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
                 let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
                     // (`d2 > 0`: `q < n`.) The first term written, not a cleared `z` added to.
-                    let dq = self.d[q];
+                    // (`get`: the optimiser cannot carry `q < n` from `d2 > 0` to the index.)
+                    let dq = self.d.get(q).copied().unwrap_or(T::zero());
                     for (zi, ji) in self.z.as_mut_slice()[..n]
                         .iter_mut()
                         .zip(col(&self.j, q, n))
