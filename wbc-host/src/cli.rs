@@ -73,7 +73,9 @@
 //! `Settings::max_abs_input` (`1e100` in `f64`) in `H`, `f`, `A` and finite bounds. It is
 //! reported as `unsupported` with exit status 5, like the capacity, the message naming the
 //! entry, its value and the limit ([`range_message`]): `ub[0] = 2e150 is beyond the kernel's
-//! input range 1e100 (Settings::max_abs_input); ...`. Clarabel has no such limit and solves
+//! input range 1e100 (Settings::max_abs_input); ...`. So is its `TooSmall`, a non-zero row of
+//! `A` whose norm is below about `1.5e-146` (`A[0][0] = 1e-300 is in row 0 of A, whose norm is
+//! too small ...`). Clarabel has no such limit and solves
 //! the problem (`--solver clarabel`, or `both`, whose exit status is then still 5).
 //!
 //! A problem the reader refuses gives one `invalid_input` object per selected solver
@@ -410,7 +412,8 @@ pub fn map_kernel_status(s: &Status) -> (&'static str, String, bool) {
 /// The message for the kernel's refusal of a finite entry beyond its input range
 /// (`Settings::max_abs_input`, `limit`): `"H[1][1] = 2e150 is beyond the kernel's input range
 /// 1e100 (Settings::max_abs_input); ..."`, with the entry named in the exchange format's terms
-/// and its value from `qp`. The exchange format allows any finite number, so this is a limit of
+/// and its value from `qp`; for a row too small in norm ([`InputErrorKind::TooSmall`]) the
+/// entry and its row. The exchange format allows any finite number, so this is a limit of
 /// the kernel, not an error in the file.
 pub fn range_message(qp: &DenseQp, e: &InputError, limit: f64) -> String {
     let (n, k) = (qp.n.max(1), e.index);
@@ -428,6 +431,14 @@ pub fn range_message(qp: &DenseQp, e: &InputError, limit: f64) -> String {
         Some(v) => format!("{path} = {v:e}"),
         None => path,
     };
+    if e.kind == InputErrorKind::TooSmall {
+        return format!(
+            "{entry} is in row {} of A, whose norm is too small for the kernel's f64 (its \
+             squares lose their precision; scale the row and its sides); the exchange format \
+             allows any finite number, and --solver clarabel solves it",
+            k / n
+        );
+    }
     format!(
         "{entry} is beyond the kernel's input range {limit:e} (Settings::max_abs_input); the \
          exchange format allows any finite number, and --solver clarabel solves it"
@@ -499,7 +510,10 @@ impl KernelRunner {
         let us = start.elapsed().as_secs_f64() * 1e6;
         let (mut status, mut message, mut capacity) = map_kernel_status(&info.status);
         if let Status::InvalidInput(e) = &info.status {
-            if e.kind == InputErrorKind::OutOfRange {
+            if matches!(
+                e.kind,
+                InputErrorKind::OutOfRange | InputErrorKind::TooSmall
+            ) {
                 status = "unsupported";
                 message = range_message(qp, e, self.settings.max_abs_input);
                 capacity = true;
@@ -1311,6 +1325,13 @@ mod tests {
         // An index the problem does not have: named, without a value.
         let e = InputError::new("bl", 9, InputErrorKind::OutOfRange);
         assert!(range_message(&qp, &e, limit).starts_with("bl[9] is beyond"));
+        // A row too small in norm: the entry and its row, not the range.
+        let e = InputError::new("A", 0, InputErrorKind::TooSmall);
+        let msg = range_message(&qp, &e, limit);
+        assert!(
+            msg.contains("is in row 0 of A") && !msg.contains("beyond"),
+            "{msg}"
+        );
     }
 
     #[test]

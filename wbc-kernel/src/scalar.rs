@@ -14,6 +14,8 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
     const EPSILON: Self;
     /// Largest finite value of the type.
     const MAX: Self;
+    /// Smallest positive normal value of the type (below it values lose precision).
+    const MIN_POSITIVE: Self;
     /// Positive infinity (an unbounded constraint side).
     const INFINITY: Self;
     /// `true` for `f32`, the single-precision (microcontroller) path, `false` for `f64`.
@@ -77,6 +79,7 @@ impl Real for f64 {
     const ZERO: Self = 0.0;
     const EPSILON: Self = f64::EPSILON;
     const MAX: Self = f64::MAX;
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
     const INFINITY: Self = f64::INFINITY;
     const SINGLE: bool = false;
     #[inline(always)]
@@ -109,6 +112,7 @@ impl Real for f32 {
     const ZERO: Self = 0.0;
     const EPSILON: Self = f32::EPSILON;
     const MAX: Self = f32::MAX;
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
     const INFINITY: Self = f32::INFINITY;
     const SINGLE: bool = true;
     #[inline(always)]

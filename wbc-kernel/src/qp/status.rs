@@ -20,6 +20,13 @@ pub enum InputErrorKind {
     Length,
     /// A value is finite but so large that squaring it would overflow the scalar type.
     OutOfRange,
+    /// A non-zero row of `A` so small that its squared norm is below the type's smallest
+    /// normal value over `eps` (a norm below about `1.5e-146` in f64, `3e-16` in f32): its
+    /// squares lose their precision or vanish, and it would be taken for a zero row, its
+    /// sides ignored. `index` is the row's first non-zero entry; scaling the row (and its
+    /// sides) by a power of two fixes it. Reported by the solver, not by
+    /// [`QpProblem::validate`](super::QpProblem::validate).
+    TooSmall,
     /// A set of rows lacks the rank a formulation needs (e.g. hard equalities that do not
     /// determine the variables GHC eliminates); `index` names the first variable or row left
     /// undetermined.
@@ -63,6 +70,7 @@ impl fmt::Display for InputError {
             InputErrorKind::Capacity => "exceeds the compile-time capacity",
             InputErrorKind::Length => "has the wrong length or index",
             InputErrorKind::OutOfRange => "is too large in magnitude for the scalar type",
+            InputErrorKind::TooSmall => "is in a row too small in norm for the scalar type",
             InputErrorKind::RankDeficient => "is not determined: the rows lack the rank needed",
             InputErrorKind::InvalidSetting => "is outside the setting's documented range",
             InputErrorKind::NegativeWeight => "is a negative weight",
