@@ -49,6 +49,46 @@ fn solve<T: Real>(
     (p, s, info)
 }
 
+/// The same problem as [`solve`] builds, for Clarabel (the independent reference).
+fn dense(
+    h: &[&[f64]],
+    f: &[f64],
+    rows: &[(&[f64], f64, f64)],
+    bounds: &[(f64, f64)],
+) -> wbc_host::dense::DenseQp {
+    wbc_host::dense::DenseQp {
+        name: None,
+        n: f.len(),
+        h: h.concat(),
+        f: f.to_vec(),
+        m: rows.len(),
+        a: rows.iter().flat_map(|r| r.0.to_vec()).collect(),
+        bl: rows.iter().map(|r| r.1).collect(),
+        bu: rows.iter().map(|r| r.2).collect(),
+        lb: bounds.iter().map(|b| b.0).collect(),
+        ub: bounds.iter().map(|b| b.1).collect(),
+    }
+}
+
+/// Cold in `T`, then warm with `f` moved to `0.9 f + 0.01` (the two solves of
+/// `qp_proptest.rs`): both must end `want`.
+fn cold_then_warm<T: Real>(
+    h: &[&[f64]],
+    f: &[f64],
+    rows: &[(&[f64], f64, f64)],
+    bounds: &[(f64, f64)],
+    want: Status,
+) {
+    let name = core::any::type_name::<T>();
+    let (mut p, mut s, info) = solve::<T>(h, f, rows, bounds);
+    assert_eq!(info.status, want, "{name} cold: {info:?}");
+    for (j, &fj) in f.iter().enumerate() {
+        p.linear_mut()[j] = T::c(0.9 * fj + 0.01);
+    }
+    let info = s.solve_warm(&p, &Settings::default());
+    assert_eq!(info.status, want, "{name} warm: {info:?}");
+}
+
 /// Bug 1 (f64, positive definite, cold): `min 1/2 x^2 + 1e12 x, 1.3008 <= x <= 4.687`. The
 /// lower bound is active, `x* = 1.3008449492355239`. The solver returns `Optimal` with
 /// `x = 1.3009033` (error 6e-5, a feasible but wrong point); with `f = 1e16` it returns
@@ -287,4 +327,370 @@ fn f32_optimal_violates_bound() {
             s.solution()
         );
     }
+}
+
+/// Bug 7 (f32, `H = I`, `f = 0`, cold and warm; found by `well_scaled_optimal_is_feasible`
+/// in CI): 8 variables, 5 rows (one of them zero), infeasible. At the end the bound
+/// `x_7 >= -0.891` is a combination of the 7 members with multipliers `|r| ~ 800`
+/// (`sum_k |r_k b_k| = 4118`) and misses it by `0.279`. The redundancy test allowed
+/// `redundancy_tol (|b| + sum_k |r_k b_k|) = 1e-4 * 4119 = 0.41` in f32, so the bound was
+/// set aside as redundant and the solve ended `Inaccurate` (the certificate rejected the
+/// point) instead of `Infeasible`. Clarabel (the independent reference) reports it primal
+/// infeasible; f64 and f32 must both say `Infeasible`, cold and warm.
+#[test]
+fn f32_inconsistent_dependent_bound_not_set_aside() {
+    let a: [[f64; 8]; 5] = [
+        [0.0; 8],
+        [
+            -2.0378093606524876,
+            -2.7691283933662003,
+            0.0,
+            -0.6796645842559896,
+            0.8285578835305817,
+            -0.39501032202315095,
+            2.9300398912992485,
+            1.842191468619136,
+        ],
+        [0.8747991360732607, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            -2.078648250751441,
+            0.0,
+            0.0,
+            0.7210075742296476,
+            1.6112699058662279,
+            -2.73462907516102,
+            0.0,
+            1.8749088011692485,
+        ],
+        [
+            2.194751281022708,
+            0.8131512141630828,
+            0.0,
+            -1.9215534985123108,
+            -0.14647706664192542,
+            -0.9059755481816364,
+            1.8627704861780632,
+            1.6151381959758364,
+        ],
+    ];
+    let rb = [
+        (0.0, 0.0),
+        (-2.730786606975344, -0.3764480539512875),
+        (-2.4406361497147055, 0.0),
+        (0.0, 0.47049378997215713),
+        (-2.684750277830612, 0.0),
+    ];
+    let vb = [
+        (-INF, -2.5264249819130633),
+        (0.0, 0.5476803743207393),
+        (0.0, 0.0),
+        (-2.550288114477107, 0.0),
+        (-1.759240613714385, 0.0),
+        (-INF, 0.0),
+        (-0.9818472521628838, 0.0),
+        (-0.8910369482154861, 0.0),
+    ];
+    let eye: Vec<Vec<f64>> = (0..8)
+        .map(|i| (0..8).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect();
+    let h: Vec<&[f64]> = eye.iter().map(|r| r.as_slice()).collect();
+    let rows: Vec<(&[f64], f64, f64)> = (0..5).map(|i| (&a[i][..], rb[i].0, rb[i].1)).collect();
+    let reference = wbc_host::clarabel_qp::solve(&dense(&h, &[0.0; 8], &rows, &vb));
+    assert_eq!(reference.status, "infeasible", "{}", reference.message);
+    cold_then_warm::<f64>(&h, &[0.0; 8], &rows, &vb, Status::Infeasible);
+    cold_then_warm::<f32>(&h, &[0.0; 8], &rows, &vb, Status::Infeasible);
+}
+
+/// Bug 8 (f32, an LP, cold and warm; found by `valid_convex_data` with a random seed): 8
+/// variables, 7 rows, infeasible by a small gap. At the end row 4 (`>= -1.0263`) is a
+/// combination of the 8 members with `sum_k |r_k b_k| = 192` and misses it by `7.3e-4`
+/// (f64: `7.2e-4`). With the round-off allowance of the combination at `16 n eps` of that sum
+/// (`2.9e-3` in f32) the row was set aside and the solve ended `Inaccurate`; the sum's own
+/// bound, `q eps` of it (`1.8e-4`), separates the two. Clarabel reports it primal infeasible.
+#[test]
+fn f32_lp_small_gap_is_infeasible() {
+    let a: [[f64; 8]; 7] = [
+        [
+            -1.0114691764715604,
+            1.4632549561553914,
+            -2.808408205863869,
+            0.37947066778256505,
+            0.009218338057217874,
+            -1.7963199771931446,
+            1.7869632927323345,
+            0.0,
+        ],
+        [
+            -1.6547813084065355,
+            0.0,
+            0.0,
+            -2.733934285734167,
+            -0.0757592122125987,
+            0.0,
+            0.18269659711116387,
+            0.0,
+        ],
+        [
+            2.459100276369581,
+            -1.6544338053723302,
+            -2.79411236929699,
+            1.549143886515983,
+            -2.2300639108335654,
+            -0.4768317354252432,
+            0.04871055946181808,
+            -0.6119246747434707,
+        ],
+        [
+            -1.6153105922345072,
+            -1.9780177155322356,
+            -2.8679458998494645,
+            1.6914687174108982,
+            0.0,
+            -0.6817191334967398,
+            -0.3196713606995201,
+            0.0,
+        ],
+        [
+            -0.11818295241220649,
+            0.0,
+            0.7697344068126009,
+            -2.9166661099599325,
+            0.0,
+            -1.4231941188890902,
+            -1.564368591099586,
+            0.5353286035425767,
+        ],
+        [0.0; 8],
+        [
+            0.8682157810456594,
+            0.0,
+            0.0,
+            2.563761321562462,
+            0.0,
+            0.8707681975535799,
+            -1.9356543180720827,
+            1.8104540967503289,
+        ],
+    ];
+    let rb = [
+        (0.0, 2.431172031521759),
+        (-1.823317668982797, -1.0103883433824794),
+        (-2.059342402924363, 0.0),
+        (-0.027188477884320585, INF),
+        (-1.0262627384098681, INF),
+        (0.0, INF),
+        (0.0, 1.8379207992908744),
+    ];
+    let vb = [
+        (0.0, 1.8476042291206818),
+        (0.05995792026123919, 2.855089887591634),
+        (-2.6125420252764187, 0.0),
+        (0.0, 0.06394526598607765),
+        (0.0, 2.844784097914032),
+        (-1.1417286781775007, 0.0),
+        (0.0, INF),
+        (1.6887712269954995, INF),
+    ];
+    let f = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.021110771682215233, 0.0];
+    let zero = [[0.0; 8]; 8];
+    let h: Vec<&[f64]> = zero.iter().map(|r| &r[..]).collect();
+    let rows: Vec<(&[f64], f64, f64)> = (0..7).map(|i| (&a[i][..], rb[i].0, rb[i].1)).collect();
+    let reference = wbc_host::clarabel_qp::solve(&dense(&h, &f, &rows, &vb));
+    assert_eq!(reference.status, "infeasible", "{}", reference.message);
+    cold_then_warm::<f64>(&h, &f, &rows, &vb, Status::Infeasible);
+    cold_then_warm::<f32>(&h, &f, &rows, &vb, Status::Infeasible);
+}
+
+/// Bug 9 (f64, an LP; found by `optimal_is_feasible_arbitrary` with a random seed):
+/// `min 0.01 x, -6.9 <= x <= 0, 0 <= 1e-300 x <= 1.94`, i.e. `x >= 0`: `x* = 0`. The row's
+/// squared norm underflows to 0, so it was taken for a zero row and set aside, and the solver
+/// returned `Optimal` at `x = -6.9`. Now such a row is refused
+/// ([`InputErrorKind::TooSmall`](wbc_kernel::qp::InputErrorKind)); one just above the
+/// threshold (`1e-140`, squares `1e-280`) is solved, to the closed form `x* = 0`.
+#[test]
+fn row_with_underflowing_norm_is_refused() {
+    use wbc_kernel::qp::InputErrorKind;
+    let bounds = [(-6.899585839346293, 0.0)];
+    let (_, _, info) = solve::<f64>(&[&[0.0]], &[0.01], &[(&[1e-300], 0.0, 1.94)], &bounds);
+    match info.status {
+        Status::InvalidInput(e) => {
+            assert_eq!(
+                (e.field, e.index, e.kind),
+                ("A", 0, InputErrorKind::TooSmall)
+            )
+        }
+        other => panic!("expected a TooSmall refusal, got {other:?}"),
+    }
+    let (_, s, info) = solve::<f64>(&[&[0.0]], &[0.01], &[(&[1e-140], 0.0, 1.94)], &bounds);
+    assert_eq!(info.status, Status::Optimal, "{info:?}");
+    assert_eq!(s.solution()[0], 0.0, "{info:?}");
+}
+
+/// Bug 10 (f32, strictly convex, cold and warm; found by `well_scaled_optimal_is_feasible`
+/// with a random seed): 7 variables, 2 rows, infeasible. Rows 0 and 1 restricted to `x_0`,
+/// `x_6` are nearly parallel (`det / (|r_0| |r_1|) = 3.6e-3`); with `x_1` at its bound they
+/// give `x_6 = -4282`, past its bound `-1.55`, whose normal is then exactly dependent on the
+/// three members. f32 computed its `d_2` at `4.9e-5` of `||d||` (the near-parallel member,
+/// added at `1.2e-3` of its norm, amplifies round-off about 830-fold), above the fixed
+/// `dependency_tol`, stepped `1.4e9` along a variable in no row and returned `Optimal` with a
+/// member row violated by `2.0`, which the certificate excused at that `||x||_inf`. Now the
+/// dependency test includes the working set's amplification, the certificate's floor is each
+/// row's own terms, and both precisions find the Farkas certificate Clarabel agrees with.
+#[test]
+fn f32_dependent_bound_after_near_parallel_rows() {
+    let h: [[f64; 7]; 7] = [
+        [
+            1.4868822137675197,
+            -0.23726876923389326,
+            -0.5936705081361031,
+            0.0,
+            -0.06832443918867326,
+            0.0,
+            0.0745167185656977,
+        ],
+        [
+            -0.23726876923389326,
+            1.412568902143962,
+            0.2573711266047698,
+            0.0,
+            0.033296052179538356,
+            0.0,
+            -0.03631369066579564,
+        ],
+        [
+            -0.5936705081361031,
+            0.2573711266047698,
+            1.7273159019952924,
+            0.0,
+            0.08331009715343982,
+            0.0,
+            -0.09086053448782588,
+        ],
+        [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        [
+            -0.06832443918867326,
+            0.033296052179538356,
+            0.08331009715343982,
+            0.0,
+            1.4966470184296166,
+            0.0,
+            -0.01045697062290415,
+        ],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1.1723261065471358, 0.0],
+        [
+            0.0745167185656977,
+            -0.03631369066579564,
+            -0.09086053448782588,
+            0.0,
+            -0.01045697062290415,
+            0.0,
+            1.01140469129655,
+        ],
+    ];
+    let f = [0.0; 7];
+    let a: [[f64; 7]; 2] = [
+        [
+            -2.047742141606852,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -0.29766996350332897,
+        ],
+        [
+            -0.4128820143193846,
+            1.4742629314884397,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -0.059570849205599935,
+        ],
+    ];
+    let rows = [(&a[0][..], 0.0, 0.6081398760206197), (&a[1][..], 0.0, 0.0)];
+    let bounds = [
+        (-0.21388209254446938, INF),
+        (1.3003660389184215, 2.073299335760224),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (-INF, 0.0),
+        (0.0, 0.0),
+        (-1.5526005959171887, 0.0),
+    ];
+    let h: Vec<&[f64]> = h.iter().map(|r| &r[..]).collect();
+    let reference = wbc_host::clarabel_qp::solve(&dense(&h, &f, &rows, &bounds));
+    assert_eq!(reference.status, "infeasible", "{}", reference.message);
+    cold_then_warm::<f64>(&h, &f, &rows, &bounds, Status::Infeasible);
+    cold_then_warm::<f32>(&h, &f, &rows, &bounds, Status::Infeasible);
+}
+
+/// Bug 11 (f32, LPs, cold and warm; found by `optimal_is_feasible_arbitrary` with a random
+/// seed): a row whose far side is nearly infinite. `min 0.01 x, x >= -7.2,
+/// -4.77 x in [-1e15, 0]` (so `x >= 0`, `x* = 0`) and `min 0.01 x, x >= 0,
+/// -4.77 x in [-1e15, -3.74]` (`x* = 3.74 / 4.77`). The far side set the data's scale of x
+/// to `2e14`, and the tolerances of the near side (the sides' round-off, `16 n eps 1e15`, and
+/// a set-aside row's `redundancy_tol` of both sides) grew with it: f32 returned `Optimal` at
+/// `x = -7.2` (violation `34`) and at `x = 0` (violation `3.7`). Now they are measured at the
+/// answer's `||x||_inf` and the variables' bounds, and at the side itself. Closed forms.
+#[test]
+fn far_row_side_does_not_excuse_the_near_one() {
+    fn check<T: Real>(lo: f64, hi: f64, lb: f64, want: f64) {
+        let name = core::any::type_name::<T>();
+        let a = [-4.771110475518541];
+        let rows = [(&a[..], lo, hi)];
+        let (mut p, mut s, info) = solve::<T>(&[&[0.0]], &[0.01], &rows, &[(lb, INF)]);
+        let x = s.solution()[0].to_f64();
+        assert_eq!(info.status, Status::Optimal, "{name} cold: {info:?}");
+        // f32's relative round-off, a few ulps of the answer and of the row's value.
+        assert!(
+            (x - want).abs() <= 1e-6 * (1.0 + want.abs()),
+            "{name} cold: x = {x}"
+        );
+        p.linear_mut()[0] = T::c(0.019);
+        let info = s.solve_warm(&p, &Settings::default());
+        let x = s.solution()[0].to_f64();
+        assert_eq!(info.status, Status::Optimal, "{name} warm: {info:?}");
+        assert!(
+            (x - want).abs() <= 1e-6 * (1.0 + want.abs()),
+            "{name} warm: x = {x}"
+        );
+    }
+    let near = -3.741952015236041;
+    let want = near / -4.771110475518541;
+    check::<f64>(-1e15, 0.0, -7.2081940880678435, 0.0);
+    check::<f32>(-1e15, 0.0, -7.2081940880678435, 0.0);
+    check::<f64>(-1e15, near, 0.0, want);
+    check::<f32>(-1e15, near, 0.0, want);
+}
+
+/// Bug 12 (f64, an LP; found by `optimal_is_feasible_arbitrary` with a random seed): a
+/// variable bound far out, `-1e50 <= x_1 <= -2.0055`, and an equality `5.087 x_1 = 0`:
+/// infeasible (the bound's normal is the row's over `5.087`, a Farkas certificate in closed
+/// form). The round-off floor of the redundancy test was measured at the largest variable
+/// bound (`16 n eps 1e50`), the bound was set aside and the solver returned `Optimal` at
+/// `x_1 = 0`. With the equality on `x_0` instead the problem is feasible: `x_0 = 0`, `x_1` in
+/// its bounds. f32 with `-1e12` (f32 refuses `1e50`, beyond its `max_abs_input`).
+#[test]
+fn far_variable_bound_does_not_excuse_an_inconsistent_equality() {
+    fn check<T: Real>(far: f64) {
+        let name = core::any::type_name::<T>();
+        let bounds = [(-2.6852371627609273, 0.0), (far, -2.005531236504035)];
+        let zero: [&[f64]; 2] = [&[0.0, 0.0], &[0.0, 0.0]];
+        let on_x1 = [0.0, 5.087274605118903];
+        let (_, _, info) = solve::<T>(&zero, &[0.0, 0.0], &[(&on_x1[..], 0.0, 0.0)], &bounds);
+        assert_eq!(info.status, Status::Infeasible, "{name}: {info:?}");
+        let on_x0 = [5.087274605118903, 0.0];
+        let (_, s, info) = solve::<T>(&zero, &[0.0, 0.0], &[(&on_x0[..], 0.0, 0.0)], &bounds);
+        assert_eq!(info.status, Status::Optimal, "{name}: {info:?}");
+        let x = s.solution();
+        assert!(x[0].to_f64().abs() <= 1e-12, "{name}: x = {x:?}");
+        let x1 = x[1].to_f64();
+        assert!(
+            far <= x1 && x1 <= -2.005531236504035 * (1.0 - 1e-6),
+            "{name}: x = {x:?}"
+        );
+    }
+    check::<f64>(-1e50);
+    check::<f32>(-1e12);
 }

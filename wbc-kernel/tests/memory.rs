@@ -17,10 +17,12 @@ fn solver_bound<T>(n: usize, m: usize) -> usize {
 fn solver_at_arm_capacity_fits_its_bound() {
     assert!(size_of::<QpSolver<f32, 8, 16>>() <= solver_bound::<f32>(8, 16));
     assert!(size_of::<QpSolver<f64, 8, 16>>() <= solver_bound::<f64>(8, 16));
-    // The arm's QP solver state: 1168 B (f32) and 2144 B (f64) today; the ceilings leave
-    // room for a few scalars, so that growth is a decision, not an accident.
-    assert!(size_of::<QpSolver<f32, 8, 16>>() <= 1200, "about 1.1 KiB");
-    assert!(size_of::<QpSolver<f64, 8, 16>>() <= 2200, "about 2.1 KiB");
+    // The arm's QP solver state: 1200 B (f32) and 2184 B (f64) today (`cargo run --example
+    // sizes`; the last 8 B are the scale of x without the constraint that set it, which
+    // keeps a far side from excusing near ones); the ceilings leave room for a few scalars,
+    // so that growth is a decision, not an accident.
+    assert!(size_of::<QpSolver<f32, 8, 16>>() <= 1232, "about 1.2 KiB");
+    assert!(size_of::<QpSolver<f64, 8, 16>>() <= 2232, "about 2.2 KiB");
 }
 
 #[test]

@@ -14,18 +14,22 @@ pub struct Settings<T> {
     pub max_iterations: u32,
     /// A constraint `a'x >= b` (a bound on `x_j`: `a = e_j`) counts as violated when `b - a'x`
     /// exceeds `primal_tol * (|b| + min(|a'x|, ||a||_1 xref)) + 2 eps sum_j |a_j x_j| +
-    /// 16 n eps sides`: relative to the constraint's side and value (as OSQP's
-    /// `eps_rel max(|Ax|, |z|)`), never beyond the data's scale of `x` (`xref`, the largest
-    /// finite bound or row side over the row's norm), plus the round-off of the sum and of the
-    /// sides (`sides` the larger finite `|lo|`, `|hi|`). A working-set member, held as an
+    /// 16 n eps min(sides, ||a||_1 xref)`: relative to the constraint's side and value (as
+    /// OSQP's `eps_rel max(|Ax|, |z|)`), never beyond the data's scale of `x` (`xref`, the
+    /// largest finite bound or row side over the row's norm, at most the largest bound when
+    /// every variable has both), plus the round-off of the sum and of the sides (`sides` the
+    /// larger finite `|lo|`, `|hi|`). A working-set member, held as an
     /// equality, may also miss by the round-off of a computed `x`,
     /// `n eps ||a||_1 max(||x||_inf, xref)`. No absolute part: the test is the same when the
     /// variables, the rows or the bounds are scaled by any power of ten.
     /// Default `1e-9` (f64), `1e-5` (f32).
     pub primal_tol: T,
     /// A new constraint normal is linearly dependent on the working set when the part of
-    /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`.
-    /// Default `1e-20` (f64), `1e-10` (f32): squared, so about `1e-10` / `1e-5` in norm.
+    /// `J'n` outside the working set has squared norm `<= dependency_tol * ||J'n||^2`, or
+    /// (under `1e-6` of the norm in f64, `1e-2` in f32) no more than the round-off the working set's conditioning
+    /// puts on it, `eps max_k ||R_k|| / |R_kk|` of `||J'n||` (relative, so the same for any
+    /// scaling of the rows). Default `1e-20` (f64), `1e-10` (f32): squared, so about
+    /// `1e-10` / `1e-5` in norm.
     pub dependency_tol: T,
     /// Equality rows join the working set before the first scan (a cold start finds them
     /// without a scan and a step each) when the part of `J'n` outside the set so far has
@@ -38,13 +42,14 @@ pub struct Settings<T> {
     /// A violated constraint `n'x >= b` whose normal is a combination `n = sum_k r_k n_k` of
     /// working-set members (linearly dependent, and no partial step possible) is set aside as
     /// redundant, instead of reported infeasible, when its right-hand side is the same
-    /// combination of theirs up to round-off: `b - sum_k r_k b_k <=
-    /// redundancy_tol * (|b| + sum_k |r_k b_k|) + 16 n eps ||n||_2 xref` (a duplicated or
-    /// combined equality; the last term because sides carry the round-off of what computed
+    /// combination of theirs up to round-off: `b - sum_k r_k b_k <= tol` or `b - n'x <= tol`
+    /// at the iterate (which satisfies the members), with `tol = redundancy_tol |b| +
+    /// 16 n eps ||n||_2 xref + q eps sum_k |r_k b_k|` over the `q` members (a duplicated or
+    /// combined equality; the `xref` term because sides carry the round-off of what computed
     /// them: `xref` is the data's scale of `x`, its largest finite bound or row side over the
-    /// row's norm).
-    /// Beyond it the combination is a Farkas certificate and the problem is infeasible. Every
-    /// term scales with the data, so no scaling changes the verdict.
+    /// row's norm; the last because the sum carries its own).
+    /// Beyond it, by both measures, the combination is a Farkas certificate and the problem
+    /// is infeasible. Every term scales with the data, so no scaling changes the verdict.
     /// Default `1e-8` (f64), `1e-4` (f32): ten times `primal_tol`.
     pub redundancy_tol: T,
     /// `|H[i][j] - H[j][i]| <= symmetry_tol * max|H|` is accepted as symmetric

@@ -111,6 +111,10 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     /// The data's scale of `x` in this solve: the largest finite bound, and rows' sides over
     /// their norms.
     xref: T,
+    /// The constraint (`id`) whose sides set `xref`, and `xref` without it: the scale of `x`
+    /// that constraint's own round-off is measured at ([`QpSolver::xref_without`]).
+    xref_id: u32,
+    xref_second: T,
     act: [ActiveConstraint; N],
     act_eq: [bool; N],
     q: usize,
@@ -157,6 +161,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             row_abs: zero_matrix(),
             rho_min: T::ZERO,
             xref: T::ZERO,
+            xref_id: u32::MAX,
+            xref_second: T::ZERO,
             act: [ActiveConstraint {
                 id: 0,
                 upper: false,
@@ -369,17 +375,21 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let mut worst = self.scan_worst;
         // Primal feasibility; a multiplier only at its own active side (complementarity).
         // A working-set member is held as an equality (`x` solves the members' equations, then
-        // is refined): its residual is round-off, `n eps ||a||_1` times the scale of x,
-        // `max(||x||_inf, xref)` (a row at 0 whose variables are all 0 comes out as `1e-78`,
-        // or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`, which no
-        // relative test can tell from a violation). Not the unconstrained minimiser's scale:
-        // a huge one would excuse anything. Constraints outside the working set get no floor.
-        let xinf = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
-        let noise = noise_of::<T>(n) * xinf.larger(self.xref);
-        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T| {
+        // is refined): its residual is round-off, `n eps` times the larger of its own terms
+        // `sum_j |a_j x_j|` and `||a||_1 xref` (a row at 0 whose variables are all 0 comes out
+        // as `1e-78`, or as `8e-29` at an x of `1e-27` in a problem with bounds of `160`,
+        // which no relative test can tell from a violation). Not `||a||_1 ||x||_inf`: in f32
+        // an undetected dependent step left `x_4 = -1.4e9` on a variable in no row, and that
+        // scale excused a violation of `2.0` of a member whose terms are `2.1`. Not the
+        // unconstrained minimiser's scale either: a huge one would excuse anything.
+        // Constraints outside the working set get no floor.
+        let noise = noise_of::<T>(n);
+        let xnear = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
+        let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T, id: usize| {
+            let xnear = xnear.larger(self.xref_without(id));
             let sides = sides_of(lo, hi);
-            let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref) + floor;
-            let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref) + floor;
+            let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref, xnear) + floor;
+            let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref, xnear) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
             let sign_ok = y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
@@ -395,8 +405,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             };
             let floor = match state {
-                MEMBER => noise,
-                ASIDE => self.aside_tol(s, n, jx, p.lb[jx], p.ub[jx]),
+                MEMBER => noise * self.x[jx].abs().larger(self.xref),
+                ASIDE => self.aside_tol(s, n, jx, p.lb[jx], p.ub[jx], self.x[jx]),
                 _ => continue,
             };
             let (xj, lo, hi, y) = (self.x[jx], p.lb[jx], p.ub[jx], yb[jx]);
@@ -405,7 +415,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // (`lo <= hi`) with zero violation, its multiplier at that side.
             let exact = (xj == hi && y >= T::zero()) || (xj == lo && y <= T::zero());
             let holds =
-                (state == MEMBER && exact) || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y);
+                (state == MEMBER && exact) || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y, jx);
             if !holds {
                 return None;
             }
@@ -417,11 +427,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let a = col(&p.at, i, n);
             let v = dot(a, x);
-            // (`state` is MEMBER or ASIDE here.)
+            // (`state` is MEMBER or ASIDE here.) A member's floor at `||a||_1 xref` first;
+            // its terms, computed only if that fails, may raise it (every test is monotone).
             let floor = if state == MEMBER {
-                noise * self.row_abs[i]
+                noise * self.row_abs[i] * self.xref
             } else {
-                self.aside_tol(s, n, n + i, p.bl[i], p.bu[i])
+                self.aside_tol(s, n, n + i, p.bl[i], p.bu[i], v)
             };
             // A member at its multiplier's side within `primal_tol` of that side plus the
             // floor, and inside the other, passes every test below (each tolerance is at least
@@ -438,10 +449,16 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 } else {
                     lo <= v && v <= hi
                 };
-            if !quick
-                && !side_ok(v, lo, hi, v.abs(), l1, floor, y)
-                && !side_ok(v, lo, hi, abs_dot(a, x), l1, floor, y)
-            {
+            if quick || side_ok(v, lo, hi, v.abs(), l1, floor, y, n + i) {
+                continue;
+            }
+            let terms = abs_dot(a, x);
+            let floor = if state == MEMBER {
+                floor.larger(noise * terms)
+            } else {
+                floor
+            };
+            if !side_ok(v, lo, hi, terms, l1, floor, y, n + i) {
                 return None;
             }
         }
@@ -573,6 +590,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // Row norms (2-norm: the unit of a row's violation; 1-norm: a cheap bound on the size
         // of the terms of `a'x`). A zero row is either always satisfied or infeasible.
         let mut xref = T::zero();
+        // The constraint that set `xref` and the largest of the others' scales.
+        let (mut xref_id, mut second) = (usize::MAX, T::zero());
+        let mut offer = |v: T, id: usize, xref: &mut T| {
+            if v > *xref {
+                second = *xref;
+                *xref = v;
+                xref_id = id;
+            } else {
+                second = second.larger(v);
+            }
+        };
         // The first equality row (`m`: none).
         let mut first_eq = m;
         for i in 0..m {
@@ -580,7 +608,18 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 first_eq = i;
             }
             let a = col(&p.at, i, n);
-            let nrm = a.iter().fold(T::zero(), |s2, &v| s2 + v * v).root();
+            let nrm2 = a.iter().fold(T::zero(), |s2, &v| s2 + v * v);
+            // A non-zero row so small that its squares lose precision (or vanish: `1e-300` in
+            // f64) would be taken for a zero row and its sides ignored: refused, as entries
+            // too large to square are ([`InputErrorKind::TooSmall`]).
+            if nrm2 < T::MIN_POSITIVE / T::EPSILON {
+                if let Some(j) = a.iter().position(|&v| v != T::zero()) {
+                    self.q = 0;
+                    let e = InputError::new("A", i * n + j, InputErrorKind::TooSmall);
+                    return (e.into(), 0, 0);
+                }
+            }
+            let nrm = nrm2.root();
             self.row_norm[i] = nrm;
             self.row_abs[i] = if nrm == T::zero() {
                 T::zero()
@@ -595,15 +634,28 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     return (Status::Infeasible, 0, 0);
                 }
             } else {
-                xref = xref.larger(sides_of(p.bl[i], p.bu[i]) / nrm);
+                offer(sides_of(p.bl[i], p.bu[i]) / nrm, n + i, &mut xref);
             }
         }
-        // `xref`: the data's own scale of `x` (finite bounds, and rows' sides over their norms).
+        // `xref`: the data's own scale of `x` (finite bounds, and rows' sides over their norms),
+        // but never beyond the box when every variable has both bounds: no feasible `x` lies
+        // outside it (a row `1e-300 x in [0, 1.94]` would otherwise set a scale of `2e300`
+        // next to `x in [-6.9, 0]`, and excuse its own violation at `x = -6.9`).
+        let mut boxed = T::zero();
         for jx in 0..n {
-            xref = xref.larger(sides_of(p.lb[jx], p.ub[jx]));
+            let (lo, hi) = (p.lb[jx], p.ub[jx]);
+            offer(sides_of(lo, hi), jx, &mut xref);
+            boxed = if lo.finite() && hi.finite() {
+                boxed.larger(lo.abs()).larger(hi.abs())
+            } else {
+                T::INFINITY
+            };
         }
+        xref = xref.smaller(boxed);
 
         self.xref = xref;
+        self.xref_id = xref_id as u32;
+        self.xref_second = second.smaller(boxed);
         // Factorise H, each pivot against its own diagonal entry; a singular H switches to
         // proximal rounds with H + rho I.
         let neg = s.singular_tol.root();
@@ -1044,6 +1096,53 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
+    /// Whether the candidate whose `d = J'n` has `||d_2||^2 = d2` and `||d||^2 = dd` is
+    /// linearly dependent on the working set: `d2 <= tol dd` ([`Settings::dependency_tol`]),
+    /// or `d2` within the round-off that the working set's own conditioning puts on it. Each
+    /// member `k` was added by rotating its `d_2` onto `R_kk`, which carries `eps ||R_k||`
+    /// of round-off: the span of `J`'s first columns is off by up to `eps ||R_k|| / |R_kk|`,
+    /// and so is any later `d_2`. A new `d_2` under `eps max_k ||R_k|| / |R_kk|` of `||d||`
+    /// is noise (in f32, a member added at `1.2e-3` of its norm gave an exactly dependent
+    /// bound a `d_2` of `4.9e-5`, five times `dependency_tol`'s `1e-5`, against a noise of
+    /// `1e-4`, and a step of `1e9`). Not `q eps` times it: that took independent rows of
+    /// f32 semidefinite problems (`d_2` at `1e-4..5e-4`, amplification `~2000`) for
+    /// dependent ones and proved a solvable problem infeasible. The amplification is only
+    /// measured for a `d_2` under `1e-6` (f64) or `1e-2` (f32) of `||d||`: above that it
+    /// would have to exceed `4e9` (f64) or `8e4` (f32) to matter.
+    fn dependent(&self, tol: T, d2: T, dd: T) -> bool {
+        if d2 <= tol * dd || d2 == T::zero() {
+            return true;
+        }
+        if d2 > T::pick(1e-12, 1e-4) * dd {
+            return false;
+        }
+        let (_, _, q) = self.sizes();
+        let mut amp = T::zero();
+        for k in 0..q {
+            let rk = col(&self.r, k, k + 1);
+            let diag = rk.get(k).copied().unwrap_or(T::zero()).abs();
+            let nrm = dot(rk, rk).root();
+            if diag > T::zero() {
+                amp = amp.larger(nrm / diag);
+            }
+        }
+        let noise = T::EPSILON * amp;
+        d2 <= noise * noise * dd
+    }
+
+    /// The data's scale of `x` without constraint `id`'s own sides: `xref`, or for the
+    /// constraint that set it the largest of the others'. With the answer's `||x||_inf`, the
+    /// scale at which a side's round-off is measured ([`viol_tol`]): a far side
+    /// (`-4.8 x in [-1e15, 0]`) sets `xref = 2e14` and would excuse any miss of its near side.
+    #[inline]
+    fn xref_without(&self, id: usize) -> T {
+        if id == self.xref_id as usize {
+            self.xref_second
+        } else {
+            self.xref
+        }
+    }
+
     /// Squared norms of `d` outside and over the working set part: `(||d_2||^2, ||d||^2)`.
     fn d_norms(&self) -> (T, T) {
         let (n, _, q) = self.sizes();
@@ -1263,30 +1362,44 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (res, lower, objective)
     }
 
-    /// The round-off a right-hand side may carry at the data's scale of `x`:
-    /// `16 n eps ||a||_2 xref` (`xref` the largest finite bound, or row side over its norm;
-    /// 16 for the few operations that computed the side). A dependent constraint whose side
-    /// misses the combination of the working set's by no more than this (plus
-    /// `redundancy_tol` of the sides) is redundant, not infeasible.
-    fn aside_floor(&self, n: usize, c: ActiveConstraint) -> T {
+    /// The round-off a right-hand side `b` may carry at the scale of `x`:
+    /// `16 n eps ||a||_2 min(xref, max(||x||_inf, |b| / ||a||_2, xref'))` (`xref` the largest
+    /// finite bound, or row side over its norm, `xref'` the same without the constraint that
+    /// set it; 16 for the few operations that computed the side).
+    /// A dependent constraint whose side misses the combination of the working set's by no
+    /// more than this (plus `redundancy_tol` of the side) is redundant, not infeasible. Not
+    /// `xref` alone, nor the largest variable bound: a far side (`-4.8 x in [-1e15, -3.7]`, or
+    /// a bound `x_1 >= -1e50`) sets them to `2e14` or `1e50`, whose round-off would excuse
+    /// any miss of the near one.
+    fn aside_floor(&self, n: usize, c: ActiveConstraint, b: T) -> T {
         let id = c.id as usize;
         let norm = if id < n {
             T::one()
         } else {
             self.row_norm.get(id - n).copied().unwrap_or(T::one())
         };
-        T::c(16.0) * noise_of::<T>(n) * norm * self.xref
+        let own = if norm > T::zero() {
+            b.abs() / norm
+        } else {
+            T::zero()
+        };
+        let xs = self.x.as_slice()[..n.min(N)]
+            .iter()
+            .fold(own.larger(self.xref_second), |a, v| a.larger(v.abs()));
+        T::c(16.0) * noise_of::<T>(n) * norm * self.xref.smaller(xs)
     }
 
-    /// The tolerance that sets constraint `id` (sides `lo`, `hi`) aside as redundant:
-    /// `redundancy_tol` of its sides plus [`QpSolver::aside_floor`]; the certificate holds a
-    /// constraint set aside to it.
-    fn aside_tol(&self, s: &Settings<T>, n: usize, id: usize, lo: T, hi: T) -> T {
+    /// The tolerance that sets constraint `id` (sides `lo`, `hi`, value `v` at `x`) aside as
+    /// redundant: `redundancy_tol` of the side it is nearer to violating plus
+    /// [`QpSolver::aside_floor`]; the certificate holds a constraint set aside to it.
+    #[allow(clippy::too_many_arguments)]
+    fn aside_tol(&self, s: &Settings<T>, n: usize, id: usize, lo: T, hi: T, v: T) -> T {
         let c = ActiveConstraint {
             id: id as u32,
             upper: false,
         };
-        self.aside_floor(n, c) + s.redundancy_tol * sides_of(lo, hi)
+        let (_, b, _) = worse_side(lo, hi, v);
+        self.aside_floor(n, c, b) + s.redundancy_tol * b.abs()
     }
 
     /// Adds a working-set entry without a step (a warm start's, an equality) when it fits the
@@ -1307,7 +1420,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         self.compute_d(p, c);
         let (d2, dd) = self.d_norms();
-        if d2 <= tol * dd || d2 == T::zero() {
+        if self.dependent(tol, d2, dd) {
             return false;
         }
         self.add_constraint(c, is_equality(p, n, c), T::zero());
@@ -1354,7 +1467,23 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             if !(viol > s.primal_tol * b.abs()) || (best.is_some() && viol <= best_v) {
                 continue;
             }
-            if viol <= viol_tol(s, n, b, sides_of(lo, hi), v, v.abs(), T::one(), self.xref) {
+            if xinf < T::zero() {
+                xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
+            }
+            let xnear = xinf.larger(self.xref_without(jx));
+            if viol
+                <= viol_tol(
+                    s,
+                    n,
+                    b,
+                    sides_of(lo, hi),
+                    v,
+                    v.abs(),
+                    T::one(),
+                    self.xref,
+                    xnear,
+                )
+            {
                 continue;
             }
             best_v = viol;
@@ -1398,8 +1527,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
             }
             let sides = sides_of(lo, hi);
-            if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref)
-                && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref)
+            let xnear = xinf.larger(self.xref_without(n + i));
+            if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref, xnear)
+                && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref, xnear)
             {
                 continue;
             }
@@ -1452,7 +1582,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 let (_, _, q) = self.sizes();
                 let (d2, dd) = self.d_norms();
                 // Primal direction z = J_2 d_2 and its curvature z'n = ||d_2||^2.
-                let full = if d2 > s.dependency_tol * dd && d2 > T::zero() {
+                let full = if !self.dependent(s.dependency_tol, d2, dd) {
                     // (`d2 > 0`: `q < n`.) The first term written, not a cleared `z` added to.
                     // (`get`: the optimiser cannot carry `q < n` from `d2 > 0` to the index.)
                     let dq = self.d.get(q).copied().unwrap_or(T::zero());
@@ -1526,10 +1656,19 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     // point that satisfies the members. Right-hand sides carry the round-off
                     // of whatever computed them, so the gap must also exceed that at the
                     // data's scale of `x` (`aside_floor`): a level QP whose sides are `4e-13`
-                    // of round-off next to bounds of `50` is not infeasible.
+                    // of round-off next to bounds of `50` is not infeasible. The sum itself
+                    // carries up to `q eps sum_k |r_k b_k|` of round-off (that, not a multiple
+                    // of `redundancy_tol`: in f32 `1e-4 sum_k |r_k b_k|` exceeded a gap of
+                    // `0.28` at `|r| ~ 800`, and `16 n eps` of it a gap of `7e-4` at
+                    // `sum_k |r_k b_k| = 192`, both certified infeasible by Clarabel). The
+                    // same gap is the violation `-slack` at `x`, which satisfies the members:
+                    // it must agree, so that no round-off of `r` alone makes a consistent
+                    // constraint a certificate.
                     let id = c.id as usize;
-                    let floor = self.aside_floor(n, c);
-                    if b - comb > s.redundancy_tol * (b.abs() + mag) + floor {
+                    let tol = s.redundancy_tol * b.abs()
+                        + self.aside_floor(n, c, b)
+                        + noise_of::<T>(q) * mag;
+                    if b - comb > tol && -slack > tol {
                         return Inner::Infeasible;
                     }
                     if id < n {
@@ -1625,9 +1764,14 @@ fn noise_of<T: Real>(n: usize) -> T {
 /// OSQP's `eps_rel max(|Ax|, |z|)`, but never beyond the data's scale of x: a violation of
 /// `2e11` at an `x` of `1e20` is one) plus round-off: of the sum, `2 eps terms` (its
 /// result and largest term; more would excuse real violations of f32 rows at `|x| ~ 2e3`), and
-/// of sides computed from data of their size, `16 n eps sides`, `sides` the larger finite
-/// `|lo|`, `|hi|` of the constraint (at a degenerate vertex where rows `[0, 300]`,
-/// `[-160, 0]`, ... meet at `x = 0`, an `x` of `1e-35` is no violation of any of them).
+/// of sides computed from data of their size, `16 n eps min(sides, l1 xnear)`, `sides` the
+/// larger finite `|lo|`, `|hi|` of the constraint (at a degenerate vertex where rows
+/// `[0, 300]`, `[-160, 0]`, ... meet at `x = 0`, an `x` of `1e-35` is no violation of any of
+/// them), at most the largest value the row takes at `xnear`, the larger of `||x||_inf` and
+/// the data's scale of x without the constraint's own sides (a side far out of reach says
+/// nothing of the round-off of the near one: in f32 a row `-4.8 x in [-1e15, 0]` at
+/// `x = -7.2`, on its bound, is violated by `34`, which `16 eps 1e15` would excuse, and in
+/// f64 a bound `x in [-1e50, -2]` at `x = 0` by `2`; not `xref`, which such a far side sets).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn viol_tol<T: Real>(
@@ -1639,10 +1783,11 @@ fn viol_tol<T: Real>(
     terms: T,
     l1: T,
     xref: T,
+    xnear: T,
 ) -> T {
     s.primal_tol * (b.abs() + value.abs().smaller(l1 * xref))
         + T::c(2.0) * T::EPSILON * terms
-        + T::c(16.0) * noise_of::<T>(n) * sides
+        + T::c(16.0) * noise_of::<T>(n) * sides.smaller(l1 * xnear)
 }
 
 /// The side of `lo <= v <= hi` that may be violated (with `lo <= hi` at most one is: the one
