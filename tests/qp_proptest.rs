@@ -14,11 +14,19 @@
 //! of the bugs in `qp_regressions.rs`.
 //!
 //! The capacities are small (`N = 8`, `M = 10`) so that many cases run quickly.
+//!
+//! The cases come from a fixed seed ([`config`]), so every run, CI's included, tests the same
+//! 400 problems per property and a failure reproduces. To search further, set proptest's own
+//! variables: `PROPTEST_RNG_SEED=<u64> PROPTEST_CASES=200000 cargo test --release --test
+//! qp_proptest`; a failure it finds is saved in `qp_proptest.proptest-regressions` and then
+//! replayed by every run before the seeded cases (bugs 7 and 8 of `qp_regressions.rs` were found
+//! that way, in CI, before the seed was fixed).
 
 mod common;
 
 use common::documented;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 use wbc_kernel::Real;
 
@@ -300,8 +308,24 @@ fn solve_outcome(s: &Status) -> bool {
     )
 }
 
+/// 400 cases from a fixed seed, unless `PROPTEST_CASES` or `PROPTEST_RNG_SEED` say otherwise
+/// (proptest reads them into its default configuration).
+fn config() -> ProptestConfig {
+    let d = ProptestConfig::default();
+    let set = |name: &str| std::env::var_os(name).is_some();
+    ProptestConfig {
+        cases: if set("PROPTEST_CASES") { d.cases } else { 400 },
+        rng_seed: if set("PROPTEST_RNG_SEED") {
+            d.rng_seed
+        } else {
+            RngSeed::Fixed(0x9b_2026)
+        },
+        ..d
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     /// Arbitrary (often invalid) data, f64: no panic, documented status, finite output.
     #[test]
