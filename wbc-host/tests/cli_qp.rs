@@ -1,11 +1,19 @@
 //! End-to-end tests of `wbc qp solve`: the built binary on files written to a temp dir, one
 //! per exit code of the spec, hostile inputs included.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+
+use common::cli::{finished, Run};
 
 use serde_json::Value;
+
+/// A fresh file path for this binary's inputs.
+fn tmp_path(ext: &str) -> PathBuf {
+    common::cli::tmp_path("cli_qp", ext)
+}
 
 const SIMPLE: &str = r#"{"name": "simple", "n": 3,
   "H": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "f": [-1, -2, -3],
@@ -18,44 +26,6 @@ const SIMPLE_OBJ: f64 = -5.25;
 /// x >= 0 and x0 + x1 <= -1: no feasible point.
 const INFEASIBLE: &str = r#"{"name": "infeasible", "n": 2, "H": [[1, 0], [0, 1]], "f": [0, 0],
   "A": [[1, 1]], "bl": [null], "bu": [-1], "lb": [0, 0]}"#;
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-impl Run {
-    fn records(&self) -> Vec<Value> {
-        self.stdout
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("bad line {l:?}: {e}")))
-            .collect()
-    }
-}
-
-fn tmp_path(ext: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_qp");
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let k = COUNTER.fetch_add(1, Ordering::SeqCst);
-    dir.join(format!("p{}_{k}.{ext}", std::process::id()))
-}
-
-/// The exit code and output of a finished `wbc`, which must not have panicked.
-fn finished(out: std::process::Output) -> Run {
-    let run = Run {
-        code: out.status.code().expect("exited normally, not by a signal"),
-        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
-    };
-    assert!(
-        !run.stderr.contains("panicked"),
-        "wbc panicked: {}",
-        run.stderr
-    );
-    run
-}
 
 fn run_path(path: &Path, args: &[&str]) -> Run {
     let out = Command::new(env!("CARGO_BIN_EXE_wbc"))

@@ -1,47 +1,13 @@
 //! Issue 11's `wbc qp gen`, end to end: the built binary writes the benchmark families, which
 //! read back through the exchange-format reader as the generators' problems bit for bit.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+mod common;
 
+use common::cli::wbc;
 use wbc_host::bench_families::{self, Mode, FAMILIES, N40, N8};
 use wbc_host::dense::DenseQp;
 use wbc_host::gen::{drifting_sequence_opts, random_qp, RandomQpOptions};
 use wbc_host::qpjson::parse_jsonl;
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-/// Runs `wbc ARGS`, which must exit normally and not panic.
-fn wbc(args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
-        .args(args)
-        .output()
-        .expect("run wbc");
-    let run = Run {
-        code: out.status.code().expect("exited normally, not by a signal"),
-        stdout: String::from_utf8(out.stdout).expect("utf-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("utf-8 stderr"),
-    };
-    assert!(
-        !run.stderr.contains("panicked"),
-        "wbc panicked: {}",
-        run.stderr
-    );
-    run
-}
-
-fn tmp_path(ext: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_qp_gen");
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let k = COUNTER.fetch_add(1, Ordering::SeqCst);
-    dir.join(format!("p{}_{k}.{ext}", std::process::id()))
-}
 
 /// `wbc qp gen ARGS` on standard output, which must succeed, read back by the project's reader.
 fn gen(args: &[&str]) -> (String, Vec<DenseQp>) {
@@ -181,7 +147,7 @@ fn same_seed_same_output_other_seed_other_output() {
 
 #[test]
 fn out_writes_the_same_lines_to_a_file() {
-    let path = tmp_path("jsonl");
+    let path = common::cli::tmp_path("cli_qp_gen", "jsonl");
     let p = path.to_str().expect("utf-8 path");
     let run = wbc(&["qp", "gen", "n40-drift", "--count", "3", "--out", p]);
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -198,7 +164,7 @@ fn out_writes_the_same_lines_to_a_file() {
 #[test]
 fn generated_files_solve_cold_and_warm() {
     for (f, warm) in [("n8", false), ("n40", false), ("n8-drift", true)] {
-        let path = tmp_path("jsonl");
+        let path = common::cli::tmp_path("cli_qp_gen", "jsonl");
         let p = path.to_str().expect("utf-8 path");
         let run = wbc(&["qp", "gen", f, "--count", "4", "--out", p]);
         assert_eq!(run.code, 0, "{}", run.stderr);
@@ -252,7 +218,7 @@ fn bad_arguments_exit_2_with_a_message() {
     );
     expect_usage_error(&["n8", "--frobnicate"], &["--frobnicate"]);
     // Unwritable outputs: a missing folder, a folder.
-    let missing = tmp_path("d").join("no/such/dir/x.jsonl");
+    let missing = common::cli::tmp_path("cli_qp_gen", "d").join("no/such/dir/x.jsonl");
     let m = missing.to_str().expect("utf-8");
     expect_usage_error(&["n8", "--out", m], &["cannot create", "x.jsonl"]);
     let dir = std::env::temp_dir();

@@ -1,43 +1,15 @@
 //! End-to-end tests of `wbc sim`: the built binary, both scenarios, the files it writes, the
 //! figures, the export of its QPs and its errors.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+mod common;
+
+use std::path::Path;
+
+use common::cli::wbc;
 
 use serde_json::Value;
 use wbc_host::sim::output::CSV_HEADER;
 use wbc_host::sim::plots::{FIG10_SIZE, FIG6_SIZE};
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn wbc(args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_wbc"))
-        .args(args)
-        .output()
-        .expect("run wbc");
-    let run = Run {
-        code: out.status.code().expect("exited normally"),
-        stdout: String::from_utf8(out.stdout).expect("utf-8"),
-        stderr: String::from_utf8(out.stderr).expect("utf-8"),
-    };
-    assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
-    run
-}
-
-fn tmp_dir() -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let k = COUNTER.fetch_add(1, Ordering::SeqCst);
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli_sim")
-        .join(format!("r{}_{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -78,7 +50,7 @@ fn help_lists_scenarios_and_algorithms() {
 
 #[test]
 fn transition_run_writes_its_columns_and_summary() {
-    let dir = tmp_dir();
+    let dir = common::cli::tmp_dir("cli_sim");
     let out = dir.to_str().unwrap();
     let r = wbc(&[
         "sim",
@@ -136,7 +108,7 @@ fn transition_run_writes_its_columns_and_summary() {
 
 #[test]
 fn all_with_plot_prints_tables_and_draws_the_figures() {
-    let dir = tmp_dir();
+    let dir = common::cli::tmp_dir("cli_sim");
     let out = dir.to_str().unwrap();
     let r = wbc(&[
         "sim",
@@ -200,7 +172,7 @@ fn all_with_plot_prints_tables_and_draws_the_figures() {
 
 #[test]
 fn export_replays_with_qp_solve() {
-    let dir = tmp_dir();
+    let dir = common::cli::tmp_dir("cli_sim");
     std::fs::create_dir_all(&dir).unwrap();
     let qps = dir.join("rhp1.jsonl");
     let r = wbc(&[
@@ -227,7 +199,7 @@ fn export_replays_with_qp_solve() {
 
 #[test]
 fn usage_errors_exit_2_with_a_message() {
-    let dir = tmp_dir();
+    let dir = common::cli::tmp_dir("cli_sim");
     let out = dir.to_str().unwrap();
     let r = wbc(&["sim", "--scenario", "fixed", "--algo", "rhp1", "--out", out]);
     assert_eq!(r.code, 2);
@@ -276,7 +248,7 @@ fn usage_errors_exit_2_with_a_message() {
 
 #[test]
 fn table_names_the_run_length_and_f32_refuses_the_f64_reference() {
-    let dir = tmp_dir();
+    let dir = common::cli::tmp_dir("cli_sim");
     let out = dir.to_str().unwrap();
     let r = wbc(&["sim", "--all", "--steps", "250", "--out", out]);
     assert_eq!(r.code, 0, "{}", r.stderr);
@@ -314,7 +286,10 @@ fn table_names_the_run_length_and_f32_refuses_the_f64_reference() {
 /// (no-priority), printed below.
 #[test]
 fn f32_runs_every_accepted_algorithm_and_agrees_with_f64() {
-    let (d32, d64) = (tmp_dir(), tmp_dir());
+    let (d32, d64) = (
+        common::cli::tmp_dir("cli_sim"),
+        common::cli::tmp_dir("cli_sim"),
+    );
     for (dir, extra) in [(&d32, Some("--f32")), (&d64, None)] {
         let mut args = vec!["sim", "--scenario", "both", "--all", "--out"];
         args.push(dir.to_str().unwrap());
@@ -378,7 +353,10 @@ fn f32_runs_every_accepted_algorithm_and_agrees_with_f64() {
 /// The same run without the cap exits 0.
 #[test]
 fn non_optimal_cycles_exit_1_and_are_counted() {
-    let (capped, free) = (tmp_dir(), tmp_dir());
+    let (capped, free) = (
+        common::cli::tmp_dir("cli_sim"),
+        common::cli::tmp_dir("cli_sim"),
+    );
     let run = |dir: &Path, cap: Option<&str>| {
         let mut args = vec!["sim", "--algo", "rhp", "--steps", "50", "--out"];
         args.push(dir.to_str().unwrap());

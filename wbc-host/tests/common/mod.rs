@@ -2,6 +2,8 @@
 //! and uses part of it).
 #![allow(dead_code)]
 
+pub mod cli;
+
 use nalgebra::{SMatrix, Vector1};
 use wbc_kernel::arm4_control::ArmTasks;
 
