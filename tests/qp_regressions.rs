@@ -694,3 +694,32 @@ fn far_variable_bound_does_not_excuse_an_inconsistent_equality() {
     check::<f64>(-1e50);
     check::<f32>(-1e12);
 }
+
+/// Bug 13 (f32, an LP, cold; found by `optimal_is_feasible_arbitrary` with a random seed):
+/// `min -4.63 x_1, 0.1355 <= x_0 <= 1e15, x_1 >= 0, 7.787 x_0 + 9.986 x_1 in [-3.22, 0]`:
+/// infeasible (the row is at least `7.787 * 0.1355 = 1.055` on the box, closed form). With
+/// the row in the working set, f32 returned `Optimal` at `x = (0.1355, 0)`, the row violated
+/// by `1.055`: the certificate measured a member's round-off at `xref = 1e15`, which the far
+/// bound sets. Now at the member's own side and the data's scale without that bound, so the
+/// point fails the certificate; f64 (and f32 from a warm start) prove infeasibility.
+#[test]
+fn far_bound_does_not_excuse_a_member_row() {
+    fn run<T: Real>() -> (Status, Status) {
+        let a = [7.787402132456731, 9.986436511990588];
+        let rows = [(&a[..], -3.224142499847529, 0.0)];
+        let bounds = [(0.1354651265762513, 1e15), (0.0, INF)];
+        let zero: [&[f64]; 2] = [&[0.0, 0.0], &[0.0, 0.0]];
+        let (mut p, mut s, cold) = solve::<T>(&zero, &[0.0, -4.631423265647325], &rows, &bounds);
+        p.linear_mut()[1] = T::c(0.9 * -4.631423265647325 + 0.01);
+        let warm = s.solve_warm(&p, &Settings::default());
+        (cold.status, warm.status)
+    }
+    assert_eq!(run::<f64>(), (Status::Infeasible, Status::Infeasible));
+    let (cold, warm) = run::<f32>();
+    // Never `Optimal`; f32's cold path cannot certify its point and says so.
+    assert!(
+        matches!(cold, Status::Infeasible | Status::Inaccurate),
+        "{cold:?}"
+    );
+    assert_eq!(warm, Status::Infeasible);
+}

@@ -384,12 +384,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // unconstrained minimiser's scale either: a huge one would excuse anything.
         // Constraints outside the working set get no floor.
         let noise = noise_of::<T>(n);
-        let xnear = x.iter().fold(T::zero(), |a, v| a.larger(v.abs()));
+        let others = self.others_scale();
         let side_ok = |v: T, lo: T, hi: T, terms: T, l1: T, floor: T, y: T, id: usize| {
-            let xnear = xnear.larger(self.xref_without(id));
+            let xw = self.xref_without(id);
             let sides = sides_of(lo, hi);
-            let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref, xnear) + floor;
-            let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref, xnear) + floor;
+            let tl = viol_tol(s, n, lo, sides, v, terms, l1, self.xref, xw) + floor;
+            let th = viol_tol(s, n, hi, sides, v, terms, l1, self.xref, xw) + floor;
             let (ok_lo, ok_hi) = (lo - v <= tl, v - hi <= th);
             let (at_lo, at_hi) = (v - lo <= tl, hi - v <= th);
             let sign_ok = y == T::zero() || (y > T::zero() && at_hi) || (y < T::zero() && at_lo);
@@ -404,8 +404,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             let Some(&state) = self.bound_state.get(jx) else {
                 continue;
             };
+            // A member's floor at the scale of the others' data first; its own side, looked
+            // up only if that fails, may raise it (every test is monotone in the floor).
             let floor = match state {
-                MEMBER => noise * self.x[jx].abs().larger(self.xref),
+                MEMBER => noise * self.x[jx].abs().larger(others),
                 ASIDE => self.aside_tol(s, n, jx, p.lb[jx], p.ub[jx], self.x[jx]),
                 _ => continue,
             };
@@ -414,8 +416,12 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // A member refined onto its side holds it exactly (`refine` sets it): feasible
             // (`lo <= hi`) with zero violation, its multiplier at that side.
             let exact = (xj == hi && y >= T::zero()) || (xj == lo && y <= T::zero());
-            let holds =
-                (state == MEMBER && exact) || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y, jx);
+            let holds = (state == MEMBER && exact)
+                || side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y, jx)
+                || (state == MEMBER && {
+                    let floor = noise * xj.abs().larger(self.member_scale(p, jx, y));
+                    side_ok(xj, lo, hi, xj.abs(), T::one(), floor, y, jx)
+                });
             if !holds {
                 return None;
             }
@@ -427,10 +433,11 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let a = col(&p.at, i, n);
             let v = dot(a, x);
-            // (`state` is MEMBER or ASIDE here.) A member's floor at `||a||_1 xref` first;
-            // its terms, computed only if that fails, may raise it (every test is monotone).
+            // (`state` is MEMBER or ASIDE here.) A member's floor at the others' scale first;
+            // its own side and terms, looked up only if that fails, may raise it (every test
+            // is monotone in the floor).
             let floor = if state == MEMBER {
-                noise * self.row_abs[i] * self.xref
+                noise * self.row_abs[i] * others
             } else {
                 self.aside_tol(s, n, n + i, p.bl[i], p.bu[i], v)
             };
@@ -454,7 +461,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             }
             let terms = abs_dot(a, x);
             let floor = if state == MEMBER {
-                floor.larger(noise * terms)
+                let own = self.row_abs[i] * self.member_scale(p, n + i, y);
+                floor.larger(noise * terms.larger(own))
             } else {
                 floor
             };
@@ -1109,6 +1117,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// dependent ones and proved a solvable problem infeasible. The amplification is only
     /// measured for a `d_2` under `1e-6` (f64) or `1e-2` (f32) of `||d||`: above that it
     /// would have to exceed `4e9` (f64) or `8e4` (f32) to matter.
+    #[inline(always)]
     fn dependent(&self, tol: T, d2: T, dd: T) -> bool {
         if d2 <= tol * dd || d2 == T::zero() {
             return true;
@@ -1116,6 +1125,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if d2 > T::pick(1e-12, 1e-4) * dd {
             return false;
         }
+        self.dependent_by_noise(d2, dd)
+    }
+
+    /// The second half of [`QpSolver::dependent`]: `d2` within the working set's
+    /// amplification of round-off (out of line: rarely reached).
+    #[inline(never)]
+    fn dependent_by_noise(&self, d2: T, dd: T) -> bool {
         let (_, _, q) = self.sizes();
         let mut amp = T::zero();
         for k in 0..q {
@@ -1138,6 +1154,43 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn xref_without(&self, id: usize) -> T {
         if id == self.xref_id as usize {
             self.xref_second
+        } else {
+            self.xref
+        }
+    }
+
+    /// The scale of `x` a working-set member's residual is round-off of: the larger of its own
+    /// held side over its norm (the side of its multiplier; the nearer one without) and the
+    /// data's scale without the constraint that set `xref` (`xref` when no other constraint
+    /// has a scale), at most `xref`. Not `xref` itself: a far bound `x_0 <= 1e15` would
+    /// excuse, in f32, a member row violated by `1.05`.
+    /// `id` is the constraint, `y` its multiplier.
+    fn member_scale(&self, p: &QpProblem<T, N, M>, id: usize, y: T) -> T {
+        let (n, m, _) = self.sizes();
+        let (lo, hi, norm) = if id < n {
+            (p.lb[id], p.ub[id], T::one())
+        } else if id - n < m {
+            let i = id - n;
+            (p.bl[i], p.bu[i], self.row_norm[i])
+        } else {
+            return self.xref;
+        };
+        let upper = y > T::zero() || (y == T::zero() && hi.abs() <= lo.abs());
+        let side = if upper { hi } else { lo };
+        let own = if side.finite() && norm > T::zero() {
+            side.abs() / norm
+        } else {
+            T::zero()
+        };
+        own.larger(self.others_scale()).smaller(self.xref)
+    }
+
+    /// The data's scale of `x` without the constraint that set `xref` (`xref` itself when no
+    /// other constraint has a scale): the floor of [`QpSolver::member_scale`].
+    #[inline]
+    fn others_scale(&self) -> T {
+        if self.xref_second > T::zero() {
+            self.xref_second.smaller(self.xref)
         } else {
             self.xref
         }
@@ -1467,10 +1520,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             if !(viol > s.primal_tol * b.abs()) || (best.is_some() && viol <= best_v) {
                 continue;
             }
-            if xinf < T::zero() {
-                xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
-            }
-            let xnear = xinf.larger(self.xref_without(jx));
+            let xw = self.xref_without(jx);
             if viol
                 <= viol_tol(
                     s,
@@ -1481,7 +1531,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     v.abs(),
                     T::one(),
                     self.xref,
-                    xnear,
+                    xw,
                 )
             {
                 continue;
@@ -1527,9 +1577,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 xinf = x.iter().fold(T::zero(), |acc, v| acc.larger(v.abs()));
             }
             let sides = sides_of(lo, hi);
-            let xnear = xinf.larger(self.xref_without(n + i));
-            if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref, xnear)
-                && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref, xnear)
+            let xw = self.xref_without(n + i);
+            if viol <= viol_tol(s, n, b, sides, ax, l1 * xinf, l1, self.xref, xw)
+                && viol <= viol_tol(s, n, b, sides, ax, abs_dot(a, x), l1, self.xref, xw)
             {
                 continue;
             }
@@ -1764,14 +1814,15 @@ fn noise_of<T: Real>(n: usize) -> T {
 /// OSQP's `eps_rel max(|Ax|, |z|)`, but never beyond the data's scale of x: a violation of
 /// `2e11` at an `x` of `1e20` is one) plus round-off: of the sum, `2 eps terms` (its
 /// result and largest term; more would excuse real violations of f32 rows at `|x| ~ 2e3`), and
-/// of sides computed from data of their size, `16 n eps min(sides, l1 xnear)`, `sides` the
-/// larger finite `|lo|`, `|hi|` of the constraint (at a degenerate vertex where rows
-/// `[0, 300]`, `[-160, 0]`, ... meet at `x = 0`, an `x` of `1e-35` is no violation of any of
-/// them), at most the largest value the row takes at `xnear`, the larger of `||x||_inf` and
-/// the data's scale of x without the constraint's own sides (a side far out of reach says
-/// nothing of the round-off of the near one: in f32 a row `-4.8 x in [-1e15, 0]` at
-/// `x = -7.2`, on its bound, is violated by `34`, which `16 eps 1e15` would excuse, and in
-/// f64 a bound `x in [-1e50, -2]` at `x = 0` by `2`; not `xref`, which such a far side sets).
+/// of sides computed from data of their size, `16 n eps min(sides, max(terms, l1 xw))`,
+/// `sides` the larger finite `|lo|`, `|hi|` of the constraint (at a degenerate vertex where
+/// rows `[0, 300]`, `[-160, 0]`, ... meet at `x = 0`, an `x` of `1e-35` is no violation of
+/// any of them), at most the larger of the terms and the value the row takes at `xw`, the
+/// data's scale of x without the constraint's own sides ([`QpSolver::xref_without`]; a side
+/// far out of reach says nothing of the round-off of the near one: in f32 a row
+/// `-4.8 x in [-1e15, 0]` at `x = -7.2`, on its bound, is violated by `34`, which
+/// `16 eps 1e15` would excuse, and in f64 a bound `x in [-1e50, -2]` at `x = 0` by `2`; not
+/// `xref`, which such a far side sets).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn viol_tol<T: Real>(
@@ -1783,11 +1834,11 @@ fn viol_tol<T: Real>(
     terms: T,
     l1: T,
     xref: T,
-    xnear: T,
+    xw: T,
 ) -> T {
     s.primal_tol * (b.abs() + value.abs().smaller(l1 * xref))
         + T::c(2.0) * T::EPSILON * terms
-        + T::c(16.0) * noise_of::<T>(n) * sides.smaller(l1 * xnear)
+        + T::c(16.0) * noise_of::<T>(n) * sides.smaller(terms.larger(l1 * xw))
 }
 
 /// The side of `lo <= v <= hi` that may be violated (with `lo <= hi` at most one is: the one
