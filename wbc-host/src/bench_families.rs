@@ -1,4 +1,4 @@
-//! Issue 11 ("faster than DAQP, measured side by side"): the QP benchmark families, defined once.
+//! The QP benchmark families (issue 11, "faster than DAQP, measured side by side"), defined once.
 //!
 //! `benches/qp.rs`, `wbc qp gen` and `benches/compare_solvers.sh` all take their problems from
 //! here, so the criterion bench and the side-by-side comparison cannot drift apart.
