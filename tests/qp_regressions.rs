@@ -723,3 +723,28 @@ fn far_bound_does_not_excuse_a_member_row() {
     );
     assert_eq!(warm, Status::Infeasible);
 }
+
+/// Bug 14 (f32, LPs over cones, cold; found by `valid_convex_data` with random seeds): every
+/// finite side is 0, so the data give no scale of `x`. `min 2.25 x, -0.155 x <= 0`
+/// (`x* = 0`) ended at `x = 1e-13` from its proximal steps of `|f| / rho = 1e3`, and the
+/// certificate, measuring round-off at a scale of 0, called it `Inaccurate`. Now such data
+/// take the proximal rounds' own scale. Closed form: `x* = 0`, in both precisions.
+#[test]
+fn lp_over_a_cone_is_certified() {
+    fn check<T: Real>() {
+        let name = core::any::type_name::<T>();
+        let a = [-0.15530033304279178];
+        let rows = [(&a[..], -INF, 0.0)];
+        let (_, s, info) = solve::<T>(&[&[0.0]], &[2.2498077120637543], &rows, &[(-INF, INF)]);
+        assert_eq!(info.status, Status::Optimal, "{name}: {info:?}");
+        // Within the round-off of the proximal steps, `eps |f| / rho` (`rho = prox_rho |f|`
+        // for an LP without a scale), with a factor 16 for the few operations of a step:
+        // what the certificate may accept, `2e-3` in f32, `4e-9` in f64.
+        let rho = Settings::<T>::default().prox_rho.to_f64();
+        let bound = 16.0 * T::EPSILON.to_f64() / rho;
+        let x = s.solution()[0].to_f64();
+        assert!(x.abs() <= bound, "{name}: x = {x}, bound {bound}");
+    }
+    check::<f64>();
+    check::<f32>();
+}

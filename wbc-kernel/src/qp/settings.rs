@@ -14,14 +14,18 @@ pub struct Settings<T> {
     pub max_iterations: u32,
     /// A constraint `a'x >= b` (a bound on `x_j`: `a = e_j`) counts as violated when `b - a'x`
     /// exceeds `primal_tol * (|b| + min(|a'x|, ||a||_1 xref)) + 2 eps sum_j |a_j x_j| +
-    /// 16 n eps min(sides, ||a||_1 xref)`: relative to the constraint's side and value (as
-    /// OSQP's `eps_rel max(|Ax|, |z|)`), never beyond the data's scale of `x` (`xref`, the
-    /// largest finite bound or row side over the row's norm, at most the largest bound when
-    /// every variable has both), plus the round-off of the sum and of the sides (`sides` the
-    /// larger finite `|lo|`, `|hi|`). A working-set member, held as an
-    /// equality, may also miss by the round-off of a computed `x`,
-    /// `n eps ||a||_1 max(||x||_inf, xref)`. No absolute part: the test is the same when the
-    /// variables, the rows or the bounds are scaled by any power of ten.
+    /// 16 n eps min(sides, max(sum_j |a_j x_j|, ||a||_1 xref'))`: relative to the
+    /// constraint's side and value (as OSQP's `eps_rel max(|Ax|, |z|)`), never beyond the
+    /// data's scale of `x` (`xref`, the largest finite bound or row side over the row's norm,
+    /// at most the largest bound when every variable has both; for data with no finite
+    /// non-zero side and a singular `H`, the proximal rounds' `||f||_inf / rho`), plus the
+    /// round-off of the sum and of the sides (`sides` the larger finite `|lo|`, `|hi|`,
+    /// `xref'` the data's scale without the constraint's own sides: a far side does not
+    /// excuse a miss of the near one). A working-set member, held as an equality, may also
+    /// miss by the round-off of a computed `x`, `n eps max(sum_j |a_j x_j|, ||a||_1 s)`, `s`
+    /// the larger of its held side over its norm and the data's scale without the constraint
+    /// that set `xref`. No absolute part: the test is the same when the variables, the rows
+    /// or the bounds are scaled by any power of ten.
     /// Default `1e-9` (f64), `1e-5` (f32).
     pub primal_tol: T,
     /// A new constraint normal is linearly dependent on the working set when the part of
@@ -44,10 +48,12 @@ pub struct Settings<T> {
     /// redundant, instead of reported infeasible, when its right-hand side is the same
     /// combination of theirs up to round-off: `b - sum_k r_k b_k <= tol` or `b - n'x <= tol`
     /// at the iterate (which satisfies the members), with `tol = redundancy_tol |b| +
-    /// 16 n eps ||n||_2 xref + q eps sum_k |r_k b_k|` over the `q` members (a duplicated or
-    /// combined equality; the `xref` term because sides carry the round-off of what computed
-    /// them: `xref` is the data's scale of `x`, its largest finite bound or row side over the
-    /// row's norm; the last because the sum carries its own).
+    /// 16 n eps ||n||_2 min(xref, max(||x||_inf, |b| / ||n||_2, xref')) + q eps sum_k |r_k b_k|`
+    /// over the `q` members (a duplicated or combined equality; the second term because sides
+    /// carry the round-off of what computed them, at the scale of `x`: `xref` is the data's
+    /// scale, its largest finite bound or row side over the row's norm, `xref'` the same
+    /// without the constraint that set it, so that a far side elsewhere does not excuse an
+    /// inconsistent equality; the last because the sum carries its own).
     /// Beyond it, by both measures, the combination is a Farkas certificate and the problem
     /// is infeasible. Every term scales with the data, so no scaling changes the verdict.
     /// Default `1e-8` (f64), `1e-4` (f32): ten times `primal_tol`.

@@ -693,6 +693,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     T::one()
                 };
                 rho = s.prox_rho * curv;
+                // Data with no finite non-zero side (a cone: every side 0 or infinite) have no
+                // scale of x; the proximal rounds' own, the first step's `|f| / rho`, is the
+                // scale their round-off is of (an f32 LP `min 2.25 x, -0.155 x <= 0` ends at
+                // `x = 1e-13`, which no relative test at a scale of 0 can accept).
+                if xref == T::zero() && fmax > T::zero() {
+                    self.xref = fmax / rho;
+                }
                 // The floor of the adaptive weight: `singular_tol`, and for H != 0 far above
                 // the round-off of H's eigenvalues (`n eps max H_ii`, which make a rounded
                 // semidefinite H indefinite by that much).
