@@ -24,16 +24,21 @@ use wbc_host::sim::scenario::{Algo, ScenarioId};
 use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
-/// cycles, model and tasks included): set at the measured maxima (WQP-1 17 604, HQP-nullspace
-/// 37 889 at release) plus about 40 % for toolchain and code-layout changes, so a real
-/// regression fails; with the solver's KKT certificate of issue 10 the maxima are 16 555 and
-/// 32 618 (`f30ed86`), 34 % and 38 % below. The aims are printed next to the measurements (HQP's is met,
-/// WQP's is not; see examples/firmware/README.md).
-const WQP_STEP_CEILING: u64 = 25_000;
-const HQP_STEP_CEILING: u64 = 53_000;
-/// The aims of the issue, reported (asserted only with `WBC_FIRMWARE_STRICT=1`).
+/// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
+/// share of it), set at the values reached: the maxima at `0b1aaa4` with rustc 1.95 (WQP-1
+/// step 16 741, its QP 6 207; HQP-nullspace step 33 219, its four level QPs 16 139; all the
+/// first, cold cycle) plus about 10 %. For one compiler the counts are exact and repeat on
+/// every run; the toolchain is not pinned, and the margin is for another compiler's code
+/// generation. A change to the kernel that costs more than that fails here. (Before the
+/// values were reached the ceilings were 25 000 and 53 000: the first measurement plus 40 %.)
+const WQP_STEP_CEILING: u64 = 18_500;
+const HQP_STEP_CEILING: u64 = 36_500;
+const WQP_QP_CEILING: u64 = 6_900;
+const HQP_QP_CEILING: u64 = 17_800;
+/// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
+/// `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
-const HQP_STEP_AIM: u64 = 40_000;
+const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 580 B static, the controller in `.data`, + 2 236 B peak stack), so the aim
 /// is the ceiling; flash does not at `opt-level 3` (measured 116 124 B with the solver's KKT
@@ -90,6 +95,10 @@ struct Cycle {
     tau: [f32; 4],
     ticks: u64,
     status: String,
+    /// Ticks inside the step's QP solves (the clock's reads included).
+    qp_ticks: u64,
+    /// Reads of the QP clock during the step (two per QP solve).
+    clock_reads: u64,
 }
 
 fn parse_f32(s: &str) -> f32 {
@@ -109,9 +118,13 @@ fn parse_cycles(log: &str) -> BTreeMap<String, Vec<Cycle>> {
         if t.first() != Some(&"cycle") {
             continue;
         }
-        // cycle K ALGO tau T0 T1 T2 T3 ticks N status S iters I
+        // cycle K ALGO tau T0 T1 T2 T3 ticks N status S iters I qp_ticks Q clock_reads C
         assert!(
-            t.len() >= 14 && t[3] == "tau" && t[8] == "ticks",
+            t.len() >= 18
+                && t[3] == "tau"
+                && t[8] == "ticks"
+                && t[14] == "qp_ticks"
+                && t[16] == "clock_reads",
             "bad line {line:?}"
         );
         out.entry(t[2].to_string()).or_default().push(Cycle {
@@ -124,6 +137,8 @@ fn parse_cycles(log: &str) -> BTreeMap<String, Vec<Cycle>> {
             ],
             ticks: t[9].parse().expect("ticks"),
             status: t[11].to_string(),
+            qp_ticks: t[15].parse().expect("qp_ticks"),
+            clock_reads: t[17].parse().expect("clock_reads"),
         });
     }
     out
@@ -335,30 +350,84 @@ fn firmware_matches_host_kernel_under_qemu() {
         .collect();
     // 1024 ns of virtual time per instruction (shift 10), a 40 ns SysTick period: 25.6 ticks
     // per instruction; the 1000-nop region confirms it within one tick.
+    // calib empty E nop1000 T clock_read K clock_pair P
+    assert_eq!(
+        calib.len(),
+        4,
+        "calibration line: empty, nop1000, clock_read, clock_pair"
+    );
     let (empty, per_insn) = (calib[0], 25.6);
     let measured = (calib[1] - calib[0]) / 1000.0;
     assert!(
         (measured - per_insn).abs() <= 0.0011,
         "SysTick ticks per instruction {measured} (expected 25.6 at -icount shift=10)"
     );
+    // One read of the QP clock (subtracted from the step once per read) and what the two
+    // reads around a solve add to its interval (subtracted from the QP share once per solve).
+    let (clock_read, clock_pair) = (calib[2] - empty, calib[3]);
+    assert!(
+        clock_read > 0.0 && clock_pair > 0.0 && clock_pair <= 2.0 * clock_read,
+        "clock calibration: read {clock_read} ticks, pair {clock_pair} ticks"
+    );
+    let step_insns = |c: &Cycle| {
+        ((c.ticks as f64 - empty - c.clock_reads as f64 * clock_read) / per_insn).round() as u64
+    };
+    let qp_insns = |c: &Cycle| {
+        ((c.qp_ticks as f64 - (c.clock_reads / 2) as f64 * clock_pair) / per_insn).round() as u64
+    };
     let sum = parse_summary(&summary);
-    for (name, ceiling, aim) in [
-        ("wqp", WQP_STEP_CEILING, WQP_STEP_AIM),
-        ("hqp_nullspace", HQP_STEP_CEILING, HQP_STEP_AIM),
+    let summary_value = |key: String| sum.get(&key).and_then(|v| v.parse::<u64>().ok());
+    for (name, ceiling, aim, qp_ceiling, solves) in [
+        ("wqp", WQP_STEP_CEILING, WQP_STEP_AIM, WQP_QP_CEILING, 1..=1),
+        (
+            "hqp_nullspace",
+            HQP_STEP_CEILING,
+            HQP_STEP_AIM,
+            HQP_QP_CEILING,
+            1..=2 * wbc_kernel::arm4_control::ARM_LEVELS as u64,
+        ),
     ] {
-        let worst = cycles[name]
-            .iter()
-            .map(|c| ((c.ticks as f64 - empty) / per_insn).round() as u64)
-            .max()
-            .expect("cycles");
-        if let Some(v) = sum.get(&format!("{name}_step")) {
-            assert_eq!(v.parse::<u64>().ok(), Some(worst), "{name}: summary vs log");
+        let cs = &cycles[name];
+        let worst = cs.iter().map(step_insns).max().expect("cycles");
+        let qp_worst = cs.iter().map(qp_insns).max().expect("cycles");
+        for c in cs {
+            // Two reads per QP solve: one solve for WQP; for HQP one per level, a level
+            // solved twice when its first solve was infeasible (`infeasible_relax`).
+            assert!(
+                c.clock_reads % 2 == 0 && solves.contains(&(c.clock_reads / 2)),
+                "{name} cycle {}: {} clock reads",
+                c.k,
+                c.clock_reads
+            );
+            assert!(
+                0 < qp_insns(c) && qp_insns(c) < step_insns(c),
+                "{name} cycle {}: QP share {} of a step of {}",
+                c.k,
+                qp_insns(c),
+                step_insns(c)
+            );
+        }
+        if sum.contains_key(&format!("{name}_step")) {
+            assert_eq!(
+                summary_value(format!("{name}_step")),
+                Some(worst),
+                "{name}: summary vs log"
+            );
+            assert_eq!(
+                summary_value(format!("{name}_qp")),
+                Some(qp_worst),
+                "{name}: QP summary vs log"
+            );
         }
         eprintln!(
-            "firmware_qemu: {name} step: {worst} instructions (ceiling {ceiling}, aim {aim}{})",
+            "firmware_qemu: {name} step: {worst} instructions (ceiling {ceiling}, aim {aim}{}), its QPs {qp_worst} (ceiling {qp_ceiling})",
             if worst <= aim { ", met" } else { ", NOT met" }
         );
         assert!(worst <= ceiling, "{name} step {worst} > ceiling {ceiling}");
+        assert!(
+            qp_worst <= qp_ceiling,
+            "{name} QPs {qp_worst} > ceiling {qp_ceiling}"
+        );
         assert!(!strict || worst <= aim, "{name} step {worst} > aim {aim}");
     }
 

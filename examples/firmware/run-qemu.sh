@@ -6,6 +6,9 @@
 #   instructions wqp_step_median N     median over the cycles
 #   instructions wqp_step_first N      the first (cold) step
 #   instructions hqp_nullspace_step N  ... the same for HQP-nullspace (4 levels)
+#   instructions wqp_qp N              the QP solves' share of a step (largest; _median, _first
+#                                      follow; HQP: hqp_nullspace_qp, its level QPs summed)
+#   instructions clock_read N          one SysTick read of the QP clock, subtracted from the steps
 #   instructions empty_region N        the measuring overhead that was subtracted
 #   ticks_per_instruction R            SysTick ticks per instruction (25.6 at -icount shift=10)
 #   stack_peak_bytes N                 measured peak stack (painted stack)
@@ -64,7 +67,12 @@ echo "run-qemu.sh: decoded log in $log (firmware status $fw_status)" >&2
 # SysTick (25 MHz core clock) ticks every 40 ns: R = 25.6 ticks per instruction. The
 # calibration line gives the empty region E and a region of 1000 nops, which must confirm R
 # (within the +-1 tick of where the reads fall between instruction boundaries); a step of T
-# ticks executed round((T - E) / R) instructions.
+# ticks executed round((T - E) / R) instructions. Inside the step the QP clock is read C
+# times (before and after every QP solve; `clock_reads` on the cycle line), each read a
+# region of K ticks in the calibration (`clock_read`, E included), so the step without its
+# clock is round((T - E - C (K - E)) / R) instructions; its QP solves' share is their summed
+# interval Q (`qp_ticks`) less the P ticks (`clock_pair`) that the two reads around each
+# solve add to it: round((Q - C/2 P) / R).
 awk -v status="$fw_status" '
 function median(arr, n,    i, j, t) {
     for (i = 2; i <= n; i++) { t = arr[i]; for (j = i - 1; j >= 1 && arr[j] > t; j--) arr[j + 1] = arr[j]; arr[j + 1] = t }
@@ -72,16 +80,22 @@ function median(arr, n,    i, j, t) {
 }
 $1 == "calib" {
     empty = $3; measured = ($5 - $3) / 1000; ratio = 25.6
+    if ($6 != "clock_read" || $8 != "clock_pair") { print "run-qemu.sh: calibration line without clock_read/clock_pair" > "/dev/stderr"; exit 1 }
+    clock_read = $7 - $3; clock_pair = $9
     if (measured < 25.59 || measured > 25.61) {
         print "run-qemu.sh: SysTick gives " measured " ticks per instruction, expected 25.6" > "/dev/stderr"; exit 1
     }
 }
 $1 == "cycle" {
     if (ratio <= 0) { print "run-qemu.sh: no calibration line before the cycles" > "/dev/stderr"; exit 1 }
-    a = $3; ins = int(($10 - empty) / ratio + 0.5)
-    cnt[a]++; v[a, cnt[a]] = ins
+    if ($15 != "qp_ticks" || $17 != "clock_reads") { print "run-qemu.sh: cycle line without qp_ticks/clock_reads" > "/dev/stderr"; exit 1 }
+    a = $3; reads = $18
+    ins = int(($10 - empty - reads * clock_read) / ratio + 0.5)
+    qp = int(($16 - reads / 2 * clock_pair) / ratio + 0.5)
+    cnt[a]++; v[a, cnt[a]] = ins; vq[a, cnt[a]] = qp
     if (!(a in mx) || ins > mx[a]) mx[a] = ins
-    if (cnt[a] == 1) first[a] = ins
+    if (!(a in mxq) || qp > mxq[a]) mxq[a] = qp
+    if (cnt[a] == 1) { first[a] = ins; firstq[a] = qp }
     if (!(a in order)) { order[a] = ++na; names[na] = a }
 }
 $1 == "stack_peak_bytes" { stack = $2 }
@@ -90,12 +104,17 @@ END {
     if (na == 0) { print "run-qemu.sh: no cycle lines in the log" > "/dev/stderr"; exit 1 }
     printf "ticks_per_instruction %s\n", ratio
     printf "instructions empty_region %d\n", int(empty / ratio + 0.5)
+    printf "instructions clock_read %d\n", int(clock_read / ratio + 0.5)
     for (k = 1; k <= na; k++) {
         a = names[k]; n = cnt[a]
         for (i = 1; i <= n; i++) w[i] = v[a, i]
         printf "instructions %s_step %d\n", a, mx[a]
         printf "instructions %s_step_median %d\n", a, median(w, n)
         printf "instructions %s_step_first %d\n", a, first[a]
+        for (i = 1; i <= n; i++) w[i] = vq[a, i]
+        printf "instructions %s_qp %d\n", a, mxq[a]
+        printf "instructions %s_qp_median %d\n", a, median(w, n)
+        printf "instructions %s_qp_first %d\n", a, firstq[a]
         printf "cycles %s %d\n", a, n
     }
     if (stack != "") printf "stack_peak_bytes %d\n", stack

@@ -80,7 +80,43 @@ fn elapsed(start: u32, end: u32) -> u32 {
     start.wrapping_sub(end) & RELOAD
 }
 
-/// The measured region's content: one control step (model, tasks, solve).
+/// A monotonic tick counter over the down-counting 24-bit SysTick, for the kernel's clocked
+/// step: it reads SysTick around every QP solve, so that the step's QP share is measured.
+///
+/// Each read is one call of [`TickClock::read`] (never inlined, so that every read executes
+/// the same instructions, measured once by [`measure_clock`] and subtracted). Consecutive
+/// reads must lie less than 2^24 ticks apart (one wrap at most), as every read inside a step
+/// does.
+struct TickClock {
+    /// SysTick at the last read.
+    last: u32,
+    /// Ticks accumulated since the clock was started.
+    acc: u64,
+    /// Reads since the clock was started.
+    reads: u32,
+}
+
+impl TickClock {
+    fn start() -> Self {
+        TickClock {
+            last: now(),
+            acc: 0,
+            reads: 0,
+        }
+    }
+
+    #[inline(never)]
+    fn read(&mut self) -> u64 {
+        let t = now();
+        self.acc = self.acc.wrapping_add(u64::from(elapsed(self.last, t)));
+        self.last = t;
+        self.reads = self.reads.wrapping_add(1);
+        self.acc
+    }
+}
+
+/// The measured region's content: one control step (model, tasks, solve), with `clock` read
+/// before and after every QP solve (`out.report.solve_ticks` is the sum of those intervals).
 #[inline(never)]
 fn control_step(
     ctrl: &mut ArmController<f32>,
@@ -88,9 +124,19 @@ fn control_step(
     q: &Vector4<f32>,
     qd: &Vector4<f32>,
     reference: &TcpReference<f32>,
+    clock: &mut TickClock,
     out: &mut ArmCommand<f32>,
 ) {
-    ctrl.step_into(priority, q, qd, reference, None, |_, _| {}, out);
+    ctrl.step_clocked(
+        priority,
+        q,
+        qd,
+        reference,
+        None,
+        |_, _| {},
+        || clock.read(),
+        out,
+    );
 }
 
 /// Ticks of an empty measured region (the two SysTick reads and the fences).
@@ -120,6 +166,22 @@ fn measure_nops() -> u32 {
     compiler_fence(Ordering::SeqCst);
     let t1 = now();
     elapsed(t0, t1)
+}
+
+/// The clock's own cost, in ticks: a measured region holding one [`TickClock::read`] (the
+/// empty region's overhead included), and the ticks that two consecutive reads add to the
+/// interval between them (what each QP solve's measured interval holds besides the solve).
+#[inline(never)]
+fn measure_clock() -> (u32, u32) {
+    let mut clock = TickClock::start();
+    let t0 = now();
+    compiler_fence(Ordering::SeqCst);
+    core::hint::black_box(clock.read());
+    compiler_fence(Ordering::SeqCst);
+    let t1 = now();
+    let a = clock.read();
+    let b = clock.read();
+    (elapsed(t0, t1), b.wrapping_sub(a) as u32)
 }
 
 /// Writes a QP as one line of numbers (format in the README; every index is within `n`, `m`,
@@ -223,16 +285,19 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     };
     let mut code = 0;
     for k in 0..CYCLES {
+        let mut clock = TickClock::start();
         let t0 = now();
         compiler_fence(Ordering::SeqCst);
-        control_step(ctrl, priority, &q, &qd, &reference, &mut cmd);
+        control_step(ctrl, priority, &q, &qd, &reference, &mut clock, &mut cmd);
         compiler_fence(Ordering::SeqCst);
         let t1 = now();
         let ticks = elapsed(t0, t1);
+        // The QP solves' ticks (at most the step's: the solves lie inside it).
+        let qp_ticks = cmd.report.solve_ticks.min(u64::from(ticks)) as u32;
         let tau = cmd.tau;
         let status = cmd.report.status;
         defmt::println!(
-            "cycle {=u32} {=str} tau {=f32} {=f32} {=f32} {=f32} ticks {=u32} status {=str} iters {=u32}",
+            "cycle {=u32} {=str} tau {=f32} {=f32} {=f32} {=f32} ticks {=u32} status {=str} iters {=u32} qp_ticks {=u32} clock_reads {=u32}",
             k,
             algo.name(),
             tau[0],
@@ -241,7 +306,9 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
             tau[3],
             ticks,
             status.name(),
-            cmd.report.iterations
+            cmd.report.iterations,
+            qp_ticks,
+            clock.reads
         );
         if let (true, 0, Some(qp)) = (algo_is_wqp(algo), k, ctrl.wqp().qp()) {
             // The replay line: the first WQP cycle's QP and the kernel's solution of it.
@@ -421,7 +488,14 @@ fn main() -> ! {
     );
     let empty = measure_empty();
     let nops = measure_nops();
-    defmt::println!("calib empty {=u32} nop1000 {=u32}", empty, nops);
+    let (clock_read, clock_pair) = measure_clock();
+    defmt::println!(
+        "calib empty {=u32} nop1000 {=u32} clock_read {=u32} clock_pair {=u32}",
+        empty,
+        nops,
+        clock_read,
+        clock_pair
+    );
 
     let ctrl = CONTROLLER.take();
     let (code_wqp, peak_wqp) = run(Algo::Wqp, ctrl);
