@@ -5,6 +5,8 @@
 //! [`SeedableRng::seed_from_u64`], plain `f64` arithmetic), with `n <= 20` variables and
 //! `m <= 40` rows, so it fits a `QpSolver<_, 24, 48>`. [`HardClass::problems`] lists a class in
 //! a fixed order (the order in which the tests warm-start one problem from the one before).
+//! One family outside the classes is larger: [`large_degenerate_family`] (issue 11's
+//! degenerate problems with `~100` variables and `~2 n` rows).
 //!
 //! | class | what it builds | what is known about the answer |
 //! |---|---|---|
@@ -1511,6 +1513,87 @@ fn rank_deficient(seed: u64) -> HardQp {
         qp,
         known: optimal(x, q, false, 1.0, true),
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 11's robustness family: large degenerate problems.
+// ---------------------------------------------------------------------------------------------
+
+/// Problems of [`large_degenerate_family`]: how many.
+pub const LARGE_DEGENERATE_COUNT: u64 = 60;
+
+/// The large degenerate family of issue 11 ("robustness may not regress"): `n = 90..=110`
+/// variables and about `2 n` rows, the kind public QP test sets are full of: many weakly
+/// active and redundant constraints at the optimum. Built backwards from a KKT point `x*`
+/// (not part of [`HardClass`], whose problems fit a `QpSolver<_, 24, 48>`; these need
+/// `QpSolver<_, 128, 512>`, the `wbc` tool's capacity):
+///
+/// * `H` positive definite, `cond(H) = 100`, so `x*` is unique;
+/// * `n / 2` independent strictly active constraints (bounds, equalities, rows at either side;
+///   multipliers log-uniform in `[0.1, 10]`), every other variable boxed with slack, `n`
+///   inactive rows ([`random_active_set`]);
+/// * `n / 4` weakly active rows: Gaussian normals through `x*` at one side, multiplier zero;
+/// * `n / 5` redundant copies of active rows and equalities, scaled by `[0.5, 2]` (sides
+///   scaled alike), multiplier zero: duplicated and dependent equalities among them;
+/// * `n / 10` implied rows: the sum of two active constraints at the same side (or of two
+///   equalities), whose side is the sum of theirs, multiplier zero.
+///
+/// So about `1.05 n` constraints are active at `x*`, more than `n`: the active normals are
+/// linearly dependent (no LICQ), and a quarter of them have zero multipliers (no strict
+/// complementarity). Known: optimal, the unique `x*` (sensitivity `kappa = 100`), and its
+/// objective; meaningful in `f32` ([`Known::f32`]: `O(1)` data, `cond(H) = 100`).
+pub fn large_degenerate_family() -> Vec<HardQp> {
+    (0..LARGE_DEGENERATE_COUNT).map(large_degenerate).collect()
+}
+
+/// One problem of [`large_degenerate_family`].
+fn large_degenerate(seed: u64) -> HardQp {
+    let n = 90 + (seed % 21) as usize;
+    let mut rng = SmallRng::seed_from_u64(0xB100 + seed);
+    let h = spd(&mut rng, n, 1.0, 100.0);
+    let x: Vec<f64> = (0..n).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+    let mut b = Build::new(h, x);
+    random_active_set(&mut rng, &mut b, n / 2, n, true);
+    // The strictly active rows so far (the inactive ones have multiplier zero and slack).
+    let active: Vec<Row> = b.rows.iter().filter(|r| r.3 != 0.0).cloned().collect();
+    for _ in 0..n / 4 {
+        let a = gaussian(&mut rng, n);
+        let upper = rng.random_bool(0.5);
+        let slack = rng.random_bool(0.5).then(|| uniform(&mut rng, 0.1, 2.0));
+        b.active_row(a, upper, 0.0, slack);
+    }
+    if !active.is_empty() {
+        for _ in 0..n / 5 {
+            let (a, l, u, _) = &active[rng.random_range(0..active.len())];
+            let s = uniform(&mut rng, 0.5, 2.0);
+            b.rows
+                .push((a.iter().map(|v| s * v).collect(), s * l, s * u, 0.0));
+        }
+        for _ in 0..n / 10 {
+            let (ai, li, ui, yi) = &active[rng.random_range(0..active.len())];
+            let (ak, lk, uk, yk) = &active[rng.random_range(0..active.len())];
+            let a: Vec<f64> = ai.iter().zip(ak).map(|(p, q)| p + q).collect();
+            let (eq_i, eq_k) = (li == ui, lk == uk);
+            let (lo, hi) = if eq_i && eq_k {
+                (li + lk, ui + uk)
+            } else if (eq_i || *yi > 0.0) && (eq_k || *yk > 0.0) {
+                // Both hold `a x <= u` at x* with equality: so does their sum.
+                (-INF, ui + uk)
+            } else if (eq_i || *yi < 0.0) && (eq_k || *yk < 0.0) {
+                (li + lk, INF)
+            } else {
+                continue;
+            };
+            b.rows.push((a, lo, hi, 0.0));
+        }
+    }
+    let m = b.rows.len();
+    b.optimal_problem(
+        &mut rng,
+        format!("large_degenerate(seed={seed}, n={n}, m={m})"),
+        100.0,
+        true,
+    )
 }
 
 #[cfg(test)]

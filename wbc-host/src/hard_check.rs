@@ -267,8 +267,17 @@ pub fn kernel_outcome(s: &Status) -> Outcome {
 /// ([`QpSolver::solve_warm`]), else every solve is cold. A problem that does not load
 /// ([`DenseQp::fill_kernel`] refuses it) is answered [`Outcome::Other`].
 pub fn run_kernel<T: Real>(problems: &[HardQp], warm: bool) -> Vec<Answer> {
-    let mut p = Box::new(QpProblem::<T, CAP_N, CAP_M>::empty());
-    let mut s = Box::new(QpSolver::<T, CAP_N, CAP_M>::new());
+    run_kernel_at::<T, CAP_N, CAP_M>(problems, warm)
+}
+
+/// [`run_kernel`] at the capacity `QpSolver<T, N, M>` (for problems larger than the hard
+/// classes', e.g. [`crate::gen_hard::large_degenerate_family`] at `128 x 512`).
+pub fn run_kernel_at<T: Real, const N: usize, const M: usize>(
+    problems: &[HardQp],
+    warm: bool,
+) -> Vec<Answer> {
+    let mut p = Box::new(QpProblem::<T, N, M>::empty());
+    let mut s = Box::new(QpSolver::<T, N, M>::new());
     let settings = Settings::<T>::default();
     problems
         .iter()
