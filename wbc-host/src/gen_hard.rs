@@ -1531,7 +1531,7 @@ pub const LARGE_DEGENERATE_COUNT: u64 = 60;
 /// * `H` positive definite, `cond(H) = 100`, so `x*` is unique;
 /// * `n / 2` independent strictly active constraints (bounds, equalities, rows at either side;
 ///   multipliers log-uniform in `[0.1, 10]`), every other variable boxed with slack, `n`
-///   inactive rows ([`random_active_set`]);
+///   inactive rows (`random_active_set`);
 /// * `n / 4` weakly active rows: Gaussian normals through `x*` at one side, multiplier zero;
 /// * `n / 5` redundant copies of active rows and equalities, scaled by `[0.5, 2]` (sides
 ///   scaled alike), multiplier zero: duplicated and dependent equalities among them;
