@@ -40,11 +40,14 @@ const HQP_QP_CEILING: u64 = 17_800;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 580 B static, the controller in `.data`, + 2 236 B peak stack), so the aim
-/// is the ceiling; flash does not at `opt-level 3` (measured 116 124 B with the solver's KKT
-/// certificate and scale-relative tests of issue 10 at `f30ed86`, 98 920 B before), the
-/// ceiling is about 9 % above that.
-const FLASH_CEILING: u64 = 124 * 1024;
+/// (measured 10 628 B static, the controller in `.bss`, + 2 252 B peak stack), so the aim
+/// is the ceiling. Flash meets its aim at `release-size` (59 164 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (108 992 B), whose
+/// ceiling is about 10 % above that, at the value reached.
+const FLASH_CEILING: u64 = 117 * 1024;
+/// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
+/// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
+const DATA_CEILING: u64 = 256;
 const RAM_CEILING: u64 = 16 * 1024;
 const FLASH_AIM: u64 = 64 * 1024;
 const RAM_AIM: u64 = 16 * 1024;
@@ -225,11 +228,11 @@ fn kernel_problem(q: &QpLine) -> QpProblem<f32, 8, 16> {
     p
 }
 
-/// Runs run-qemu.sh (or reads `WBC_FIRMWARE_DECODED_LOG`); returns (decoded log, summary,
-/// path of the decoded log).
-fn firmware_output() -> Option<(String, String, PathBuf)> {
-    if let Ok(path) = std::env::var("WBC_FIRMWARE_DECODED_LOG") {
-        let log = std::fs::read_to_string(&path).expect("read WBC_FIRMWARE_DECODED_LOG");
+/// Runs run-qemu.sh at the cargo profile `profile` (or reads the decoded log named by the
+/// environment variable `log_var`); returns (decoded log, summary, path of the decoded log).
+fn firmware_output(profile: &str, log_var: &str) -> Option<(String, String, PathBuf)> {
+    if let Ok(path) = std::env::var(log_var) {
+        let log = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {log_var}: {e}"));
         let summary = std::fs::read_to_string(format!("{path}.summary")).unwrap_or_default();
         return Some((log, summary, PathBuf::from(path)));
     }
@@ -257,10 +260,11 @@ fn firmware_output() -> Option<(String, String, PathBuf)> {
     }
     let dir = root().join("target").join("firmware-test");
     std::fs::create_dir_all(&dir).expect("mkdir");
-    let log_path = dir.join("firmware.log");
+    let log_path = dir.join(format!("firmware-{profile}.log"));
     let out = Command::new("bash")
         .arg(root().join("examples/firmware/run-qemu.sh"))
         .env("WBC_FIRMWARE_LOG", &log_path)
+        .env("WBC_FIRMWARE_PROFILE", profile)
         .output()
         .expect("run run-qemu.sh");
     let summary = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -272,13 +276,63 @@ fn firmware_output() -> Option<(String, String, PathBuf)> {
         out.status
     );
     let log = std::fs::read_to_string(&log_path).expect("decoded log");
-    std::fs::write(dir.join("firmware.log.summary"), &summary).expect("write summary");
+    std::fs::write(
+        dir.join(format!("firmware-{profile}.log.summary")),
+        &summary,
+    )
+    .expect("write summary");
     Some((log, summary, log_path))
+}
+
+/// The number after `key` on the first log line that has it.
+fn log_value(log: &str, key: &str) -> u64 {
+    log.lines()
+        .find_map(|l| {
+            let t: Vec<&str> = l.split_whitespace().collect();
+            let i = t.iter().position(|w| *w == key)?;
+            t.get(i + 1)?.parse().ok()
+        })
+        .unwrap_or_else(|| panic!("no {key} in the log"))
+}
+
+/// The profile the README recommends where flash is tight, `release-size` (`opt-level "s"`):
+/// every step finite and optimal (the firmware's exit status), flash within the 64 KiB aim,
+/// RAM within its ceiling, `.data` empty of the controller. (The torques and counts are
+/// checked at `release` by the other test; `WBC_FIRMWARE_SIZE_DECODED_LOG=path` checks an
+/// existing decoded log.)
+#[test]
+fn firmware_release_size_fits_the_flash_aim() {
+    let Some((log, _, _)) = firmware_output("release-size", "WBC_FIRMWARE_SIZE_DECODED_LOG") else {
+        return;
+    };
+    let (flash, data) = (
+        log_value(&log, "flash_bytes"),
+        log_value(&log, "data_bytes"),
+    );
+    let ram = log_value(&log, "ram_static_bytes") + log_value(&log, "stack_peak_bytes");
+    eprintln!("firmware_qemu: release-size flash {flash} B (aim {FLASH_AIM}), .data {data} B, RAM {ram} B");
+    assert!(
+        flash <= FLASH_AIM,
+        "release-size flash {flash} B > {FLASH_AIM} B"
+    );
+    assert!(
+        data <= DATA_CEILING,
+        "release-size .data {data} B > {DATA_CEILING} B"
+    );
+    assert!(
+        ram <= RAM_CEILING,
+        "release-size RAM {ram} B > {RAM_CEILING} B"
+    );
+    assert!(
+        log.lines().any(|l| l == "exit 0"),
+        "release-size firmware did not exit 0"
+    );
 }
 
 #[test]
 fn firmware_matches_host_kernel_under_qemu() {
-    let Some((log, summary, log_path)) = firmware_output() else {
+    let Some((log, summary, log_path)) = firmware_output("release", "WBC_FIRMWARE_DECODED_LOG")
+    else {
         return;
     };
     let cycles = parse_cycles(&log);
@@ -432,16 +486,16 @@ fn firmware_matches_host_kernel_under_qemu() {
     }
 
     // Flash and RAM.
-    let value = |key: &str| -> u64 {
-        log.lines()
-            .find_map(|l| {
-                let t: Vec<&str> = l.split_whitespace().collect();
-                let i = t.iter().position(|w| *w == key)?;
-                t.get(i + 1)?.parse().ok()
-            })
-            .unwrap_or_else(|| panic!("no {key} in the log"))
-    };
+    let value = |key: &str| log_value(&log, key);
     let flash = value("flash_bytes");
+    // The controller's `const` initial state is all zero bits, so its static is in `.bss`;
+    // were it not (a non-zero initial field, or a `Status` layout in which `Unsolved` is not
+    // the zero byte, see `InputErrorKind`), `.data` would carry its ~10 KB image in flash.
+    let data = value("data_bytes");
+    assert!(
+        data <= DATA_CEILING,
+        ".data is {data} B (ceiling {DATA_CEILING}): the controller's initial image is not all zero"
+    );
     let ram = value("ram_static_bytes") + value("stack_peak_bytes");
     eprintln!(
         "firmware_qemu: flash {flash} B (aim {FLASH_AIM}), RAM {ram} B static + peak stack (aim {RAM_AIM})"

@@ -12,7 +12,8 @@
 #   instructions empty_region N        the measuring overhead that was subtracted
 #   ticks_per_instruction R            SysTick ticks per instruction (25.6 at -icount shift=10)
 #   stack_peak_bytes N                 measured peak stack (painted stack)
-#   flash_bytes N / ram_static_bytes N from the linker symbols
+#   flash_bytes N / ram_static_bytes N / data_bytes N  from the linker symbols (data: .data,
+#                                      whose image is part of the flash)
 #
 # Exits with the firmware's status (0: every step finite and optimal), or 124 on a timeout.
 # Installs nothing: needs qemu-system-arm, defmt-print and the thumbv7em-none-eabihf target.
@@ -99,7 +100,7 @@ $1 == "cycle" {
     if (!(a in order)) { order[a] = ++na; names[na] = a }
 }
 $1 == "stack_peak_bytes" { stack = $2 }
-$1 == "flash_bytes" { flash = $2; ram = $4 }
+$1 == "flash_bytes" { flash = $2; ram = $4; data = $6 }
 END {
     if (na == 0) { print "run-qemu.sh: no cycle lines in the log" > "/dev/stderr"; exit 1 }
     printf "ticks_per_instruction %s\n", ratio
@@ -118,7 +119,7 @@ END {
         printf "cycles %s %d\n", a, n
     }
     if (stack != "") printf "stack_peak_bytes %d\n", stack
-    if (flash != "") printf "flash_bytes %d\nram_static_bytes %d\n", flash, ram
+    if (flash != "") printf "flash_bytes %d\nram_static_bytes %d\ndata_bytes %d\n", flash, ram, data
     printf "firmware_status %d\n", status
 }' "$log"
 

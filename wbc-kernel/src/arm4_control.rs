@@ -270,10 +270,13 @@ impl<T: Real> ArmController<T> {
     /// An unconfigured controller (numbers zero, workspaces empty) as a `const` value: it can
     /// sit in a `static`, so nothing is built on the stack (a by-value [`ArmController::new`]
     /// builds its ~10 KB in temporaries and copies them, so two copies are live at once).
-    /// The static lands in `.data`, not `.bss` (its image, ~10 KB, is in flash): the unit
-    /// variants of [`Status`] live in the niche of `InputError`, so `Unsolved` is not the
-    /// all-zero bit pattern; an explicit `u8` tag would fix that but makes every copy of a
-    /// status a `memcpy` call on the M4F (+7 % instructions per WQP step, measured).
+    /// The value is all zero bits, so such a static lands in `.bss` and costs no flash: the
+    /// unit variants of [`Status`] live in the niche of `InputErrorKind`, whose discriminants
+    /// start where that puts `Unsolved` at the zero byte (see
+    /// [`InputErrorKind`](crate::qp::InputErrorKind)), and the
+    /// solvers' initial fields are zeros (`examples/firmware` checks that `.data` stays
+    /// small; an explicit `u8` tag on `Status` would also do it, but makes every copy of a
+    /// status a `memcpy` call on the M4F: +7 % instructions per WQP step, measured).
     /// Call [`ArmController::configure`] before stepping; a step of an unconfigured
     /// controller is refused (`InvalidInput`, zero torques).
     pub const fn zeroed() -> Self {

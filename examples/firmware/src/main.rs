@@ -37,9 +37,10 @@ const EXIT_HARDFAULT: i32 = 4;
 const EXIT_NO_PERIPHERALS: i32 = 5;
 const EXIT_PANIC: i32 = 101;
 
-/// The controller (about 10 KB), a `const` initial value in a static (`.data`: see
-/// `ArmController::zeroed`), so nothing is built on the stack; each run configures it in
-/// place. Built by value instead (`ArmController::scenario_a()`), its temporaries and the
+/// The controller (about 10 KB), a `const` initial value in a static, so nothing is built on
+/// the stack; each run configures it in place. That value is all zero bits (see
+/// `ArmController::zeroed`), so the static is in `.bss` and costs no flash (`data_bytes` on
+/// the log's flash line, asserted small by the host test). Built by value instead (`ArmController::scenario_a()`), its temporaries and the
 /// destination are live together: twice its size on the stack.
 static CONTROLLER: ConstStaticCell<ArmController<f32>> =
     ConstStaticCell::new(ArmController::zeroed());
@@ -413,9 +414,10 @@ extern "C" {
     static __sidata: u32;
 }
 
-/// Flash used (vector table, code, constants, `.data` initialisers) and static RAM
-/// (`.data` + `.bss` + `.uninit`), from the linker script's symbols.
-fn memory_use() -> (u32, u32) {
+/// Flash used (vector table, code, constants, `.data` initialisers), static RAM
+/// (`.data` + `.bss` + `.uninit`) and `.data` alone (its image is part of the flash), from the
+/// linker script's symbols.
+fn memory_use() -> (u32, u32, u32) {
     // Only the addresses of the linker symbols are taken.
     let sdata = core::ptr::addr_of!(__sdata) as usize;
     let edata = core::ptr::addr_of!(__edata) as usize;
@@ -424,6 +426,7 @@ fn memory_use() -> (u32, u32) {
     (
         (sidata + (edata - sdata)) as u32,
         (stack_end - RAM_ORIGIN) as u32,
+        (edata - sdata) as u32,
     )
 }
 
@@ -475,11 +478,12 @@ fn main() -> ! {
         "wbc-firmware scenario A, {=u32} cycles per algorithm",
         CYCLES
     );
-    let (flash, ram_static) = memory_use();
+    let (flash, ram_static, data) = memory_use();
     defmt::println!(
-        "flash_bytes {=u32} ram_static_bytes {=u32}",
+        "flash_bytes {=u32} ram_static_bytes {=u32} data_bytes {=u32}",
         flash,
-        ram_static
+        ram_static,
+        data
     );
     defmt::println!(
         "size_of ArmController {=usize} ArmCommand {=usize}",

@@ -146,7 +146,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             x: zero_matrix(),
             feff: zero_matrix(),
             base: zero_matrix(),
-            base_zero: true,
+            // Set before every use (`run_inner`); `false` so that the initial state is all
+            // zero bits (see `InputErrorKind`).
+            base_zero: false,
             y_bounds: zero_matrix(),
             y_rows: zero_matrix(),
             y_set: [0; N],
@@ -161,7 +163,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             row_abs: zero_matrix(),
             rho_min: T::ZERO,
             xref: T::ZERO,
-            xref_id: u32::MAX,
+            // Set at the start of every solve; 0, not a sentinel, for the all-zero initial
+            // state.
+            xref_id: 0,
             xref_second: T::ZERO,
             act: [ActiveConstraint {
                 id: 0,

@@ -3,11 +3,21 @@
 use core::fmt;
 
 /// What was wrong with an input. Each variant is a distinct, documented reason.
+///
+/// The discriminants start at `STATUS_NICHE_START` (9) rather than 0 for the memory layout of
+/// [`Status`], whose variants other than `InvalidInput` are stored in the unused values of
+/// this enum's byte, one value per variant index from `Unsolved` to `Inaccurate` (nine):
+/// rustc puts them below the used range when they fit there exactly, so
+/// `Status::Unsolved` is the all-zero byte, and a solver or controller in its initial `const`
+/// state is all zero bits: a `static` of it goes to `.bss` instead of carrying a ~10 KB
+/// `.data` image in the firmware's flash (`examples/firmware` asserts that `.data` stays
+/// small). Layout only: nothing depends on the numbers, and the discriminants are not
+/// public API.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum InputErrorKind {
     /// A value is NaN, or infinite where only finite values are allowed (H, f, A).
-    NonFinite,
+    NonFinite = STATUS_NICHE_START,
     /// `H[i][j]` and `H[j][i]` differ by more than the symmetry tolerance.
     NotSymmetric,
     /// `H` is not positive semidefinite (a pivot of its factorisation is clearly negative).
@@ -39,6 +49,10 @@ pub enum InputErrorKind {
     /// it (and make the QP non-convex). `index` is the first task row it would weigh.
     NegativeWeight,
 }
+
+/// The first discriminant of [`InputErrorKind`]: the number of values [`Status`] reserves in
+/// its niche (one per variant index, `Unsolved` to `Inaccurate`), so that they are `0..9`.
+const STATUS_NICHE_START: isize = 9;
 
 /// An input refused before any computation: names the field and the index of the entry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
