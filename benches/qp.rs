@@ -306,6 +306,17 @@ fn kernel_group<T: Real, const N: usize, const M: usize>(
             black_box(solvers[sq].solve_warm(black_box(&p), &s))
         })
     });
+    // The same walk with the factors kept (`H` and `A` are fixed along a sequence).
+    let mut i = SEQS;
+    g.bench_function("kernel_update", |b| {
+        b.iter(|| {
+            let sq = i % SEQS;
+            let step = walk[(i / SEQS) % walk.len()];
+            i += 1;
+            kp.drift[sq][step].fill(&mut p);
+            black_box(solvers[sq].solve_update(black_box(&p), &s))
+        })
+    });
 
     if with_clarabel {
         // Clarabel takes milliseconds at n = 40: fewer samples keep the run short.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Executed instructions per solve of benches/qp.rs's families (examples/qp_instructions.rs under
 # callgrind: deterministic, unlike time on this shared machine), at this revision and, given
-# BASE, at that git revision too, side by side with the ratio.
+# BASE, at that git revision too, side by side with the ratio. Modes: cold (`solve`), warm
+# (`solve_warm` along the drifting sequences), update (`solve_update` along them).
 #
 #   bash benches/qp_instructions.sh [BASE]
 #
@@ -13,13 +14,15 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 base="${1:-}"
+base_update=""
 command -v valgrind >/dev/null || { echo "qp_instructions.sh: valgrind not found (apt-get install -y valgrind)" >&2; exit 1; }
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 
 # build DIR TARGET_DIR: the example's binary path on stdout.
 build() {
-    (cd "$1" && CARGO_TARGET_DIR="$2" cargo build -q --release --example qp_instructions) >&2
+    (cd "$1" && CARGO_TARGET_DIR="$2" cargo build -q --release --example qp_instructions) >&2 ||
+        return 1
     echo "$2/release/examples/qp_instructions"
 }
 
@@ -41,7 +44,13 @@ if [[ -n "$base" ]]; then
     git -C "$here" worktree remove --force "$wt" 2>/dev/null || rm -rf "$wt"
     git -C "$here" worktree add -f --detach "$wt" "$rev" >/dev/null 2>&1
     cp "$here/examples/qp_instructions.rs" "$wt/examples/"
-    base_bin="$(build "$wt" "$here/target/qp-instructions-base-target")"
+    # A base before `solve_update` cannot build this example: it builds its own (cold and
+    # warm modes), and its `update` column is its `warm` (what a sequence cost there).
+    if ! base_bin="$(build "$wt" "$here/target/qp-instructions-base-target" 2>/dev/null)"; then
+        git -C "$wt" checkout -q -- examples/qp_instructions.rs
+        base_bin="$(build "$wt" "$here/target/qp-instructions-base-target")"
+        base_update=warm
+    fi
 fi
 now="$(git -C "$here" rev-parse --short HEAD)$(git -C "$here" diff --quiet HEAD -- . || echo '+changes')"
 if [[ -n "$base" ]]; then
@@ -52,10 +61,12 @@ else
     echo "|---|---|---|"
 fi
 for fam in n8_f64 n8_f32 n40_f64; do
-    for mode in cold warm; do
+    for mode in cold warm update; do
         b="$(count "$now_bin" "$fam" "$mode")"
         if [[ -n "$base" ]]; then
-            a="$(count "$base_bin" "$fam" "$mode")"
+            bmode="$mode"
+            [[ "$mode" == update ]] && bmode="${base_update:-update}"
+            a="$(count "$base_bin" "$fam" "$bmode")"
             echo "| $fam | $mode | $a | $b | $(awk -v a="$a" -v b="$b" 'BEGIN { printf "%.3f", b / a }') |"
         else
             echo "| $fam | $mode | $b |"

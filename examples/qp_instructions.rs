@@ -1,6 +1,7 @@
 //! Solver workload of `benches/qp.rs`'s families, for instruction counting: the same seeded
 //! problems (cold pools of 64, drift pools of 8 sequences of 32 steps), solved once each by
-//! `QpSolver::solve` (cold) or `solve_warm` along the sequences (warm) inside one function,
+//! `QpSolver::solve` (cold), `solve_warm` along the sequences (warm) or `solve_update` along
+//! them (update: `H` and `A` do not change along a sequence) inside one function,
 //! `solve_all`, that a counter can isolate. `benches/qp_instructions.sh` runs it under
 //! callgrind (load-independent: executed instructions, not time) at this revision and,
 //! optionally, at an older one, side by side.
@@ -9,8 +10,8 @@
 //! cargo run --release --example qp_instructions -- FAMILY MODE
 //! ```
 //!
-//! `FAMILY` is `n8_f64`, `n8_f32` or `n40_f64` (as in `benches/qp.rs`), `MODE` `cold` or
-//! `warm`. Prints the number of solves, how many were optimal and the iterations; exits 1
+//! `FAMILY` is `n8_f64`, `n8_f32` or `n40_f64` (as in `benches/qp.rs`), `MODE` `cold`,
+//! `warm` or `update`. Prints the number of solves, how many were optimal and the iterations; exits 1
 //! on bad arguments or when a solve is not optimal (a count of a failing solver means
 //! nothing).
 
@@ -49,13 +50,24 @@ fn convert<T: Real, const N: usize, const M: usize>(qp: &DenseQp) -> Option<QpPr
     Some(p)
 }
 
+/// How the pools are solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    /// `solve` on every cold problem.
+    Cold,
+    /// `solve_warm` along each sequence.
+    Warm,
+    /// `solve_update` along each sequence (its `H` and `A` are fixed).
+    Update,
+}
+
 /// The counted region: every cold problem once, or every sequence warm from its start.
 /// Returns (solves, optimal, iterations).
 #[inline(never)]
 fn solve_all<T: Real, const N: usize, const M: usize>(
     cold: &[QpProblem<T, N, M>],
     seqs: &[Vec<QpProblem<T, N, M>>],
-    warm: bool,
+    mode: Mode,
 ) -> (u32, u32, u32) {
     let s = Settings::<T>::default();
     let (mut solves, mut optimal, mut iterations) = (0, 0, 0);
@@ -64,11 +76,15 @@ fn solve_all<T: Real, const N: usize, const M: usize>(
         optimal += u32::from(i.status == Status::Optimal);
         iterations += i.iterations;
     };
-    if warm {
+    if mode != Mode::Cold {
         for seq in seqs {
             let mut solver = QpSolver::<T, N, M>::new();
             for p in seq {
-                tally(solver.solve_warm(black_box(p), &s));
+                tally(if mode == Mode::Update {
+                    solver.solve_update(black_box(p), &s)
+                } else {
+                    solver.solve_warm(black_box(p), &s)
+                });
             }
         }
     } else {
@@ -83,7 +99,7 @@ fn solve_all<T: Real, const N: usize, const M: usize>(
 /// Builds the family's pools and runs [`solve_all`]; `false` when a solve is not optimal.
 fn family<T: Real, const N: usize, const M: usize>(
     spec: (usize, usize, usize, u64),
-    warm: bool,
+    mode: Mode,
 ) -> bool {
     let (n, m_eq, m_ineq, seed) = spec;
     let o = RandomQpOptions {
@@ -105,28 +121,29 @@ fn family<T: Real, const N: usize, const M: usize>(
         eprintln!("qp_instructions: a problem does not fit its capacity");
         return false;
     };
-    let (solves, optimal, iterations) = solve_all(&cold, &seqs, warm);
+    let (solves, optimal, iterations) = solve_all(&cold, &seqs, mode);
     println!("solves {solves} optimal {optimal} iterations {iterations}");
     solves == optimal
 }
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let warm = match args.get(1).map(String::as_str) {
-        Some("cold") => false,
-        Some("warm") => true,
+    let mode = match args.get(1).map(String::as_str) {
+        Some("cold") => Mode::Cold,
+        Some("warm") => Mode::Warm,
+        Some("update") => Mode::Update,
         _ => {
-            eprintln!("usage: qp_instructions n8_f64|n8_f32|n40_f64 cold|warm");
+            eprintln!("usage: qp_instructions n8_f64|n8_f32|n40_f64 cold|warm|update");
             return ExitCode::FAILURE;
         }
     };
     // (n, equalities, inequality rows, seed) as in benches/qp.rs.
     let ok = match args.first().map(String::as_str) {
-        Some("n8_f64") => family::<f64, 8, 12>((8, 4, 8, 8_000), warm),
-        Some("n8_f32") => family::<f32, 8, 12>((8, 4, 8, 8_000), warm),
-        Some("n40_f64") => family::<f64, 40, 80>((40, 20, 60, 40_000), warm),
+        Some("n8_f64") => family::<f64, 8, 12>((8, 4, 8, 8_000), mode),
+        Some("n8_f32") => family::<f32, 8, 12>((8, 4, 8, 8_000), mode),
+        Some("n40_f64") => family::<f64, 40, 80>((40, 20, 60, 40_000), mode),
         _ => {
-            eprintln!("usage: qp_instructions n8_f64|n8_f32|n40_f64 cold|warm");
+            eprintln!("usage: qp_instructions n8_f64|n8_f32|n40_f64 cold|warm|update");
             return ExitCode::FAILURE;
         }
     };

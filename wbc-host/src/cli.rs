@@ -269,7 +269,8 @@ pub struct SolveArgs {
     /// Solver to run.
     #[arg(long, value_enum, default_value_t = SolverChoice::Kernel)]
     pub solver: SolverChoice,
-    /// Warm-start each .jsonl problem from the working set of the one before (kernel only).
+    /// Warm-start each .jsonl problem from the working set of the one before (kernel only);
+    /// when its H and A equal the one before's, the factors are kept too (solve_update).
     #[arg(long)]
     pub warm: bool,
     /// Iteration limit: the kernel's working-set changes, Clarabel's interior-point
@@ -456,7 +457,9 @@ pub struct KernelRunner {
 
 impl KernelRunner {
     /// A runner with default kernel settings, `max_iterations` replaced by `max_iter` when
-    /// given; `warm` makes every solve a `solve_warm` from the previous working set.
+    /// given; `warm` makes every solve a warm start from the previous working set:
+    /// `solve_update` (the previous factors kept) when the problem's sizes, `H` and `A` equal
+    /// the previous problem's entry for entry, `solve_warm` otherwise.
     ///
     /// The problem container (about 660 kB) is built on the stack before it is boxed, which
     /// overflows a default 2 MiB test thread: call this from a thread with at least 8 MiB of
@@ -496,13 +499,18 @@ impl KernelRunner {
     /// [`range_message`]).
     pub fn solve(&mut self, qp: &DenseQp, name: &str) -> (SolveRecord, bool) {
         let start = Instant::now();
+        // Compared before the container is overwritten (and timed: it is part of the cost of
+        // the kept factors).
+        let same = self.warm && same_matrices(qp, &self.problem);
         if let Err(e) = qp.fill_kernel(&mut *self.problem) {
             let us = start.elapsed().as_secs_f64() * 1e6;
             let (status, message, capacity) = map_kernel_status(&Status::from(e));
             let rec = record(name, "kernel", status, None, None, 0, us, message);
             return (rec, capacity);
         }
-        let info = if self.warm {
+        let info = if same {
+            self.solver.solve_update(&self.problem, &self.settings)
+        } else if self.warm {
             self.solver.solve_warm(&self.problem, &self.settings)
         } else {
             self.solver.solve(&self.problem, &self.settings)
@@ -543,6 +551,18 @@ impl KernelRunner {
         );
         (rec, capacity)
     }
+}
+
+/// `true` when `qp` has the sizes, `H` and `A` that `p` holds, entry for entry (what
+/// [`QpSolver::solve_update`] needs to keep its factors).
+fn same_matrices(qp: &DenseQp, p: &CliProblem) -> bool {
+    let (n, m) = (qp.n, qp.m);
+    if p.n() != n || p.m() != m || qp.h.len() != n * n || qp.a.len() != m * n {
+        return false;
+    }
+    let h = p.hessian();
+    let h_same = (0..n).all(|i| (0..n).all(|j| h[(i, j)] == qp.h[i * n + j]));
+    h_same && (0..m).all(|i| p.row(i)[..n] == qp.a[i * n..(i + 1) * n])
 }
 
 /// One result object from its fields.

@@ -182,6 +182,49 @@ fn generated_files_solve_cold_and_warm() {
     }
 }
 
+/// A drifting sequence keeps `H` and `A`, so `--warm` solves its steps after the first with
+/// the factors kept (`solve_update`): the answers must be the cold solves', to the agreement
+/// of two certified solutions of a strictly convex QP (`1e3 kkt_tol`, as `tests/qp_update.rs`
+/// justifies: `H`'s smallest eigenvalue is `1e-3`).
+#[test]
+fn a_drifting_sequence_warm_matches_cold() {
+    let path = common::cli::tmp_path("cli_qp_gen", "jsonl");
+    let p = path.to_str().expect("utf-8 path");
+    let run = wbc(&["qp", "gen", "n40-drift", "--count", "12", "--out", p]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let lines = |args: &[&str]| -> Vec<serde_json::Value> {
+        let run = wbc(&[&["qp", "solve", p], args].concat());
+        assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+        run.stdout
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("json"))
+            .collect()
+    };
+    let (cold, warm) = (lines(&[]), lines(&["--warm"]));
+    assert_eq!((cold.len(), warm.len()), (12, 12));
+    let x = |v: &serde_json::Value| -> Vec<f64> {
+        v["x"]
+            .as_array()
+            .expect("x")
+            .iter()
+            .map(|e| e.as_f64().expect("number"))
+            .collect()
+    };
+    for (c, w) in cold.iter().zip(&warm) {
+        assert_eq!(
+            (&c["status"], &w["status"]),
+            (&"optimal".into(), &"optimal".into())
+        );
+        let (xc, xw) = (x(c), x(w));
+        let scale = 1.0 + xc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let d = xc
+            .iter()
+            .zip(&xw)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(d <= 1e-5 * scale, "{}: {d:e}", c["name"]);
+    }
+}
+
 fn default_seed(name: &str) -> u64 {
     bench_families::family(name).expect("family").default_seed()
 }

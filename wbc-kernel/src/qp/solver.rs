@@ -128,6 +128,11 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     /// at an optimum that scan is at the returned `x`, so the summary's `max_violation`
     /// needs only the other constraints' values, which the certificate computes anyway.
     scan_worst: T,
+    /// `J` and `R` are the factors of `H` and of the working set `act[..q]` of the last
+    /// solve, which ended optimal in strictly convex mode (no proximal rounds): what
+    /// [`QpSolver::solve_update`] reuses. Cleared by every other outcome and whenever the
+    /// working set is changed from outside.
+    factor_kept: bool,
     info: SolveInfo<T>,
 }
 
@@ -176,6 +181,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             bound_state: [FREE; N],
             row_state: [FREE; M],
             scan_worst: T::ZERO,
+            factor_kept: false,
             info: SolveInfo {
                 status: Status::Unsolved,
                 iterations: 0,
@@ -193,7 +199,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.q = 0;
-        self.run(p, s, true)
+        self.run(p, s, true, false)
     }
 
     /// Warm solve: starts from the working set the previous solve ended with, or the one
@@ -204,7 +210,27 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// `H` the proximal rounds start from the last solution when the last solve was optimal
     /// (from zero otherwise: the last point of an unbounded or failed solve is no centre).
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        self.run(p, s, true)
+        self.run(p, s, true, false)
+    }
+
+    /// Warm solve for a problem whose `H` and `A` (and sizes) are those of the last solve,
+    /// only `f` and the bounds changed (a control loop's or an MPC's next step, DAQP's
+    /// `update` without its matrix flags): when the last solve ended [`Status::Optimal`]
+    /// without proximal rounds, its factors `J = L^{-T} Q` and `R` of the final working set
+    /// are kept, so the solve skips the Cholesky factorisation and the re-installation of
+    /// the working set that [`QpSolver::solve_warm`] does (`O(n^3)` and `O(q n^2)`), and goes
+    /// straight to the working set's point and multipliers for the new vectors.
+    ///
+    /// The promise is checked, not trusted: the problem is validated as by every solve, a
+    /// member whose side became infinite or changed between equality and inequality, or
+    /// other sizes, make this a [`QpSolver::solve_warm`]; and the answer passes the KKT
+    /// certificate on the problem's actual data before it is called optimal. Any other
+    /// outcome of the kept factors (a broken promise shows up as a failed certificate) is
+    /// solved again by [`QpSolver::solve_warm`] within what is left of `max_iterations`,
+    /// so the statuses mean what they mean for `solve_warm`. `SolveInfo::iterations` counts
+    /// both attempts.
+    pub fn solve_update(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
+        self.run(p, s, true, true)
     }
 
     /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
@@ -221,7 +247,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if !warm {
             self.q = 0;
         }
-        self.run(p, s, false)
+        self.run(p, s, false, false)
     }
 
     /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
@@ -255,6 +281,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Empties the stored working set, so the next `solve_warm` is a cold solve.
     pub fn clear_working_set(&mut self) {
         self.q = 0;
+        self.factor_kept = false;
     }
 
     /// Seeds the working set of the next [`QpSolver::solve_warm`] on `p` (as DAQP's `sense`
@@ -291,6 +318,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             *dst = *c;
         }
         self.q = ws.len();
+        self.factor_kept = false;
         self.n = n;
         self.m = m;
         Ok(())
@@ -306,23 +334,47 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         (self.n.min(N), self.m.min(M), self.q.min(N))
     }
 
-    fn run(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, check: bool) -> SolveInfo<T> {
-        let (status, iterations, rounds) = self.run_inner(p, s, check, false);
-        self.certify(p, s, status, iterations, rounds);
-        if matches!(self.info.status, Status::Inaccurate)
-            && rounds == 0
-            && iterations < s.max_iterations
+    /// One solve; `keep` reuses the last solve's factors when they are kept
+    /// ([`QpSolver::solve_update`]).
+    fn run(
+        &mut self,
+        p: &QpProblem<T, N, M>,
+        s: &Settings<T>,
+        check: bool,
+        keep: bool,
+    ) -> SolveInfo<T> {
+        let kept = keep && self.factor_kept;
+        self.factor_kept = false;
+        let (status, mut spent, mut rounds) = self.run_inner(p, s, check, false, kept);
+        self.certify(p, s, status, spent, rounds);
+        // Working-set changes of a kept-factor attempt that was not certified optimal.
+        let mut before = 0u32;
+        if kept && !matches!(self.info.status, Status::Optimal) {
+            // H or A changed after all, or the new vectors make the problem infeasible or
+            // hard: solve as solve_warm does, from the working set that attempt ended with
+            // (with its own `max_iterations`: at most twice that in all, both counted).
+            before = spent;
+            let (status, again, r) = self.run_inner(p, s, check, false, false);
+            (spent, rounds) = (again, r);
+            self.certify(p, s, status, before.saturating_add(spent), rounds);
+        }
+        let mut proximal = false;
+        if matches!(self.info.status, Status::Inaccurate) && rounds == 0 && spent < s.max_iterations
         {
             // The factor of a nearly singular H (an f32-rounded rank-deficient one) passed its
             // pivot test but gave an inaccurate point: solve again with proximal rounds, which
             // need no inverse of H, within what is left of `max_iterations`.
+            proximal = true;
             let rest = Settings {
-                max_iterations: s.max_iterations - iterations,
+                max_iterations: s.max_iterations - spent,
                 ..*s
             };
-            let (status, more, rounds) = self.run_inner(p, &rest, false, true);
-            self.certify(p, s, status, iterations + more, rounds);
+            let (status, more, rounds) = self.run_inner(p, &rest, false, true, false);
+            self.certify(p, s, status, before.saturating_add(spent + more), rounds);
         }
+        // What solve_update may reuse: the factors of H and of the final working set, from a
+        // strictly convex solve that the certificate called optimal.
+        self.factor_kept = !proximal && rounds == 0 && matches!(self.info.status, Status::Optimal);
         self.info
     }
 
@@ -569,13 +621,17 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
     /// The solve; `check` validates the settings and the whole problem first; off (the caller
     /// validated the settings and wrote `H` symmetric, or this solve repeats a validated one)
-    /// the problem's checks run without the symmetry pass.
+    /// the problem's checks run without the symmetry pass. `kept`: `J`, `R` and the working
+    /// set are the last solve's and `H`, `A` are said to be unchanged
+    /// ([`QpSolver::solve_update`]): no factorisation, no re-installation, when every member
+    /// still fits.
     fn run_inner(
         &mut self,
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
         check: bool,
         proximal: bool,
+        kept: bool,
     ) -> (Status, u32, u32) {
         // `n <= N`, `m <= M` (QpProblem::reset); clamped so that the compiler sees it.
         let (n, m) = (p.n().min(N), p.m().min(M));
@@ -583,6 +639,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         if n != self.n || m != self.m {
             self.q = 0;
         }
+        let mut kept = kept && !proximal && n == self.n && m == self.m;
         let warm_len = self.q.min(N);
         let prev_x = self.x;
         // A proximal warm start is centred at the previous solution only when it was one.
@@ -668,12 +725,32 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         self.xref = xref;
         self.xref_id = xref_id as u32;
         self.xref_second = second.smaller(boxed);
+        // The kept factors hold only while every member still fits: a side that became
+        // infinite, an equality that is one no longer (or the reverse), a row that became
+        // zero make this an ordinary warm start.
+        if kept {
+            let (_, _, q) = self.sizes();
+            for k in 0..q {
+                let c = self.act[k];
+                let id = c.id as usize;
+                let fits = id < n + m
+                    && side(p, n, c).1.finite()
+                    && is_equality(p, n, c) == self.act_eq[k]
+                    && (id < n || self.row_state.get(id - n) == Some(&FREE));
+                if !fits {
+                    kept = false;
+                }
+            }
+        }
         // Factorise H, each pivot against its own diagonal entry; a singular H switches to
         // proximal rounds with H + rho I.
         let neg = s.singular_tol.root();
         let mut rho = T::zero();
         let first = if proximal {
             Factor::Singular
+        } else if kept {
+            // J = L^{-T} Q of the last solve, for this H.
+            Factor::Ok
         } else {
             cholesky_inverse(&p.h, rho, n, s.singular_tol, neg, &mut self.r, &mut self.j)
         };
@@ -725,17 +802,31 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
 
         // Install the warm-start working set (no iterations counted), then make it dual
         // feasible.
-        // In place: entry `k` is read before anything is written to `act[q]`, `q <= k`.
-        self.q = 0;
         // (Conditional stores: a call to the target's `memset` costs more at these sizes.)
         for st in &mut self.bound_state[..n] {
             if *st != FREE {
                 *st = FREE;
             }
         }
-        for k in 0..warm_len {
-            let c = self.act[k];
-            let _ = self.try_install(p, s.dependency_tol, c);
+        if kept {
+            // J and R are the factors of `act[..q]` already: mark the members, and give each
+            // member row the 1-norm the certificate's tests use (`compute_d` sets it for the
+            // rows it installs).
+            for k in 0..warm_len {
+                let c = self.act[k];
+                self.set_member(c, true);
+                let id = c.id as usize;
+                if id >= n && id - n < m {
+                    self.row_abs[id - n] = abs_sum(col(&p.at, id - n, n));
+                }
+            }
+        } else {
+            // In place: entry `k` is read before anything is written to `act[q]`, `q <= k`.
+            self.q = 0;
+            for k in 0..warm_len {
+                let c = self.act[k];
+                let _ = self.try_install(p, s.dependency_tol, c);
+            }
         }
         // The equalities every solution satisfies, before the first scan (each would
         // otherwise cost a scan of every constraint and a step); a nearly dependent one is left
