@@ -14,7 +14,6 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 base="${1:-}"
-base_update=""
 command -v valgrind >/dev/null || { echo "qp_instructions.sh: valgrind not found (apt-get install -y valgrind)" >&2; exit 1; }
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
@@ -44,13 +43,12 @@ if [[ -n "$base" ]]; then
     git -C "$here" worktree remove --force "$wt" 2>/dev/null || rm -rf "$wt"
     git -C "$here" worktree add -f --detach "$wt" "$rev" >/dev/null 2>&1
     cp "$here/examples/qp_instructions.rs" "$wt/examples/"
-    # A base before `solve_update` cannot build this example: it builds its own (cold and
-    # warm modes), and its `update` column is its `warm` (what a sequence cost there).
-    if ! base_bin="$(build "$wt" "$here/target/qp-instructions-base-target" 2>/dev/null)"; then
-        git -C "$wt" checkout -q -- examples/qp_instructions.rs
-        base_bin="$(build "$wt" "$here/target/qp-instructions-base-target")"
-        base_update=warm
+    # A base before `solve_update` has only `solve_warm` for a sequence: its `update` column is
+    # its `warm` (what a sequence cost there).
+    if ! grep -q "pub fn solve_update" "$wt/wbc-kernel/src/qp/solver.rs"; then
+        sed -i 's/solver\.solve_update(/solver.solve_warm(/' "$wt/examples/qp_instructions.rs"
     fi
+    base_bin="$(build "$wt" "$here/target/qp-instructions-base-target")"
 fi
 now="$(git -C "$here" rev-parse --short HEAD)$(git -C "$here" diff --quiet HEAD -- . || echo '+changes')"
 if [[ -n "$base" ]]; then
@@ -64,9 +62,7 @@ for fam in n8_f64 n8_f32 n40_f64; do
     for mode in cold warm update; do
         b="$(count "$now_bin" "$fam" "$mode")"
         if [[ -n "$base" ]]; then
-            bmode="$mode"
-            [[ "$mode" == update ]] && bmode="${base_update:-update}"
-            a="$(count "$base_bin" "$fam" "$bmode")"
+            a="$(count "$base_bin" "$fam" "$mode")"
             echo "| $fam | $mode | $a | $b | $(awk -v a="$a" -v b="$b" 'BEGIN { printf "%.3f", b / a }') |"
         else
             echo "| $fam | $mode | $b |"
