@@ -41,8 +41,8 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 628 B static, the controller in `.bss`, + 2 252 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (59 164 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (108 992 B), whose
+/// is the ceiling. Flash meets its aim at `release-size` (59 188 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (109 016 B), whose
 /// ceiling is about 10 % above that, at the value reached.
 const FLASH_CEILING: u64 = 117 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
