@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! wbc sim --scenario fixed|transition|both (--algo NAME | --all) --out DIR
-//!         [--plot] [--export-qps FILE.jsonl] [--steps N] [--max-iter K] [--f32]
+//!         [--plot] [--export-qps FILE.jsonl [--export-form solved|paper]] [--steps N]
+//!         [--max-iter K] [--f32]
 //! ```
 //!
 //! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json` and prints the summary;
@@ -12,7 +13,9 @@
 //! does this for both scenarios, into `DIR/fixed/` and `DIR/transition/`. `--plot` draws the
 //! paper's figures of the runs into `DIR/figures/` (scenario A: Fig. 6-9; scenario B:
 //! Fig. 10, 11 and its own Fig. 8-9). `--export-qps` writes every QP the controller solved
-//! (every level of every cycle) in the exchange format, one per line, for `wbc qp solve`.
+//! (every level of every cycle) in the exchange format, one per line, for `wbc qp solve`;
+//! `--export-form paper` writes the kernel WQP's QPs in the paper's form instead (eq. 8 over
+//! `[qdd; tau; v]`, the dynamics as equality rows), for solvers that take that problem.
 //!
 //! Exit status: 0 when every cycle of every run ended optimal; 1 when some did not (every run
 //! still completes and is written; stderr gives the count per run, the trajectory's `status`
@@ -63,6 +66,11 @@ pub struct SimArgs {
     /// Write every QP solved to this `.jsonl` file (one algorithm, one scenario).
     #[arg(long, conflicts_with = "all")]
     pub export_qps: Option<PathBuf>,
+    /// The form of the exported QPs: `solved` (what the controller solves; the kernel's WQP
+    /// and HQP-nullspace over the nullspace of the dynamics) or `paper` (WQP only: eq. 8 over
+    /// [qdd; tau; v], dynamics as equality rows). Each line carries it as `"form"`.
+    #[arg(long, value_enum, default_value_t = ExportForm::Solved, requires = "export_qps")]
+    pub export_form: ExportForm,
     /// Control cycles (default 10 000 = 10 s).
     #[arg(long, default_value_t = 10_000)]
     pub steps: usize,
@@ -74,6 +82,15 @@ pub struct SimArgs {
     /// a host reference in `f64` only: refused with `--algo`, left out with `--all`.
     #[arg(long)]
     pub f32: bool,
+}
+
+/// `--export-form`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExportForm {
+    /// The QPs the controller solves.
+    Solved,
+    /// The kernel WQP's QPs in the paper's form (eq. 8 over `[qdd; tau; v]`).
+    Paper,
 }
 
 /// Runs `wbc sim`; returns the exit code (module docs).
@@ -145,6 +162,10 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
     let opts = SimOptions {
         steps: args.steps,
         max_iterations: args.max_iter,
+        qp_form: match args.export_form {
+            ExportForm::Solved => arm::QpForm::Solved,
+            ExportForm::Paper => arm::QpForm::Paper,
+        },
         ..SimOptions::default()
     };
     let mut export = match &args.export_qps {
@@ -168,11 +189,18 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         let mut results: Vec<SimResult> = Vec::new();
         for &algo in algos {
             let name = algo.name();
+            // The kernel's WQP and HQP-nullspace QPs are reduced to the dynamics' nullspace;
+            // the host formulations' have their own variables (no "form" on their lines).
+            let form = match (args.export_form, algo) {
+                (ExportForm::Paper, _) => Some("paper"),
+                (_, Algo::Wqp1 | Algo::Wqp2 | Algo::HqpNullspace) => Some("reduced"),
+                _ => None,
+            };
             let mut write_qp = |k: usize, lev: usize, qp: &DenseQp, _x: &[f64]| {
                 if let Some(w) = export.as_mut() {
                     let mut qp = qp.clone();
                     qp.name = Some(format!("{name} cycle {k} level {}", lev + 1));
-                    let _ = writeln!(w, "{}", qpjson::to_json(&qp));
+                    let _ = writeln!(w, "{}", qpjson::to_json_form(&qp, form));
                 }
             };
             let obs: Option<&mut arm::QpObserver> = if args.export_qps.is_some() {

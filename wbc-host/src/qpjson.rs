@@ -490,7 +490,10 @@ fn convexity(h: &[f64], n: usize) -> Result<Option<String>, QpFormatError> {
     Ok(convexity_warning(&c))
 }
 
-const KEYS: [&str; 9] = ["name", "n", "H", "f", "A", "bl", "bu", "lb", "ub"];
+const KEYS: [&str; 10] = ["name", "n", "H", "f", "A", "bl", "bu", "lb", "ub", "form"];
+
+/// The values the optional `"form"` key may take.
+const FORMS: [&str; 2] = ["reduced", "paper"];
 
 /// A validated problem and the warning (if any) that its results must carry.
 type Checked = (DenseQp, Option<String>);
@@ -502,13 +505,13 @@ fn problem_from_node(node: &Node) -> Result<Checked, QpFormatError> {
             format!("expected a JSON object, got {}", describe(node)),
         ));
     };
-    let mut fields: [Option<&Node>; 9] = [None; 9];
+    let mut fields: [Option<&Node>; 10] = [None; 10];
     for (k, v) in entries {
         let Some(slot) = KEYS.iter().position(|key| key == k) else {
             let short: String = k.chars().take(40).collect();
             return Err(QpFormatError::at(
                 short,
-                "unknown key (allowed: name, n, H, f, A, bl, bu, lb, ub)",
+                "unknown key (allowed: name, n, H, f, A, bl, bu, lb, ub, form)",
             ));
         };
         if fields[slot].is_some() {
@@ -516,7 +519,18 @@ fn problem_from_node(node: &Node) -> Result<Checked, QpFormatError> {
         }
         fields[slot] = Some(v);
     }
-    let [name, n, h, f, a, bl, bu, lb, ub] = fields;
+    let [name, n, h, f, a, bl, bu, lb, ub, form] = fields;
+    // Informational (which formulation's coordinates the problem is in), checked, not kept.
+    match form {
+        None => {}
+        Some(Node::Str(v)) if FORMS.contains(&v.as_str()) => {}
+        Some(other) => {
+            return Err(QpFormatError::at(
+                "form",
+                format!("expected \"reduced\" or \"paper\", got {}", describe(other)),
+            ))
+        }
+    }
 
     let name = match name {
         None => None,
@@ -768,6 +782,8 @@ pub fn parse_bytes(
 struct Out<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     name: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    form: Option<&'a str>,
     n: usize,
     #[serde(rename = "H")]
     h: Vec<&'a [f64]>,
@@ -804,10 +820,17 @@ fn rows(v: &[f64], n: usize) -> Vec<&[f64]> {
 /// `qp`. A non-finite entry of `H`, `f` or `A` (which the format cannot express) is written as
 /// `null` and is refused when read back.
 pub fn to_json(qp: &DenseQp) -> String {
+    to_json_form(qp, None)
+}
+
+/// [`to_json`] with a `"form"` key after `name` when `form` is given (`"reduced"` or
+/// `"paper"`: which formulation's coordinates the problem is in, see `docs/qp-json.md`).
+pub fn to_json_form(qp: &DenseQp, form: Option<&str>) -> String {
     let any_finite = |v: &[f64]| v.iter().any(|x| x.is_finite());
     let has_var_bounds = any_finite(&qp.lb) || any_finite(&qp.ub);
     let out = Out {
         name: qp.name.as_deref(),
+        form,
         n: qp.n,
         h: rows(&qp.h, qp.n),
         f: &qp.f,
@@ -919,6 +942,22 @@ mod tests {
         let e = err(r#"{"n":1,"H":[[1]],"f":[1],"f":[2]}"#);
         assert_eq!(e.path, "f");
         assert!(e.message.contains("duplicate"), "{e}");
+    }
+
+    #[test]
+    fn the_form_key_is_checked_and_written() {
+        let qp = parse_problem(SIMPLE).expect("valid");
+        for form in FORMS {
+            let text = to_json_form(&qp, Some(form));
+            assert!(text.contains(&format!("\"form\":\"{form}\"")), "{text}");
+            assert_eq!(parse_problem(&text).expect("readable"), qp);
+        }
+        assert!(!to_json(&qp).contains("form"));
+        for bad in ["\"Paper\"", "1", "null", "[\"paper\"]"] {
+            let e = err(&with("form", bad));
+            assert_eq!(e.path, "form", "{bad}: {e}");
+            assert!(e.message.contains("\"reduced\" or \"paper\""), "{e}");
+        }
     }
 
     #[test]

@@ -197,6 +197,114 @@ fn export_replays_with_qp_solve() {
     assert_eq!(solve.stdout.lines().count(), 20);
 }
 
+/// `--export-form paper`: every cycle's WQP in the paper's form (eq. 8 over `[qdd; tau]`, the
+/// dynamics as four equality rows), tagged `"form": "paper"`, whose replay gives the
+/// controller's own `[qdd; tau]` (from the reduced QP it solved) to `1e-5` relative to
+/// `1 + |x|`: the two are exact reformulations of one strictly convex QP, both solved by the
+/// kernel and certified to `kkt_tol = 1e-8` relative to the gradient's terms, which moves `x`
+/// by at most `||H^-1||` times that, `1e3` for the spread of the task weights (1000 to 1); the
+/// trajectory's 13 printed digits are far below. The default form is tagged `"reduced"`.
+#[test]
+fn paper_form_export_replays_to_the_controllers_command() {
+    let dir = common::cli::tmp_dir("cli_sim");
+    std::fs::create_dir_all(&dir).unwrap();
+    let export = |form: &str| {
+        let qps = dir.join(format!("wqp1-{form}.jsonl"));
+        let out = dir.join(form);
+        let r = wbc(&[
+            "sim",
+            "--scenario",
+            "fixed",
+            "--algo",
+            "wqp1",
+            "--steps",
+            "40",
+            "--out",
+            out.to_str().unwrap(),
+            "--export-qps",
+            qps.to_str().unwrap(),
+            "--export-form",
+            form,
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let lines: Vec<serde_json::Value> = std::fs::read_to_string(&qps)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (qps, out, lines)
+    };
+    let (_, _, reduced) = export("solved");
+    assert_eq!(reduced.len(), 40);
+    assert!(reduced
+        .iter()
+        .all(|l| l["form"] == "reduced" && l["n"] == 4));
+    let (qps, out, paper) = export("paper");
+    assert_eq!(paper.len(), 40);
+    for l in &paper {
+        assert_eq!(l["form"], "paper");
+        assert_eq!(l["n"], 8, "[qdd; tau], scenario A's WQP has no soft rows");
+        let eq = (0..l["bl"].as_array().unwrap().len())
+            .filter(|&i| l["bl"][i] == l["bu"][i])
+            .count();
+        assert_eq!(eq, 4, "the dynamics M qdd - tau = -c: {}", l["name"]);
+    }
+    let solve = wbc(&["qp", "solve", qps.to_str().unwrap()]);
+    assert_eq!(solve.code, 0, "{}", solve.stderr);
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header: Vec<&str> = traj.lines().next().unwrap().split(',').collect();
+    let cols: Vec<usize> = [
+        "qdd1", "qdd2", "qdd3", "qdd4", "tau1", "tau2", "tau3", "tau4",
+    ]
+    .iter()
+    .map(|c| header.iter().position(|h| h == c).unwrap())
+    .collect();
+    for (line, row) in solve.stdout.lines().zip(traj.lines().skip(1)) {
+        let rec: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(rec["status"], "optimal", "{rec}");
+        let fields: Vec<f64> = row
+            .split(',')
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
+        let want: Vec<f64> = cols.iter().map(|&c| fields[c]).collect();
+        let scale = 1.0 + want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (j, w) in want.iter().enumerate() {
+            let got = rec["x"][j].as_f64().unwrap();
+            assert!(
+                (got - w).abs() <= 1e-5 * scale,
+                "{}: x[{j}] = {got}, the controller's {w}",
+                rec["name"]
+            );
+        }
+    }
+    // Only the kernel's WQP has this form; without --export-qps the option means nothing.
+    let o = dir.to_str().unwrap();
+    let r = wbc(&[
+        "sim",
+        "--algo",
+        "ghc",
+        "--out",
+        o,
+        "--export-qps",
+        "g.jsonl",
+        "--export-form",
+        "paper",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("kernel WQP's"), "{}", r.stderr);
+    let r = wbc(&[
+        "sim",
+        "--algo",
+        "wqp1",
+        "--out",
+        o,
+        "--export-form",
+        "paper",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("--export-qps"), "{}", r.stderr);
+}
+
 #[test]
 fn usage_errors_exit_2_with_a_message() {
     let dir = common::cli::tmp_dir("cli_sim");

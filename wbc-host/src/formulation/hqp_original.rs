@@ -20,6 +20,7 @@
 use wbc_kernel::qp::{QpProblem, QpSolver, Status};
 use wbc_kernel::report::WbcSettings;
 use wbc_kernel::tasks::{RowKind, TaskStack};
+use wbc_kernel::Real;
 
 use crate::dense::DenseQp;
 
@@ -162,6 +163,11 @@ impl HqpOriginal {
     }
 }
 
+/// `a` in `f64` (exact for `f32` entries).
+fn wide64<T: Real>(a: &[T]) -> Vec<f64> {
+    a.iter().map(|v| v.to_f64()).collect()
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -170,10 +176,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// arm, one slack per soft row): every task row of `ts` weighted in the objective, the hard
 /// rows (equalities included) and bounds as constraints, `eps ||[x; v]||^2` added. This is
 /// the independent reference for the kernel's WQP, which solves the same problem in the
-/// nullspace of the hard equalities.
-pub fn wqp_qp<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
-    ts: &TaskStack<f64, NX, NR, NH, NL>,
-    s: &WbcSettings<f64>,
+/// nullspace of the hard equalities. Any scalar: an `f32` stack's entries are widened to
+/// `f64` exactly.
+pub fn wqp_qp<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    ts: &TaskStack<T, NX, NR, NH, NL>,
+    s: &WbcSettings<T>,
 ) -> DenseQp {
     let mut q = level_qp_rows(
         ts,
@@ -205,9 +212,9 @@ fn level_qp<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
 /// The QP (10) with the task rows `objective` in the objective and the rows of levels
 /// `0..k` fixed at `xs` (equalities) or with frozen slacks (soft rows).
 #[allow(clippy::too_many_arguments)]
-fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
-    ts: &TaskStack<f64, NX, NR, NH, NL>,
-    s: &WbcSettings<f64>,
+fn level_qp_rows<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize>(
+    ts: &TaskStack<T, NX, NR, NH, NL>,
+    s: &WbcSettings<T>,
     objective: std::ops::Range<usize>,
     k: usize,
     xs: &[f64],
@@ -254,10 +261,11 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     // Objective of the level.
     let mut si = 0;
     for &r in &rows {
-        let a = ts.task_row(r);
+        let a = &wide64(ts.task_row(r));
         let Ok((kind, w, lo, hi)) = ts.task_row_info(r) else {
             continue;
         };
+        let (w, lo, hi) = (w.to_f64(), lo.to_f64(), hi.to_f64());
         match kind {
             RowKind::Equality => {
                 for i in 0..nx {
@@ -276,14 +284,15 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
         }
     }
     for i in 0..n {
-        q.h[i * n + i] += s.regularization;
+        q.h[i * n + i] += s.regularization.to_f64();
     }
     // Hard rows (10c).
     for r in 0..ts.hard_rows() {
-        let c = ts.hard_row(r);
+        let c = &wide64(ts.hard_row(r));
         let Ok((lo, hi)) = ts.hard_bounds(r) else {
             continue;
         };
+        let (lo, hi) = (lo.to_f64(), hi.to_f64());
         if lo == hi {
             push_row(&mut q, c, None, lo, hi);
         } else {
@@ -295,10 +304,11 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
     let mut ord = 0;
     for lk in 0..k {
         for r in ts.level_rows(lk) {
-            let a = ts.task_row(r);
+            let a = &wide64(ts.task_row(r));
             let Ok((kind, _, lo, hi)) = ts.task_row_info(r) else {
                 continue;
             };
+            let (lo, hi) = (lo.to_f64(), hi.to_f64());
             let v = dot(a, xs);
             match kind {
                 RowKind::Equality => push_row(&mut q, a, None, v, v),
@@ -314,6 +324,7 @@ fn level_qp_rows<const NX: usize, const NR: usize, const NH: usize, const NL: us
         let Ok((lo, hi)) = ts.bounds(j) else {
             continue;
         };
+        let (lo, hi) = (lo.to_f64(), hi.to_f64());
         let (l, h) = if lo.is_finite() || hi.is_finite() {
             wide(lo, hi, xs[j])
         } else {

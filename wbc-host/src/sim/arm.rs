@@ -23,7 +23,7 @@ use super::output::Summary;
 use super::scenario::{Algo, ScenarioA, ScenarioB, ScenarioId};
 use crate::dense::DenseQp;
 use crate::formulation::ghc::Ghc;
-use crate::formulation::hqp_original::{Backend, HqpOriginal};
+use crate::formulation::hqp_original::{wqp_qp, Backend, HqpOriginal};
 use crate::formulation::no_priority::NoPriority;
 use crate::formulation::priority::{GhcPriority, Psi, RhpPriority};
 use crate::formulation::rhp::Rhp;
@@ -48,6 +48,21 @@ pub struct SimOptions {
     /// the default (1000). A small cap shows what a firmware's iteration budget does to
     /// the closed loop: a QP that needs more ends `IterationLimit` with its last iterate.
     pub max_iterations: Option<u32>,
+    /// The form in which an observer of [`run_arm`] sees the kernel WQP's QPs.
+    pub qp_form: QpForm,
+}
+
+/// The form of the kernel WQP's QP that an observer sees.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QpForm {
+    /// The QPs the controller solves: for WQP and HQP-nullspace, over the nullspace of the
+    /// hard equalities (then the soft slacks).
+    #[default]
+    Solved,
+    /// WQP (`wqp1`, `wqp2`) only: the same cycle's QP in the paper's form, eq. 8 over
+    /// `[qdd; tau; v]` with the dynamics as equality rows
+    /// ([`crate::formulation::hqp_original::wqp_qp`]), with the controller's solution.
+    Paper,
 }
 
 impl Default for SimOptions {
@@ -56,6 +71,7 @@ impl Default for SimOptions {
             steps: 10_000,
             dt: 1e-3,
             max_iterations: None,
+            qp_form: QpForm::Solved,
         }
     }
 }
@@ -538,9 +554,24 @@ pub fn run_arm<T: Real>(
         };
         return Ok(run_hqp_original(sc, backend, opts, obs));
     }
+    let paper = opts.qp_form == QpForm::Paper;
+    if paper && !matches!(algo, Algo::Wqp1 | Algo::Wqp2) {
+        return Err(SimError(format!(
+            "the paper form of the QP (eq. 8 over [qdd; tau]) is the kernel WQP's (wqp1, \
+             wqp2), not {}'s",
+            algo.name()
+        )));
+    }
     let mut ctl = ArmControl::<T>::new(sc, algo)?;
     ctl.set_settings(opts.wbc_settings());
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
+        if paper {
+            let out = ctl.step_in(c, clock, &mut None);
+            if let (Some(f), Some((qp, x))) = (obs.as_deref_mut(), ctl.paper_qp(&out)) {
+                f(k, 0, &qp, &x);
+            }
+            return out;
+        }
         // Tag every QP with its cycle.
         let mut o = obs
             .as_deref_mut()
@@ -637,6 +668,26 @@ impl<T: Real> ArmControl<T> {
         if let Controller::Kernel { ctl, .. } = &mut self.ctl {
             ctl.settings = settings;
         }
+    }
+
+    /// The kernel WQP's QP of the last step in the paper's form (eq. 8 over `[qdd; tau; v]`)
+    /// and the controller's solution of it (`[qdd; tau]` and the reduced QP's slacks);
+    /// `None` for any other controller.
+    fn paper_qp(&self, out: &StepOut<T>) -> Option<(DenseQp, Vec<f64>)> {
+        let Controller::Kernel {
+            ctl,
+            priority: Priority::Weighted(_),
+        } = &self.ctl
+        else {
+            return None;
+        };
+        let qp = wqp_qp(&ctl.tasks, &self.settings);
+        let mut x = widen(&joined(&out.qdd, &out.tau));
+        let z = ctl.wqp().qp_solution();
+        let slacks = qp.n.saturating_sub(x.len());
+        x.extend(widen(&z[z.len().saturating_sub(slacks)..]));
+        x.resize(qp.n, 0.0);
+        Some((qp, x))
     }
 
     fn step_in(
