@@ -2,6 +2,7 @@
 
 Usage: compare_solvers.py --wbc BIN [--dir DIR] [--quick] [--rounds R] [--count K]
                           [--sequences S] [--steps T] [--seed SEED]
+       compare_solvers.py --wbc BIN --arm [--arm-steps C] [--dir DIR] [--quick] [--rounds R]
 
 Run by benches/compare_solvers.sh (which makes the venv and builds BIN, the release `wbc`).
 
@@ -11,6 +12,19 @@ target/compare): `n8` and `n40` cold pools of K problems (default 64, the bench'
 S drifting sequences of T steps per size (default 8 x 32, seeds FAMILY's default + 0..S-1, the
 bench's drift pools), one file per sequence, for the warm starts. Every solver solves the same
 files.
+
+# --arm: the arm's control step (issue 11)
+Instead of the families: scenario A's WQP-1 controller, `wbc sim --scenario fixed --algo wqp1
+--steps C` (default 2000 cycles, the first 2 s; --quick 100), its QP of every cycle exported
+twice: in the paper's form (`--export-form paper`: eq. 8 over [qdd; tau], 8 variables, the
+dynamics as 4 equality rows; the problem DAQP is given) and as the kernel solves it (the
+reduced QP over the dynamics' nullspace, 4 variables). Each file is one sequence (mode
+"drift": cold solves, and warm ones from the previous cycle). H and A change every cycle
+(they depend on q), so the warm starts that keep H or A (DAQP `update(f, bounds)`, OSQP
+`update(q, l, u)`, ProxQP `update(g, ..)`) do not apply: DAQP warm updates all of its data.
+Next to them, the kernel's whole WQP formulation per cycle, from the same sim's
+trajectory.csv (build_us + solve_us: the arm model, the task stack, the nullspace reduction
+and the QP, in f64, by the sim's own clock; one run, not interleaved with the others).
 
 # What is timed (setup + solve of one problem, conversion of the JSON to numpy excluded)
 * kernel: `wbc qp solve FILE` (cold) or `wbc qp solve FILE --warm` (each problem from the
@@ -27,9 +41,10 @@ files.
   - daqp: `daqp.solve(H, f, A, bupper, blower, sense)`; simple bounds first, equalities sense 5.
   - daqp warm: a `daqp.Model` set up on step 0 of the sequence (untimed); on every later step
     `update(f=, bupper=, blower=)` + `solve()` (H and A are the same along a sequence, so DAQP
-    keeps its factorisation and the working set), and as a like-for-like with the kernel's
-    `--warm`, which refactors every step, `update(H=, f=, A=, bupper=, blower=)` + `solve()`
-    (DAQP then refactors H and A Rinv but keeps the working set). DAQP's own clock is its
+    keeps its factorisation and the working set; the kernel's `--warm` keeps its factors too
+    when H and A repeat, `solve_update`), and with all data, `update(H=, f=, A=, bupper=,
+    blower=)` + `solve()` (DAQP then refactors H and A Rinv but keeps the working set; the
+    like-for-like of a controller whose H and A change every cycle). DAQP's own clock is its
     solve_time only: `update` is not timed by DAQP.
   - quadprog: `quadprog.solve_qp(G, a, C, b, meq)`.
   - clarabel: `clarabel.DefaultSolver(P, q, A, b, cones, settings)` + `solve()`.
@@ -538,6 +553,47 @@ def write_files(args):
     return files
 
 
+ARM_SIZES = {
+    "arm-paper": "arm WQP-1, scenario A, paper form (eq. 8 over [qdd; tau], 8 variables, "
+    "4 equalities)",
+    "arm-reduced": "arm WQP-1, scenario A, as the kernel solves it (4 variables over the "
+    "dynamics' nullspace)",
+}
+
+# Warm starts that keep H or A: wrong for the arm, whose H and A change every cycle.
+KEEPS_MATRICES = ("daqp warm (update f, bounds)", "osqp warm", "proxqp warm")
+
+
+def write_arm_files(args):
+    """[(size, mode, path)] of the arm's exported QPs, and the trajectory of the run."""
+    d = os.path.join(args.dir, "arm")
+    os.makedirs(d, exist_ok=True)
+    files = []
+    for size, form in (("arm-paper", "paper"), ("arm-reduced", "solved")):
+        path = os.path.join(d, f"wqp1-{form}.jsonl")
+        out = os.path.join(d, f"sim-{form}")
+        cmd = [args.wbc, "sim", "--scenario", "fixed", "--algo", "wqp1", "--steps",
+               str(args.arm_steps), "--out", out, "--export-qps", path, "--export-form", form]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        files.append((size, "drift", path))
+    return files, os.path.join(d, "sim-solved", "trajectory.csv")
+
+
+def whole_step_us(trajectory):
+    """Per cycle build_us + solve_us of the sim's trajectory (the last row, the final state,
+    has no step; the first cycle, cold, is left out as the sequences' first steps are)."""
+    import csv
+
+    with open(trajectory) as fh:
+        rows = list(csv.DictReader(fh))
+    out = []
+    for r in rows[1:]:
+        if r["status"] == "unsolved":
+            continue
+        out.append(float(r["build_us"]) + float(r["solve_us"]))
+    return out
+
+
 def git_commit():
     here = os.path.dirname(os.path.abspath(__file__))
     try:
@@ -574,7 +630,13 @@ def main():
     ap.add_argument("--sequences", type=int, help="drifting sequences per size")
     ap.add_argument("--steps", type=int, help="steps per drifting sequence")
     ap.add_argument("--seed", type=int, default=11, help="seed of the shuffled order")
+    ap.add_argument("--arm", action="store_true", help="the arm's WQP QPs (see above)")
+    ap.add_argument("--arm-steps", type=int, help="cycles of the arm's run (default 2000)")
     args = ap.parse_args()
+    if args.arm_steps is None:
+        args.arm_steps = 100 if args.quick else 2000
+    if args.arm and args.arm_steps < 2:
+        sys.exit("compare_solvers.py: --arm-steps >= 2")
     quick = {"rounds": 3, "count": 8, "sequences": 2, "steps": 8}
     full = {"rounds": 21, "count": 64, "sequences": 8, "steps": 32}
     for k, v in (quick if args.quick else full).items():
@@ -601,7 +663,14 @@ def main():
         versions[dist] = version(dist)
         solvers += make(mod)
 
-    files = write_files(args)
+    sizes = ARM_SIZES if args.arm else SIZES
+    whole = None
+    if args.arm:
+        solvers = [s for s in solvers if s.name not in KEEPS_MATRICES]
+        files, trajectory = write_arm_files(args)
+        whole = whole_step_us(trajectory)
+    else:
+        files = write_files(args)
     problems = {path: load_jsonl(path) for _, _, path in files}
     prepared = {}
     for s in solvers:
@@ -680,23 +749,33 @@ def main():
         f"Run {now}; machine: {nproc()} cores (nproc; shared), {cpu_model()}; load "
         f"average {load_before} before, {load_after} after; Python {platform.python_version()};"
         f" {pkgs}; kernel at commit {git_commit()}; {args.rounds} rounds (+1 warm-up), "
-        f"{args.count} cold problems per size, {args.sequences} drifting sequences x "
-        f"{args.steps} steps; {time.time() - started:.0f} s."
+        + (
+            f"the arm's first {args.arm_steps} cycles of scenario A (WQP-1); "
+            if args.arm
+            else f"{args.count} cold problems per size, {args.sequences} drifting sequences x "
+            f"{args.steps} steps; "
+        )
+        + f"{time.time() - started:.0f} s."
     )
     if missing:
         lines.append("")
         lines.append("Not run: " + "; ".join(missing) + ".")
     overview = []
     # The DAQP row each kernel row is held against, per mode.
+    warm_daqp = "daqp warm (update all)" if args.arm else "daqp warm (update f, bounds)"
     pairs = {
         "cold": {"kernel": "daqp"},
-        "drift": {"kernel --warm": "daqp warm (update f, bounds)", "kernel": "daqp"},
+        "drift": {"kernel --warm": warm_daqp, "kernel": "daqp"},
     }
-    for size, label in SIZES.items():
+    for size, label in sizes.items():
         for mode in ("cold", "drift"):
             kname = "kernel" if mode == "cold" else "kernel --warm"
+            if (size, mode, kname) not in rows:
+                continue
             kmed = float(np.median(rows[(size, mode, kname)]["t"]))
             title = "cold" if mode == "cold" else "drifting sequences, warm (first step excluded)"
+            if args.arm:
+                title = "every cycle, cold and warm from the cycle before (first excluded)"
             lines += ["", f"### {label}: {title}", ""]
             lines.append(
                 "| solver | agree | median us | p99 us | solver / kernel | own clock median us "
@@ -739,14 +818,14 @@ def main():
         "| kernel / DAQP | kernel / DAQP (own clock) |"
     )
     lines.append("|---|---:|---:|---:|---:|---:|")
-    for size, label in SIZES.items():
+    for size, label in ({} if args.arm else SIZES).items():
         # DAQP warm updating all of its data each step: the kernel's --warm refactors too.
         r = rows.get((size, "drift", "daqp warm (update all)"))
         k = rows[(size, "drift", "kernel --warm")]
         if r is not None:
             med = [float(np.median(v)) for v in (r["t"], r["own"], k["t"])]
             overview.append((label, "drift-all", "daqp warm (update all)", *med))
-    labels = list(SIZES.values())
+    labels = list(sizes.values())
     modes = ["cold", "drift", "drift-all"]
     overview.sort(key=lambda o: (labels.index(o[0]), modes.index(o[1])))
     whats = {
@@ -754,11 +833,32 @@ def main():
         "drift": "drifting, warm (DAQP: update f, bounds)",
         "drift-all": "drifting, warm (DAQP: update all)",
     }
+    if args.arm:
+        whats["drift"] = "warm from the cycle before (DAQP: update all)"
     for label, mode, _dname, dmed, down, kmed in overview:
         what = whats[mode]
         lines.append(
             f"| {label}, {what} | {fmt(dmed)} | {fmt(down)} | {fmt(kmed)} | {kmed / dmed:.2f} "
             f"| {kmed / down:.2f} |"
+        )
+    if whole:
+        wmed, w99 = float(np.median(whole)), nearest_rank(whole, 0.99)
+        lines += ["", "### The kernel's whole WQP step next to DAQP on the paper's QP", ""]
+        lines.append(
+            "| what | median us | p99 us | / DAQP paper form, cold | / DAQP paper form, warm |"
+        )
+        lines.append("|---|---:|---:|---:|---:|")
+        dcold = rows.get(("arm-paper", "drift", "daqp"))
+        dwarm = rows.get(("arm-paper", "drift", "daqp warm (update all)"))
+        cells = []
+        for r in (dcold, dwarm):
+            cells.append(
+                "—" if r is None else f"{wmed / float(np.median(r['t'])):.2f} "
+                f"({wmed / float(np.median(r['own'])):.2f} own clock)"
+            )
+        lines.append(
+            f"| kernel WQP step (model, tasks, nullspace reduction, QP; f64; wbc sim's clock) "
+            f"| {fmt(wmed)} | {fmt(w99)} | {cells[0]} | {cells[1]} |"
         )
     lines += ["", "Notes:", ""]
     lines.append(
@@ -770,8 +870,17 @@ def main():
         "not timed by DAQP), Clarabel solve_time (setup excluded), OSQP / PIQP / ProxQP "
         "run_time. Warm DAQP: `daqp.Model` updated with f and bounds only (its factorisation "
         "kept, as H and A do not change along a sequence) or with all data (refactored every "
-        "step, as the kernel's `--warm` does); OSQP warm: `update(q, l, u)`; ProxQP warm: "
-        "`update` + WARM_START_WITH_PREVIOUS_RESULT; the others are cold on every step."
+        "step); the kernel's `--warm` keeps its factors when a line's H and A equal the line "
+        "before's (`solve_update`) and refactors otherwise; OSQP warm: `update(q, l, u)`; "
+        "ProxQP warm: `update` + WARM_START_WITH_PREVIOUS_RESULT; the others are cold on "
+        "every step."
+        + (
+            " Arm: H and A change every cycle, so DAQP warm updates all data and the OSQP and "
+            "ProxQP warm starts (which keep P and A) are not run; the kernel's whole step is "
+            "from the sim's trajectory.csv (build_us + solve_us), one run, not interleaved."
+            if args.arm
+            else ""
+        )
     )
     lines.append(
         "* Settings: every solver's defaults (DAQP primal_tol 1e-6; Clarabel gap/feasibility "
@@ -795,10 +904,11 @@ def main():
     if bad_lines:
         lines += ["", "Failures and disagreements:", ""] + bad_lines
     text = "\n".join(lines) + "\n"
-    with open(os.path.join(args.dir, "summary.md"), "w") as fh:
+    out_path = os.path.join(args.dir, "arm-summary.md" if args.arm else "summary.md")
+    with open(out_path, "w") as fh:
         fh.write(text)
     print(text, end="")
-    print(f"(written to {os.path.join(args.dir, 'summary.md')})")
+    print(f"(written to {out_path})")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,8 @@
 # family and mode (also written to target/compare/summary.md).
 #
 #   bash benches/compare_solvers.sh [--quick] [compare_solvers.py options]
+#   bash benches/compare_solvers.sh --arm [--quick]   (the arm's WQP QP of every cycle, paper
+#        form and reduced, and the kernel's whole WQP step; target/compare/arm-summary.md)
 #
 # Creates its own Python venv in target/bench-venv (python3 -m venv; PYTHON picks the
 # interpreter) and pip-installs daqp quadprog clarabel osqp proxsuite piqp numpy scipy there,
