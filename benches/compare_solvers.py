@@ -22,9 +22,12 @@ reduced QP over the dynamics' nullspace, 4 variables). Each file is one sequence
 "drift": cold solves, and warm ones from the previous cycle). H and A change every cycle
 (they depend on q), so the warm starts that keep H or A (DAQP `update(f, bounds)`, OSQP
 `update(q, l, u)`, ProxQP `update(g, ..)`) do not apply: DAQP warm updates all of its data.
-Next to them, the kernel's whole WQP formulation per cycle, from the same sim's
-trajectory.csv (build_us + solve_us: the arm model, the task stack, the nullspace reduction
-and the QP, in f64, by the sim's own clock; one run, not interleaved with the others).
+Next to them, the kernel's whole WQP formulation per cycle, from a run of the same cycles
+without export (an export's work is inside the sim's per-cycle clock): trajectory.csv's
+build_us + solve_us (the arm model, the task stack, the nullspace reduction and the QP, in
+f64, by the sim's own clock; one run, not interleaved with the others). And HQP-nullspace
+(4 levels) next to DAQP's hierarchical mode on the same cycles' task hierarchies
+(`wbc sim --export-hierarchy`), the kernel's times again from a run without export.
 
 # What is timed (setup + solve of one problem, conversion of the JSON to numpy excluded)
 * kernel: `wbc qp solve FILE` (cold) or `wbc qp solve FILE --warm` (each problem from the
@@ -576,7 +579,98 @@ def write_arm_files(args):
                str(args.arm_steps), "--out", out, "--export-qps", path, "--export-form", form]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         files.append((size, "drift", path))
-    return files, os.path.join(d, "sim-solved", "trajectory.csv")
+    return files, plain_trajectory(args, "wqp1")
+
+
+def plain_trajectory(args, algo):
+    """The trajectory of a run without any export (an observer's work is inside the sim's
+    per-cycle clock, so an exporting run's build_us is not the controller's)."""
+    out = os.path.join(args.dir, "arm", f"sim-{algo}-plain")
+    cmd = [args.wbc, "sim", "--scenario", "fixed", "--algo", algo, "--steps",
+           str(args.arm_steps), "--out", out]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return os.path.join(out, "trajectory.csv")
+
+
+def write_arm_hierarchy(args):
+    """The HQP-nullspace run's task hierarchies (`--export-hierarchy`) and its trajectory."""
+    d = os.path.join(args.dir, "arm")
+    path = os.path.join(d, "hqp-hierarchy.jsonl")
+    out = os.path.join(d, "sim-hqp")
+    cmd = [args.wbc, "sim", "--scenario", "fixed", "--algo", "hqp-nullspace", "--steps",
+           str(args.arm_steps), "--out", out, "--export-hierarchy", path]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return path, plain_trajectory(args, "hqp-nullspace")
+
+
+# Agreement of DAQP's hierarchical answer with the kernel's HQP-nullspace [qdd; tau], relative
+# to max(1, |x|): both solve the same lexicographic problem, but regularise each level
+# differently (the kernel eps ||[u; v]||^2 over its nullspace coordinates, eps = 1e-6; DAQP
+# x' H x with H = HIER_EPS I over all of x) and DAQP minimises each level's violation to its
+# soft-constraint tolerance, so the lower levels' least-squares optima move by about
+# eps / (curvature of the level) ~ 1e-4 of the command.
+HIER_TOL = 1e-3
+HIER_EPS = 1e-6
+
+
+def daqp_hierarchy_arrays(d):
+    from ctypes import c_double, c_int
+
+    a, bl, bu, bp = [], [], [], []
+    for lev in d["levels"]:
+        for r, lo, hi in zip(lev["A"], lev["bl"], lev["bu"]):
+            a.append(r)
+            bl.append(-1e30 if lo is None else lo)
+            bu.append(1e30 if hi is None else hi)
+        bp.append(len(a))  # DAQP's break points: where each level ends (cumulative)
+    n = d["n"]
+    return (
+        HIER_EPS * np.eye(n),
+        np.zeros(n),
+        np.array(a, dtype=c_double),
+        np.array(bu, dtype=c_double),
+        np.array(bl, dtype=c_double),
+        np.zeros(len(bu), dtype=c_int),
+        np.array(bp, dtype=np.intc),
+        np.array(d["x"]),
+    )
+
+
+def run_hierarchy(daqp, path, rounds, seed):
+    """DAQP's hierarchical mode on every cycle, `rounds` rounds (+1 warm-up) in shuffled
+    order: per cycle (median perf_counter us, median own-clock us, flag, relative x error)."""
+    with open(path) as fh:
+        data = [daqp_hierarchy_arrays(json.loads(line)) for line in fh if line.strip()]
+    t = [[] for _ in data]
+    own = [[] for _ in data]
+    res = [None] * len(data)
+    for rnd in range(rounds + 1):
+        order = list(range(len(data)))
+        random.Random(seed + rnd).shuffle(order)
+        for k in order:
+            H, f, A, bu, bl, sense, bp, xk = data[k]
+            (x, _fv, flag, info), us = timed(
+                lambda: daqp.solve(H, f, A, bu, bl, sense, break_points=bp)
+            )
+            if rnd == 0:
+                continue
+            t[k].append(us)
+            own[k].append((info["setup_time"] + info["solve_time"]) * 1e6)
+            err = float(np.abs(x - xk).max() / max(1.0, np.abs(xk).max()))
+            res[k] = (flag, err)
+    return [
+        (float(np.median(t[k])), float(np.median(own[k])), res[k][0], res[k][1])
+        for k in range(len(data))
+    ]
+
+
+def step_columns(trajectory, cols):
+    """Per cycle the sum of `cols` of the sim's trajectory (first cycle and final row out)."""
+    import csv
+
+    with open(trajectory) as fh:
+        rows = list(csv.DictReader(fh))
+    return [sum(float(r[c]) for c in cols) for r in rows[1:] if r["status"] != "unsolved"]
 
 
 def whole_step_us(trajectory):
@@ -665,10 +759,15 @@ def main():
 
     sizes = ARM_SIZES if args.arm else SIZES
     whole = None
+    hier = None
     if args.arm:
         solvers = [s for s in solvers if s.name not in KEEPS_MATRICES]
         files, trajectory = write_arm_files(args)
         whole = whole_step_us(trajectory)
+        if "daqp" in versions:
+            hpath, htraj = write_arm_hierarchy(args)
+            hier = (run_hierarchy(importlib.import_module("daqp"), hpath, args.rounds,
+                                  args.seed), htraj)
     else:
         files = write_files(args)
     problems = {path: load_jsonl(path) for _, _, path in files}
@@ -841,6 +940,38 @@ def main():
             f"| {label}, {what} | {fmt(dmed)} | {fmt(down)} | {fmt(kmed)} | {kmed / dmed:.2f} "
             f"| {kmed / down:.2f} |"
         )
+    if hier is not None:
+        cyc, traj = hier
+        ok = [c for c in cyc if c[2] in (1, 2) and c[3] <= HIER_TOL]
+        worst = max(c[3] for c in cyc)
+        lines += ["", "### HQP-nullspace (4 levels) next to DAQP's hierarchical mode", ""]
+        lines.append(
+            f"DAQP `solve(H = {HIER_EPS:g} I, f = 0, A, bupper, blower, sense, break_points)` on "
+            "every cycle's task hierarchy (`wbc sim --export-hierarchy`: the hard rows and "
+            "bounds, then the x, y, theta and posture levels, rows scaled by sqrt(weight)); "
+            f"agreeing with the kernel's [qdd; tau] (flag 1 or 2, relative x error <= "
+            f"{HIER_TOL:g}) on {len(ok)}/{len(cyc)} cycles, largest error {worst:.1e}. The "
+            "kernel's times from a run of the same cycles without export (trajectory.csv; one run, "
+            "not interleaved)."
+        )
+        lines.append("")
+        lines.append("| what | median us | p99 us | kernel / DAQP (perf_counter) | kernel / DAQP (own clock) |")
+        lines.append("|---|---:|---:|---:|---:|")
+        dt = [c[0] for c in cyc]
+        do = [c[1] for c in cyc]
+        dmed, domed = float(np.median(dt)), float(np.median(do))
+        lines.append(f"| DAQP hierarchical (perf_counter) | {fmt(dmed)} | {fmt(nearest_rank(dt, 0.99))} | | |")
+        lines.append(f"| DAQP hierarchical (own clock: setup + solve) | {fmt(domed)} | {fmt(nearest_rank(do, 0.99))} | | |")
+        for label, cols in (
+            ("kernel HQP-nullspace, its 4 level QPs (solve_us)", ["solve_us"]),
+            ("kernel HQP-nullspace, whole step (model, tasks, bases, level QPs; build_us + solve_us)",
+             ["build_us", "solve_us"]),
+        ):
+            v = step_columns(traj, cols)
+            m = float(np.median(v))
+            lines.append(
+                f"| {label} | {fmt(m)} | {fmt(nearest_rank(v, 0.99))} | {m / dmed:.2f} | {m / domed:.2f} |"
+            )
     if whole:
         wmed, w99 = float(np.median(whole)), nearest_rank(whole, 0.99)
         lines += ["", "### The kernel's whole WQP step next to DAQP on the paper's QP", ""]
@@ -877,7 +1008,8 @@ def main():
         + (
             " Arm: H and A change every cycle, so DAQP warm updates all data and the OSQP and "
             "ProxQP warm starts (which keep P and A) are not run; the kernel's whole step is "
-            "from the sim's trajectory.csv (build_us + solve_us), one run, not interleaved."
+            "from a run without export (trajectory.csv's build_us + solve_us), one run, not "
+            "interleaved."
             if args.arm
             else ""
         )

@@ -2,8 +2,8 @@
 //!
 //! ```text
 //! wbc sim --scenario fixed|transition|both (--algo NAME | --all) --out DIR
-//!         [--plot] [--export-qps FILE.jsonl [--export-form solved|paper]] [--steps N]
-//!         [--max-iter K] [--f32]
+//!         [--plot] [--export-qps FILE.jsonl [--export-form solved|paper]]
+//!         [--export-hierarchy FILE.jsonl] [--steps N] [--max-iter K] [--f32]
 //! ```
 //!
 //! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json` and prints the summary;
@@ -16,6 +16,9 @@
 //! (every level of every cycle) in the exchange format, one per line, for `wbc qp solve`;
 //! `--export-form paper` writes the kernel WQP's QPs in the paper's form instead (eq. 8 over
 //! `[qdd; tau; v]`, the dynamics as equality rows), for solvers that take that problem.
+//! `--export-hierarchy` writes every cycle's task stack as prioritised constraint levels with
+//! the controller's command, for hierarchical solvers (docs/qp-json.md). Either export's work
+//! runs inside the sim's per-cycle clock: time a run without one.
 //!
 //! Exit status: 0 when every cycle of every run ended optimal; 1 when some did not (every run
 //! still completes and is written; stderr gives the count per run, the trajectory's `status`
@@ -71,6 +74,12 @@ pub struct SimArgs {
     /// [qdd; tau; v], dynamics as equality rows). Each line carries it as `"form"`.
     #[arg(long, value_enum, default_value_t = ExportForm::Solved, requires = "export_qps")]
     pub export_form: ExportForm,
+    /// Write every cycle's task hierarchy to this `.jsonl` file (kernel controllers: wqp1,
+    /// wqp2, hqp-nullspace): the hard rows and bounds, then one level per priority level,
+    /// rows scaled by the square root of their weight, with the controller's [qdd; tau], for
+    /// solvers with a hierarchical mode (docs/qp-json.md).
+    #[arg(long, conflicts_with_all = ["all", "export_qps"])]
+    pub export_hierarchy: Option<PathBuf>,
     /// Control cycles (default 10 000 = 10 s).
     #[arg(long, default_value_t = 10_000)]
     pub steps: usize,
@@ -104,8 +113,11 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         SimScenario::Transition => &[ScenarioId::Transition],
         SimScenario::Both => &[ScenarioId::Fixed, ScenarioId::Transition],
     };
-    if args.export_qps.is_some() && scenarios.len() > 1 {
-        let _ = writeln!(err, "wbc sim: --export-qps needs one scenario");
+    if (args.export_qps.is_some() || args.export_hierarchy.is_some()) && scenarios.len() > 1 {
+        let _ = writeln!(
+            err,
+            "wbc sim: --export-qps and --export-hierarchy need one scenario"
+        );
         return 2;
     }
     let mut plan: Vec<(ScenarioId, Vec<Algo>)> = Vec::new();
@@ -178,6 +190,16 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         },
         None => None,
     };
+    let mut hierarchy = match &args.export_hierarchy {
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => Some(std::io::BufWriter::new(f)),
+            Err(e) => {
+                let _ = writeln!(err, "wbc sim: cannot create {}: {e}", p.display());
+                return 2;
+            }
+        },
+        None => None,
+    };
     let nested = scenarios.len() > 1;
     let mut code = 0;
     for (sc, algos) in &plan {
@@ -208,7 +230,16 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
             } else {
                 None
             };
-            let result = if args.f32 {
+            let result = if let Some(hw) = hierarchy.as_mut() {
+                let mut on = |k: usize, h: &arm::Hierarchy| {
+                    let _ = writeln!(hw, "{}", hierarchy_json(name, k, h));
+                };
+                if args.f32 {
+                    arm::run_arm_hierarchies::<f32>(*sc, algo, &opts, &mut on)
+                } else {
+                    arm::run_arm_hierarchies::<f64>(*sc, algo, &opts, &mut on)
+                }
+            } else if args.f32 {
                 arm::run_arm::<f32>(*sc, algo, &opts, obs)
             } else {
                 arm::run_arm::<f64>(*sc, algo, &opts, obs)
@@ -291,4 +322,26 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         }
     }
     code
+}
+
+/// One line of `--export-hierarchy`: `{"name", "n", "levels": [{"A", "bl", "bu"}], "x"}`,
+/// open sides as `null`, numbers in shortest round-trip form.
+fn hierarchy_json(algo: &str, k: usize, h: &arm::Hierarchy) -> String {
+    let side =
+        |v: &[f64]| -> Vec<Option<f64>> { v.iter().map(|b| b.is_finite().then_some(*b)).collect() };
+    let levels: Vec<serde_json::Value> = h
+        .levels
+        .iter()
+        .map(|l| {
+            let rows: Vec<&[f64]> = l.a.chunks(h.n.max(1)).collect();
+            serde_json::json!({"A": rows, "bl": side(&l.bl), "bu": side(&l.bu)})
+        })
+        .collect();
+    serde_json::json!({
+        "name": format!("{algo} cycle {k}"),
+        "n": h.n,
+        "levels": levels,
+        "x": h.x,
+    })
+    .to_string()
 }

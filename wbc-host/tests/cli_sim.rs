@@ -305,6 +305,105 @@ fn paper_form_export_replays_to_the_controllers_command() {
     assert!(r.stderr.contains("--export-qps"), "{}", r.stderr);
 }
 
+/// `--export-hierarchy`: one line per cycle, the hard level first (the dynamics as four
+/// equalities, the torque bounds as unit rows) and then scenario A's four task levels, with
+/// the controller's `[qdd; tau]`, which must satisfy the hard level (the controller's own
+/// constraints, to `1e-9` relative: the kernel's `primal_tol`) and be the trajectory's
+/// command (printed to 13 digits).
+#[test]
+fn hierarchy_export_carries_the_stack_and_the_command() {
+    let dir = common::cli::tmp_dir("cli_sim");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("hqp-hierarchy.jsonl");
+    let r = wbc(&[
+        "sim",
+        "--scenario",
+        "fixed",
+        "--algo",
+        "hqp-nullspace",
+        "--steps",
+        "20",
+        "--out",
+        dir.to_str().unwrap(),
+        "--export-hierarchy",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 20);
+    let traj = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    for (line, row) in text.lines().zip(traj.lines().skip(1)) {
+        let h: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(h["n"], 8);
+        let levels = h["levels"].as_array().unwrap();
+        assert_eq!(levels.len(), 5, "hard + x, y, theta, posture");
+        let x: Vec<f64> = h["x"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let hard = &levels[0];
+        let rows = hard["A"].as_array().unwrap();
+        let mut equalities = 0;
+        for (i, a) in rows.iter().enumerate() {
+            let a: Vec<f64> = a
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let ax: f64 = a.iter().zip(&x).map(|(a, x)| a * x).sum();
+            let side = |k: &str| hard[k][i].as_f64();
+            let scale = 1.0 + a.iter().zip(&x).map(|(a, x)| (a * x).abs()).sum::<f64>();
+            if side("bl") == side("bu") {
+                equalities += 1;
+            }
+            if let Some(lo) = side("bl") {
+                assert!(
+                    ax >= lo - 1e-9 * scale,
+                    "{}: row {i}: {ax} < {lo}",
+                    h["name"]
+                );
+            }
+            if let Some(hi) = side("bu") {
+                assert!(
+                    ax <= hi + 1e-9 * scale,
+                    "{}: row {i}: {ax} > {hi}",
+                    h["name"]
+                );
+            }
+        }
+        assert_eq!(equalities, 4, "the dynamics");
+        assert_eq!(rows.len(), 8, "the dynamics and the four torque bounds");
+        let fields: Vec<f64> = row
+            .split(',')
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
+        // qdd1..qdd4, tau1..tau4 are columns 9..17 (after t, q, qd).
+        for (j, xj) in x.iter().enumerate() {
+            let w = fields[9 + j];
+            assert!(
+                (xj - w).abs() <= 1e-11 * (1.0 + w.abs()),
+                "{}: {xj} vs {w}",
+                h["name"]
+            );
+        }
+    }
+    let o = dir.to_str().unwrap();
+    let r = wbc(&[
+        "sim",
+        "--algo",
+        "ghc",
+        "--out",
+        o,
+        "--export-hierarchy",
+        "h.jsonl",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("kernel's controllers"), "{}", r.stderr);
+}
+
 #[test]
 fn usage_errors_exit_2_with_a_message() {
     let dir = common::cli::tmp_dir("cli_sim");

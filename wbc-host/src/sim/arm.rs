@@ -581,6 +581,109 @@ pub fn run_arm<T: Real>(
     }))
 }
 
+/// One cycle's task hierarchy as stacked constraint levels, for solvers with a hierarchical
+/// mode (DAQP's `break_points`): level 0 the hard rows and the finite bounds (as unit rows),
+/// then one level per priority level of the task stack, every row scaled by the square root
+/// of its weight (so that a level's least-squares infeasibility is its weighted objective).
+/// An equality task row is `bl == bu`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hierarchy {
+    /// Variables (`[qdd; tau]`: 8).
+    pub n: usize,
+    /// The levels, highest priority first.
+    pub levels: Vec<HierarchyLevel>,
+    /// The controller's solution `[qdd; tau]` of this cycle.
+    pub x: Vec<f64>,
+}
+
+/// The rows of one level of a [`Hierarchy`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct HierarchyLevel {
+    /// Rows, row-major, `n` entries each.
+    pub a: Vec<f64>,
+    /// Lower sides (`-inf`: open).
+    pub bl: Vec<f64>,
+    /// Upper sides (`+inf`: open).
+    pub bu: Vec<f64>,
+}
+
+impl HierarchyLevel {
+    fn push(&mut self, row: impl Iterator<Item = f64>, lo: f64, hi: f64) {
+        self.a.extend(row);
+        self.bl.push(lo);
+        self.bu.push(hi);
+    }
+}
+
+/// The task stack of a kernel controller's cycle as a [`Hierarchy`].
+fn hierarchy_of<T: Real>(ts: &ArmTasks<T>, x: Vec<f64>) -> Hierarchy {
+    let n = ts.nx();
+    let mut hard = HierarchyLevel::default();
+    for r in 0..ts.hard_rows() {
+        if let Ok((lo, hi)) = ts.hard_bounds(r) {
+            hard.push(
+                ts.hard_row(r).iter().map(|v| v.to_f64()),
+                lo.to_f64(),
+                hi.to_f64(),
+            );
+        }
+    }
+    for j in 0..n {
+        if let Ok((lo, hi)) = ts.bounds(j) {
+            if lo.finite() || hi.finite() {
+                hard.push(
+                    (0..n).map(|i| f64::from(u8::from(i == j))),
+                    lo.to_f64(),
+                    hi.to_f64(),
+                );
+            }
+        }
+    }
+    let mut levels = vec![hard];
+    for k in 0..ts.levels() {
+        let mut lev = HierarchyLevel::default();
+        for r in ts.level_rows(k) {
+            let Ok((_, w, lo, hi)) = ts.task_row_info(r) else {
+                continue;
+            };
+            let sw = w.to_f64().sqrt();
+            let row = ts.task_row(r).iter().map(|v| sw * v.to_f64());
+            lev.push(row, sw * lo.to_f64(), sw * hi.to_f64());
+        }
+        levels.push(lev);
+    }
+    Hierarchy { n, levels, x }
+}
+
+/// [`run_arm`] for a kernel controller (`wqp1`, `wqp2`, `hqp-nullspace`), passing every
+/// cycle's task hierarchy with the controller's solution to `on(cycle, hierarchy)`.
+pub fn run_arm_hierarchies<T: Real>(
+    sc: ScenarioId,
+    algo: Algo,
+    opts: &SimOptions,
+    on: &mut dyn FnMut(usize, &Hierarchy),
+) -> Result<SimResult, SimError> {
+    if !matches!(algo, Algo::Wqp1 | Algo::Wqp2 | Algo::HqpNullspace) {
+        return Err(SimError(format!(
+            "the task hierarchy is exported for the kernel's controllers (wqp1, wqp2, \
+             hqp-nullspace), not {}",
+            algo.name()
+        )));
+    }
+    let mut ctl = ArmControl::<T>::new(sc, algo)?;
+    ctl.set_settings(opts.wbc_settings());
+    Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
+        let out = ctl.step_in(c, clock, &mut None);
+        if let Controller::Kernel { ctl: kc, .. } = &ctl.ctl {
+            on(
+                k,
+                &hierarchy_of(&kc.tasks, widen(&joined(&out.qdd, &out.tau))),
+            );
+        }
+        out
+    }))
+}
+
 /// The controller of one algorithm for the arm in one scenario (every algorithm but
 /// HQP-original, which is a host-only reference): the model, the task stack and the
 /// formulation's workspaces, created once; one step per cycle, warm-started after the first.
