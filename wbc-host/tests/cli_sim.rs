@@ -279,6 +279,8 @@ fn paper_form_export_replays_to_the_controllers_command() {
     }
     // Only the kernel's WQP has this form; without --export-qps the option means nothing.
     let o = dir.to_str().unwrap();
+    let refused = dir.join("refused.jsonl");
+    let g = refused.to_str().unwrap();
     let r = wbc(&[
         "sim",
         "--algo",
@@ -286,12 +288,13 @@ fn paper_form_export_replays_to_the_controllers_command() {
         "--out",
         o,
         "--export-qps",
-        "g.jsonl",
+        g,
         "--export-form",
         "paper",
     ]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("kernel WQP's"), "{}", r.stderr);
+    assert!(!refused.exists(), "a refused export makes no file");
     let r = wbc(&[
         "sim",
         "--algo",
@@ -391,17 +394,12 @@ fn hierarchy_export_carries_the_stack_and_the_command() {
         }
     }
     let o = dir.to_str().unwrap();
-    let r = wbc(&[
-        "sim",
-        "--algo",
-        "ghc",
-        "--out",
-        o,
-        "--export-hierarchy",
-        "h.jsonl",
-    ]);
+    let refused = dir.join("refused-hierarchy.jsonl");
+    let h = refused.to_str().unwrap();
+    let r = wbc(&["sim", "--algo", "ghc", "--out", o, "--export-hierarchy", h]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("kernel's controllers"), "{}", r.stderr);
+    assert!(!refused.exists(), "a refused export makes no file");
 }
 
 #[test]
