@@ -209,25 +209,11 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         },
         ..SimOptions::default()
     };
-    let mut export = match &args.export_qps {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
-            Err(e) => {
-                let _ = writeln!(err, "wbc sim: cannot create {}: {e}", p.display());
-                return 2;
-            }
-        },
-        None => None,
-    };
-    let mut hierarchy = match &args.export_hierarchy {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
-            Err(e) => {
-                let _ = writeln!(err, "wbc sim: cannot create {}: {e}", p.display());
-                return 2;
-            }
-        },
-        None => None,
+    let (Ok(mut export), Ok(mut hierarchy)) = (
+        create_export(args.export_qps.as_ref(), err),
+        create_export(args.export_hierarchy.as_ref(), err),
+    ) else {
+        return 2;
     };
     let nested = scenarios.len() > 1;
     let mut code = 0;
@@ -351,6 +337,24 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         }
     }
     code
+}
+
+/// The export file at `path`, if one is asked for; `Err` (after saying why on `err`) when it
+/// cannot be created.
+fn create_export(
+    path: Option<&PathBuf>,
+    err: &mut dyn Write,
+) -> Result<Option<std::io::BufWriter<std::fs::File>>, ()> {
+    let Some(p) = path else {
+        return Ok(None);
+    };
+    match std::fs::File::create(p) {
+        Ok(f) => Ok(Some(std::io::BufWriter::new(f))),
+        Err(e) => {
+            let _ = writeln!(err, "wbc sim: cannot create {}: {e}", p.display());
+            Err(())
+        }
+    }
 }
 
 /// One line of `--export-hierarchy`: `{"name", "n", "levels": [{"A", "bl", "bu"}], "x"}`,
