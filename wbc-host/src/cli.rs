@@ -453,6 +453,8 @@ pub struct KernelRunner {
     solver: Box<CliSolver>,
     settings: Settings<f64>,
     warm: bool,
+    /// The container holds the problem the solver solved last (no refused fill since).
+    solved_last: bool,
 }
 
 impl KernelRunner {
@@ -489,6 +491,7 @@ impl KernelRunner {
             solver,
             settings,
             warm,
+            solved_last: false,
         }
     }
 
@@ -500,8 +503,10 @@ impl KernelRunner {
     pub fn solve(&mut self, qp: &DenseQp, name: &str) -> (SolveRecord, bool) {
         let start = Instant::now();
         // Compared before the container is overwritten (and timed: it is part of the cost of
-        // the kept factors).
-        let same = self.warm && same_matrices(qp, &self.problem);
+        // the kept factors), and only with a container the last solve solved (a refused
+        // problem may have left a part of its own data in it).
+        let same = self.warm && self.solved_last && same_matrices(qp, &self.problem);
+        self.solved_last = false;
         if let Err(e) = qp.fill_kernel(&mut *self.problem) {
             let us = start.elapsed().as_secs_f64() * 1e6;
             let (status, message, capacity) = map_kernel_status(&Status::from(e));
@@ -515,6 +520,7 @@ impl KernelRunner {
         } else {
             self.solver.solve(&self.problem, &self.settings)
         };
+        self.solved_last = true;
         let us = start.elapsed().as_secs_f64() * 1e6;
         let (mut status, mut message, mut capacity) = map_kernel_status(&info.status);
         if let Status::InvalidInput(e) = &info.status {

@@ -228,7 +228,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// outcome of the kept factors (a broken promise shows up as a failed certificate) is
     /// solved again by [`QpSolver::solve_warm`] within what is left of `max_iterations`,
     /// so the statuses mean what they mean for `solve_warm`. `SolveInfo::iterations` counts
-    /// both attempts.
+    /// both attempts. What the certificate cannot see is convexity, which the factorisation
+    /// establishes: an `H` changed into an indefinite one is not refactored, and a KKT point
+    /// of it could be returned as optimal. A caller that may change `H` calls `solve_warm`.
     pub fn solve_update(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.run(p, s, true, true)
     }
