@@ -80,6 +80,7 @@ percentile (nearest rank). Ratios are of those medians: solver / kernel, and ker
 """
 
 import argparse
+import csv
 import datetime
 import gc
 import importlib
@@ -665,27 +666,11 @@ def run_hierarchy(daqp, path, rounds, seed):
 
 
 def step_columns(trajectory, cols):
-    """Per cycle the sum of `cols` of the sim's trajectory (first cycle and final row out)."""
-    import csv
-
+    """Per cycle the sum of `cols` of the sim's trajectory (the first cycle, cold, is left out
+    as the sequences' first steps are; the last row, the final state, has no step)."""
     with open(trajectory) as fh:
         rows = list(csv.DictReader(fh))
     return [sum(float(r[c]) for c in cols) for r in rows[1:] if r["status"] != "unsolved"]
-
-
-def whole_step_us(trajectory):
-    """Per cycle build_us + solve_us of the sim's trajectory (the last row, the final state,
-    has no step; the first cycle, cold, is left out as the sequences' first steps are)."""
-    import csv
-
-    with open(trajectory) as fh:
-        rows = list(csv.DictReader(fh))
-    out = []
-    for r in rows[1:]:
-        if r["status"] == "unsolved":
-            continue
-        out.append(float(r["build_us"]) + float(r["solve_us"]))
-    return out
 
 
 def git_commit():
@@ -763,7 +748,7 @@ def main():
     if args.arm:
         solvers = [s for s in solvers if s.name not in KEEPS_MATRICES]
         files, trajectory = write_arm_files(args)
-        whole = whole_step_us(trajectory)
+        whole = step_columns(trajectory, ["build_us", "solve_us"])
         if "daqp" in versions:
             hpath, htraj = write_arm_hierarchy(args)
             hier = (run_hierarchy(importlib.import_module("daqp"), hpath, args.rounds,

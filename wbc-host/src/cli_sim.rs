@@ -172,32 +172,16 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         plan.push((sc, algos));
     }
     // The exports that only the kernel's controllers have, refused before any file is made.
-    let kernel_only = |a: &Algo, paper: bool| {
-        matches!(a, Algo::Wqp1 | Algo::Wqp2) || (!paper && *a == Algo::HqpNullspace)
-    };
-    for (_, algos) in &plan {
-        for a in algos {
-            if args.export_qps.is_some()
-                && args.export_form == ExportForm::Paper
-                && !kernel_only(a, true)
-            {
-                let _ = writeln!(
-                    err,
-                    "wbc sim: --export-form paper: the paper form of the QP (eq. 8 over \
-                     [qdd; tau]) is the kernel WQP's (wqp1, wqp2), not {}'s",
-                    a.name()
-                );
-                return 2;
-            }
-            if args.export_hierarchy.is_some() && !kernel_only(a, false) {
-                let _ = writeln!(
-                    err,
-                    "wbc sim: --export-hierarchy: the task hierarchy is exported for the \
-                     kernel's controllers (wqp1, wqp2, hqp-nullspace), not {}",
-                    a.name()
-                );
-                return 2;
-            }
+    for a in plan.iter().flat_map(|(_, algos)| algos) {
+        let paper = args.export_qps.is_some() && args.export_form == ExportForm::Paper;
+        let refused = match (paper, args.export_hierarchy.is_some()) {
+            (true, _) => arm::paper_form_supported(*a).err(),
+            (_, true) => arm::hierarchy_supported(*a).err(),
+            _ => None,
+        };
+        if let Some(e) = refused {
+            let _ = writeln!(err, "wbc sim: {e}");
+            return 2;
         }
     }
     let opts = SimOptions {

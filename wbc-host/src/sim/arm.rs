@@ -555,12 +555,8 @@ pub fn run_arm<T: Real>(
         return Ok(run_hqp_original(sc, backend, opts, obs));
     }
     let paper = opts.qp_form == QpForm::Paper;
-    if paper && !matches!(algo, Algo::Wqp1 | Algo::Wqp2) {
-        return Err(SimError(format!(
-            "the paper form of the QP (eq. 8 over [qdd; tau]) is the kernel WQP's (wqp1, \
-             wqp2), not {}'s",
-            algo.name()
-        )));
+    if paper {
+        paper_form_supported(algo)?;
     }
     let mut ctl = ArmControl::<T>::new(sc, algo)?;
     ctl.set_settings(opts.wbc_settings());
@@ -579,6 +575,31 @@ pub fn run_arm<T: Real>(
         let mut dynobs: Option<&mut LevelObserver> = o.as_mut().map(|f| f as &mut LevelObserver);
         ctl.step_in(c, clock, &mut dynobs)
     }))
+}
+
+/// `Ok` when `algo` has the paper form of [`QpForm::Paper`]: the kernel's WQP (`wqp1`, `wqp2`).
+pub fn paper_form_supported(algo: Algo) -> Result<(), SimError> {
+    if matches!(algo, Algo::Wqp1 | Algo::Wqp2) {
+        return Ok(());
+    }
+    Err(SimError(format!(
+        "the paper form of the QP (eq. 8 over [qdd; tau]) is the kernel WQP's (wqp1, wqp2), \
+         not {}'s",
+        algo.name()
+    )))
+}
+
+/// `Ok` when [`run_arm_hierarchies`] runs `algo`: the kernel's controllers (`wqp1`, `wqp2`,
+/// `hqp-nullspace`).
+pub fn hierarchy_supported(algo: Algo) -> Result<(), SimError> {
+    if matches!(algo, Algo::Wqp1 | Algo::Wqp2 | Algo::HqpNullspace) {
+        return Ok(());
+    }
+    Err(SimError(format!(
+        "the task hierarchy is exported for the kernel's controllers (wqp1, wqp2, \
+         hqp-nullspace), not {}",
+        algo.name()
+    )))
 }
 
 /// One cycle's task hierarchy as stacked constraint levels, for solvers with a hierarchical
@@ -663,13 +684,7 @@ pub fn run_arm_hierarchies<T: Real>(
     opts: &SimOptions,
     on: &mut dyn FnMut(usize, &Hierarchy),
 ) -> Result<SimResult, SimError> {
-    if !matches!(algo, Algo::Wqp1 | Algo::Wqp2 | Algo::HqpNullspace) {
-        return Err(SimError(format!(
-            "the task hierarchy is exported for the kernel's controllers (wqp1, wqp2, \
-             hqp-nullspace), not {}",
-            algo.name()
-        )));
-    }
+    hierarchy_supported(algo)?;
     let mut ctl = ArmControl::<T>::new(sc, algo)?;
     ctl.set_settings(opts.wbc_settings());
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
