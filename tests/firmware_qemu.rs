@@ -25,14 +25,16 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached: the maxima at `0b1aaa4` with rustc 1.95 (WQP-1
-/// step 16 741, its QP 6 207; HQP-nullspace step 33 219, its four level QPs 16 139; all the
-/// first, cold cycle) plus about 10 %. For one compiler the counts are exact and repeat on
-/// every run; the toolchain is not pinned, and the margin is for another compiler's code
-/// generation. A change to the kernel that costs more than that fails here. (Before the
-/// values were reached the ceilings were 25 000 and 53 000: the first measurement plus 40 %.)
-const WQP_STEP_CEILING: u64 = 18_500;
-const HQP_STEP_CEILING: u64 = 36_500;
+/// share of it), set at the values reached: the maxima with rustc 1.95 after the hard
+/// equalities were taken out at once (`NullspaceBasis::eliminate_pivoted`; WQP-1 step
+/// 15 924, HQP-nullspace step 32 075, both the first, cold cycle) and at `0b1aaa4` for the
+/// QPs (WQP-1's 6 207, HQP-nullspace's four level QPs 16 139), plus about 10 %. For one
+/// compiler the counts are exact and repeat on every run; the toolchain is not pinned, and the
+/// margin is for another compiler's code generation. A change to the kernel that costs more
+/// than that fails here. (Before the values were reached the ceilings were 25 000 and
+/// 53 000: the first measurement plus 40 %.)
+const WQP_STEP_CEILING: u64 = 17_500;
+const HQP_STEP_CEILING: u64 = 35_300;
 const WQP_QP_CEILING: u64 = 6_900;
 const HQP_QP_CEILING: u64 = 17_800;
 /// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
@@ -40,11 +42,11 @@ const HQP_QP_CEILING: u64 = 17_800;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 628 B static, the controller in `.bss`, + 2 252 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (59 188 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (109 016 B), whose
+/// (measured 10 628 B static, the controller in `.bss`, + 2 260 B peak stack), so the aim
+/// is the ceiling. Flash meets its aim at `release-size` (60 612 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (113 824 B), whose
 /// ceiling is about 10 % above that, at the value reached.
-const FLASH_CEILING: u64 = 117 * 1024;
+const FLASH_CEILING: u64 = 122 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
 const DATA_CEILING: u64 = 256;

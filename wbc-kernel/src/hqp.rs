@@ -253,7 +253,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         for k in 0..levels {
             rep.level[k].residual = ts.level_residual(k, &self.red.x.as_slice()[..nx]);
         }
-        if !(0..nx).all(|i| self.red.x[i].finite()) {
+        if !self.red.x.iter().take(nx).all(|v| v.finite()) {
             status = Status::NumericalFailure;
         }
         // A level QP the solver refused (its data out of range, e.g. from a runaway state) or

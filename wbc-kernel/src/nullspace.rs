@@ -10,6 +10,10 @@
 //! earlier ones (within the tolerance) leaves `N` unchanged and does not count for the rank.
 //! nalgebra's fixed-size decompositions cannot work on a runtime-sized leading block, hence
 //! these loops.
+//!
+//! Hard equalities in which every row owns a pivot column (the dynamics `[M, -I]`) are taken
+//! out all at once instead ([`NullspaceBasis::eliminate_pivoted`]): the same nullspace, for
+//! less work.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -208,6 +212,154 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         }
         // Drop the first column: the rest span the new nullspace.
         self.first += 1;
+        true
+    }
+}
+
+impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
+    /// Eliminates `m` equality rows at once when each owns a *pivot column*: row `k`
+    /// (`row(k)` gives its coefficients, zero beyond `nx`, and right side `b_k`; `None`
+    /// declines) has `d_k = c_k[p_k] != 0`
+    /// in a column `p_k` where every other of the `m` rows is exactly zero, as the dynamics
+    /// `[M, -S'] [qdd; tau] = -c` have in their torque columns. The constraints then say
+    /// `x_P = D^-1 (b - E_F x_F)` outright, so `Z = [I; -D^-1 E_F]` (free columns `F` first)
+    /// spans the nullspace, and `x0 = [0; D^-1 b]` solves them; modified Gram-Schmidt turns `Z`
+    /// into the orthonormal `N` and `x = x0 - N N'x0` is the minimum-norm solution.
+    ///
+    /// This is the same subspace and the same `x` as `m` calls of [`NullspaceBasis::eliminate`]
+    /// (a rotated basis of it), for about a third of the work: no Householder sweep over the
+    /// whole basis per row. It applies, and returns `true`, only from the full space
+    /// (`dim() == nx`, nothing eliminated) when (a) every row has a pivot column, (b) every
+    /// pivot passes `eliminate`'s rank test, `|d_k| > tol * max(1, |c_k|)` (the row's
+    /// projection onto the nullspace of the others is at least `|d_k|`, so `eliminate` would
+    /// also take every row as independent, and the rows cannot be inconsistent), and (c) the
+    /// Gram-Schmidt result is orthonormal to within `tol`: modified Gram-Schmidt loses
+    /// orthogonality in proportion to `cond(Z) u` (`u` the unit round-off), and
+    /// `cond(Z) <= sqrt(1 + |D^-1 E_F|_F^2)`, so that bound times `u` must stay below `tol`.
+    /// Otherwise it returns `false` with the basis reset to `N = I_nx` and `x` untouched, and
+    /// the caller eliminates the rows one at a time.
+    pub fn eliminate_pivoted<'a>(
+        &mut self,
+        m: usize,
+        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
+        tol: T,
+        x: &mut SVector<T, NX>,
+    ) -> bool
+    where
+        T: 'a,
+    {
+        let nx = self.nx;
+        // One machine word of column flags (the M4's is 32 bits): more variables take the
+        // row-by-row path.
+        if self.first != 0 || m > nx || nx > 32 {
+            return false;
+        }
+        // Bit j of `mask[k]`: row k is nonzero in column j; `once`/`twice`: some/two rows are.
+        let mut mask = [0u32; NX];
+        let (mut once, mut twice) = (0u32, 0u32);
+        for (k, mk) in mask.iter_mut().enumerate().take(m) {
+            let Some((c, _)) = row(k) else {
+                return false;
+            };
+            for (j, &v) in c.iter().enumerate().take(32) {
+                if v != T::zero() {
+                    *mk |= 1 << j;
+                }
+            }
+            twice |= once & *mk;
+            once |= *mk;
+        }
+        let mut piv = [0usize; NX];
+        let mut inv_d = [T::zero(); NX];
+        let mut pivots = 0u32;
+        for (k, ((&mk, p), di)) in mask
+            .iter()
+            .zip(piv.iter_mut())
+            .zip(inv_d.iter_mut())
+            .enumerate()
+            .take(m)
+        {
+            let Some((c, _)) = row(k) else {
+                return false;
+            };
+            // The row's own columns, the largest entry among them.
+            let mut own = mk & !twice;
+            let (mut j_best, mut d) = (0, T::zero());
+            while own != 0 {
+                let j = own.trailing_zeros() as usize;
+                own &= own - 1;
+                let v = c.get(j).copied().unwrap_or(T::zero());
+                if v.abs() > d.abs() {
+                    (j_best, d) = (j, v);
+                }
+            }
+            if !(d.abs() > tol * dot_fixed(c, c).root().larger(T::one())) {
+                return false;
+            }
+            pivots |= 1 << j_best;
+            *p = j_best;
+            *di = T::one() / d;
+        }
+        // Z's columns, one per free column, into columns m..nx of the store.
+        let mut g2 = T::zero();
+        let all = if nx >= 32 { u32::MAX } else { (1u32 << nx) - 1 };
+        let mut free = all & !pivots;
+        for z in self.n.data.0.iter_mut().skip(m) {
+            if free == 0 {
+                break;
+            }
+            let j = free.trailing_zeros() as usize;
+            free &= free - 1;
+            for (i, v) in z.iter_mut().enumerate() {
+                *v = if i == j { T::one() } else { T::zero() };
+            }
+            for (k, (&p, &di)) in piv.iter().zip(&inv_d).enumerate().take(m) {
+                let g =
+                    row(k).map_or(T::zero(), |(c, _)| c.get(j).copied().unwrap_or(T::zero())) * di;
+                g2 += g * g;
+                if let Some(zp) = z.get_mut(p) {
+                    *zp = -g;
+                }
+            }
+        }
+        let u = T::pick(f64::EPSILON / 2.0, f32::EPSILON as f64 / 2.0);
+        if !((T::one() + g2).root() * u <= tol) {
+            self.reset_within(nx);
+            return false;
+        }
+        // Modified Gram-Schmidt over the columns m..nx.
+        let cols = self.n.data.0.get_mut(m..nx).unwrap_or(&mut []);
+        for j in 0..cols.len() {
+            let (done, rest) = cols.split_at_mut(j);
+            let Some(cj) = rest.first_mut() else {
+                break;
+            };
+            for ci in done.iter() {
+                let t = dot_fixed(ci, cj);
+                axpy_fixed(cj, -t, ci);
+            }
+            // `|Z e_j| >= 1` and the earlier columns remove at most the part they span; the
+            // norm stays above zero for the independent columns of Z.
+            let s = T::one() / dot_fixed(cj, cj).root();
+            for v in cj.iter_mut() {
+                *v *= s;
+            }
+        }
+        self.first = m;
+        // x = x0 - N N'x0, one column at a time (as modified Gram-Schmidt projects).
+        let xs = &mut x.data.0[0];
+        for v in xs.iter_mut() {
+            *v = T::zero();
+        }
+        for (k, (&p, &di)) in piv.iter().zip(&inv_d).enumerate().take(m) {
+            if let Some(v) = xs.get_mut(p) {
+                *v = row(k).map_or(T::zero(), |(_, b)| b) * di;
+            }
+        }
+        for c in self.n.data.0.get(m..nx).unwrap_or(&[]) {
+            let t = dot_fixed(c, xs);
+            axpy_fixed(xs, -t, c);
+        }
         true
     }
 }

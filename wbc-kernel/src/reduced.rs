@@ -63,7 +63,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// Level 0: `x*` the minimum-norm solution of the hard equalities of `ts`, `N` their
     /// nullspace. Returns `false` when they are inconsistent: a row dependent on earlier ones
     /// (within `rank_tol`) whose value at `x*` misses its right side by more than the QP's
-    /// `primal_tol * (|b| + ||c|| (1 + |x*|_inf))`.
+    /// `primal_tol * (|b| + ||c|| (1 + |x*|_inf))`. Rows that each own a pivot column are
+    /// taken out at once ([`NullspaceBasis::eliminate_pivoted`]), others one at a time.
     pub fn start<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -73,6 +74,24 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         self.x.fill(T::zero());
         // `nx <= NX` (TaskStack): nothing is clamped.
         self.basis.reset_within(nx);
+        // All at once when every equality row owns a pivot column (the dynamics do).
+        let mut eq = [0usize; NX];
+        let mut m = 0;
+        for r in 0..ts.hard_rows() {
+            if ts.hard_is_equality(r) {
+                if let Some(e) = eq.get_mut(m) {
+                    *e = r;
+                }
+                m += 1;
+            }
+        }
+        let row = |k: usize| ts.hard_row_full(eq.get(k).copied().unwrap_or(usize::MAX));
+        if self
+            .basis
+            .eliminate_pivoted(m, row, s.rank_tol, &mut self.x)
+        {
+            return true;
+        }
         let mut dependent = false;
         for r in 0..ts.hard_rows() {
             let Ok((lo, hi)) = ts.hard_bounds(r) else {

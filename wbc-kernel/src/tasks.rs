@@ -404,6 +404,16 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
     }
 
+    /// Hard row `r` over the whole storage width `NX` (entries `nx..` are zero: they are never
+    /// written, and `nx` only grows from 0 to `NX`) and its lower bound; `None` when `r` is
+    /// not a hard row.
+    pub(crate) fn hard_row_full(&self, r: usize) -> Option<(&[T; NX], T)> {
+        match (self.c.data.0.get(r), self.hl.get(r)) {
+            (Some(row), Some(&lo)) if r < self.hard => Some((row, lo)),
+            _ => None,
+        }
+    }
+
     /// Bounds `(lo, hi)` of hard row `r`; `r >= hard_rows()` is an error naming `"hard"` at
     /// index `r`.
     pub fn hard_bounds(&self, r: usize) -> Result<(T, T), InputError> {

@@ -168,7 +168,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             Status::InvalidInput(_) | Status::CapacityExceeded(_) | Status::NumericalFailure
         );
         let nx = self.nx.min(NX);
-        if zeroed || !(0..nx).all(|i| self.red.x[i].finite()) {
+        if zeroed || !self.red.x.iter().take(nx).all(|v| v.finite()) {
             self.red.x.fill(T::zero());
         }
         rep.status = if consistent || status != Status::Optimal {
