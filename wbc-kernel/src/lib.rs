@@ -38,8 +38,10 @@
 
 pub mod arm4;
 pub mod arm4_control;
+pub mod chain;
 pub mod dls;
 pub mod hqp;
+pub mod model;
 pub mod nullspace;
 pub mod qp;
 mod reduced;

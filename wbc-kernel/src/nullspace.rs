@@ -322,7 +322,7 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
                 }
             }
         }
-        let u = T::pick(f64::EPSILON / 2.0, f32::EPSILON as f64 / 2.0);
+        let u = T::EPSILON * T::c(0.5);
         if !((T::one() + g2).root() * u <= tol) {
             self.reset_within(nx);
             return false;

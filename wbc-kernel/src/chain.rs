@@ -1,0 +1,605 @@
+//! Rigid-body model of a fixed-base serial chain (model stage): kinematics, Jacobian, mass
+//! matrix and bias forces of any robot with `N` revolute or prismatic joints.
+//!
+//! # The description
+//!
+//! Joint `i` connects body `i - 1` (the root for `i = 0`) to body `i`. Its [`Frame`] `origin`
+//! places the joint frame in the parent body's frame (as a URDF `<origin>`); the joint turns
+//! about, or slides along, its unit `axis` given in the joint frame, and body `i`'s frame is the
+//! joint frame after that motion. Each [`Body`] has a mass, a centre of mass and a rotational
+//! inertia about the centre of mass, both in the body's frame. The tip frame is a fixed
+//! [`Frame`] on the last body; gravity is a vector in root coordinates.
+//!
+//! # The algorithms (Featherstone, *Rigid Body Dynamics Algorithms*, 2008, chs. 2-6)
+//!
+//! Spatial vectors in body coordinates: motions `(w, v)` (angular velocity, velocity of the
+//! body-fixed point at the frame's origin) and forces `(n, f)` (moment about the origin,
+//! force). The transform from parent to child coordinates is `(E, r)`: `E` rotates parent to
+//! child coordinates and `r` is the child's origin in parent coordinates. A body's spatial
+//! inertia is kept as `(m, h = m c, I_o)` (mass, first moment, rotational inertia about the
+//! frame's origin), ten numbers instead of a `6 x 6` matrix.
+//!
+//! * `M(q)`: composite-rigid-body algorithm, the composite inertias accumulated from the tip
+//!   down, one column per joint carried to the root (`O(n^2)`, the algorithm's own bound).
+//! * `c(q, qd)`: recursive Newton-Euler with `qdd = 0`, gravity as a base acceleration
+//!   `-g` (`O(n)`).
+//! * Tip pose, Jacobian and `Jdot qd`: the forward pass's world poses, and the body velocities
+//!   and accelerations of the same recursion without gravity (`O(n)`).
+//!
+//! Nothing allocates; every loop runs over the compile-time `N`; nothing indexes past it.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
+
+use crate::model::{ModelState, RobotModel};
+use crate::Real;
+
+/// A rigid transform: `rotation` (row-major; its columns are the frame's axes in the parent's
+/// coordinates) and `translation` (the frame's origin in the parent's coordinates).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame<T> {
+    /// Rotation matrix, row-major.
+    pub rotation: [[T; 3]; 3],
+    /// Origin of the frame in the parent's coordinates.
+    pub translation: [T; 3],
+}
+
+impl<T: Real> Frame<T> {
+    /// The identity transform.
+    pub fn identity() -> Self {
+        let (o, z) = (T::one(), T::zero());
+        Self {
+            rotation: [[o, z, z], [z, o, z], [z, z, o]],
+            translation: [z; 3],
+        }
+    }
+
+    /// A URDF `<origin xyz rpy>`: `rotation = Rz(yaw) Ry(pitch) Rx(roll)` (fixed axes x, y, z).
+    pub fn from_xyz_rpy(xyz: [T; 3], rpy: [T; 3]) -> Self {
+        let (sr, cr) = rpy[0].sincos();
+        let (sp, cp) = rpy[1].sincos();
+        let (sy, cy) = rpy[2].sincos();
+        Self {
+            rotation: [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ],
+            translation: xyz,
+        }
+    }
+
+    fn matrix(&self) -> Matrix3<T> {
+        let r = &self.rotation;
+        Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        )
+    }
+
+    fn vector(&self) -> Vector3<T> {
+        Vector3::from(self.translation)
+    }
+}
+
+/// How a joint moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum JointKind {
+    /// Rotation by `q` (rad) about the axis.
+    Revolute,
+    /// Translation by `q` (m) along the axis.
+    Prismatic,
+}
+
+/// One joint: its kind, where it sits on the parent body, and its axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Joint<T> {
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// The joint frame in the parent body's frame (at `q = 0`).
+    pub origin: Frame<T>,
+    /// The axis in the joint frame; normalised by [`Chain::new`] (must not be zero).
+    pub axis: [T; 3],
+}
+
+/// The rigid body a joint moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body<T> {
+    /// Mass \[kg\], `>= 0`.
+    pub mass: T,
+    /// Centre of mass in the body's frame \[m\].
+    pub com: [T; 3],
+    /// Rotational inertia about the centre of mass in the body's axes \[kg m^2\], as URDF
+    /// gives it: `[ixx, iyy, izz, ixy, ixz, iyz]`.
+    pub inertia: [T; 6],
+}
+
+/// What [`Chain::new`] refused, and where.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ChainError {
+    /// Joint `i`'s origin or axis holds a non-finite value, or its axis is zero.
+    Joint(usize),
+    /// Joint `i`'s origin rotation is not a rotation (`|R'R - I| > rotation_tol` or
+    /// `det R < 0`).
+    JointRotation(usize),
+    /// Body `i`'s mass is negative, or a value is not finite, or a principal moment of its
+    /// inertia is negative (a diagonal entry `< 0` or a `2 x 2` / `3 x 3` minor `< 0`, within
+    /// `rotation_tol` relative to the trace).
+    Body(usize),
+    /// The tip frame holds a non-finite value or a non-rotation.
+    Tip,
+    /// The gravity vector is not finite.
+    Gravity,
+}
+
+/// Tolerances of the model layer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelSettings<T> {
+    /// How far a given rotation matrix may be from orthonormal (max-abs entry of `R'R - I`),
+    /// and how negative an inertia's minor may be relative to its trace: files give rotations
+    /// and inertias rounded to a few digits. Default `1e-6` (f64 and f32: six digits, as URDF
+    /// files print them, and ten f32 ulps).
+    pub rotation_tol: T,
+}
+
+impl<T: Real> Default for ModelSettings<T> {
+    fn default() -> Self {
+        Self {
+            rotation_tol: T::c(1e-6),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct JointData<T: Real> {
+    kind: JointKind,
+    rot: Matrix3<T>,
+    trans: Vector3<T>,
+    axis: Vector3<T>,
+}
+
+/// Spatial inertia `(m, h = m c, I_o)` about a frame's origin.
+#[derive(Clone, Copy, Debug)]
+struct Inertia<T: Real> {
+    m: T,
+    h: Vector3<T>,
+    io: Matrix3<T>,
+}
+
+/// A spatial motion `(w, v)` or force `(n, f)`.
+#[derive(Clone, Copy, Debug)]
+struct Sv<T: Real> {
+    a: Vector3<T>,
+    l: Vector3<T>,
+}
+
+impl<T: Real> Sv<T> {
+    fn zero() -> Self {
+        Self {
+            a: Vector3::zeros(),
+            l: Vector3::zeros(),
+        }
+    }
+    fn add(&self, o: &Self) -> Self {
+        Self {
+            a: self.a + o.a,
+            l: self.l + o.l,
+        }
+    }
+    fn dot(&self, o: &Self) -> T {
+        self.a.dot(&o.a) + self.l.dot(&o.l)
+    }
+    /// Motion cross motion: `(w, v) x (w2, v2) = (w x w2, w x v2 + v x w2)`.
+    fn cross_motion(&self, o: &Self) -> Self {
+        Self {
+            a: self.a.cross(&o.a),
+            l: self.a.cross(&o.l) + self.l.cross(&o.a),
+        }
+    }
+    /// Motion cross force: `(w, v) x* (n, f) = (w x n + v x f, w x f)`.
+    fn cross_force(&self, f: &Self) -> Self {
+        Self {
+            a: self.a.cross(&f.a) + self.l.cross(&f.l),
+            l: self.a.cross(&f.l),
+        }
+    }
+}
+
+/// Parent-to-child transform `(E, r)`.
+#[derive(Clone, Copy, Debug)]
+struct Xform<T: Real> {
+    e: Matrix3<T>,
+    r: Vector3<T>,
+}
+
+impl<T: Real> Xform<T> {
+    /// A motion from parent to child coordinates.
+    fn motion(&self, m: &Sv<T>) -> Sv<T> {
+        Sv {
+            a: self.e * m.a,
+            l: self.e * (m.l - self.r.cross(&m.a)),
+        }
+    }
+    /// A force from child to parent coordinates.
+    fn force_to_parent(&self, f: &Sv<T>) -> Sv<T> {
+        let fl = self.e.tr_mul(&f.l);
+        Sv {
+            a: self.e.tr_mul(&f.a) + self.r.cross(&fl),
+            l: fl,
+        }
+    }
+    /// An inertia from child to parent coordinates.
+    fn inertia_to_parent(&self, i: &Inertia<T>) -> Inertia<T> {
+        let eh = self.e.tr_mul(&i.h);
+        let h = eh + self.r * i.m;
+        let rx = self.r.cross_matrix();
+        Inertia {
+            m: i.m,
+            h,
+            io: self.e.transpose() * i.io * self.e - rx * eh.cross_matrix() - h.cross_matrix() * rx,
+        }
+    }
+}
+
+impl<T: Real> Inertia<T> {
+    /// `I (w, v) = (I_o w + h x v, m v - h x w)`.
+    fn apply(&self, m: &Sv<T>) -> Sv<T> {
+        Sv {
+            a: self.io * m.a + self.h.cross(&m.l),
+            l: m.l * self.m - self.h.cross(&m.a),
+        }
+    }
+    fn add(&self, o: &Self) -> Self {
+        Self {
+            m: self.m + o.m,
+            h: self.h + o.h,
+            io: self.io + o.io,
+        }
+    }
+}
+
+/// A fixed-base serial chain of `N` joints and bodies with a tip frame: the rigid-body model
+/// of any such robot. Built by [`Chain::new`], which checks the description; evaluated by
+/// [`RobotModel::evaluate`] or the single quantities.
+#[derive(Clone, Copy, Debug)]
+pub struct Chain<T: Real, const N: usize> {
+    joints: [JointData<T>; N],
+    bodies: [Inertia<T>; N],
+    tip_rot: Matrix3<T>,
+    tip_trans: Vector3<T>,
+    gravity: Vector3<T>,
+}
+
+/// Poses of every body and of the tip in root coordinates, from [`Chain::forward_kinematics`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Poses<T: Real, const N: usize> {
+    /// Body `i`'s orientation (columns: its axes in root coordinates).
+    pub rotation: [Matrix3<T>; N],
+    /// Body `i`'s origin in root coordinates (a point on joint `i`'s axis).
+    pub position: [Vector3<T>; N],
+    /// The tip frame's orientation.
+    pub tip_rotation: Matrix3<T>,
+    /// The tip frame's origin.
+    pub tip_position: Vector3<T>,
+}
+
+fn rotation_ok<T: Real>(r: &Matrix3<T>, tol: T) -> bool {
+    let d = r.transpose() * r - Matrix3::identity();
+    r.iter().all(|v| v.finite()) && d.iter().all(|v| v.abs() <= tol) && r.determinant() > T::zero()
+}
+
+fn frame_finite<T: Real>(f: &Frame<T>) -> bool {
+    f.rotation
+        .iter()
+        .flatten()
+        .chain(&f.translation)
+        .all(|v| v.finite())
+}
+
+impl<T: Real, const N: usize> Chain<T, N> {
+    /// Checks and stores a chain description: joints root to tip, the body each moves, the
+    /// tip frame on the last body and gravity in root coordinates (e.g. `[0, 0, -9.81]`).
+    /// Axes are normalised; everything else is taken as given. Refused (naming the element):
+    /// a non-finite value, a zero axis, a rotation that is not one, a negative mass or
+    /// principal moment. `N = 0` is allowed (no joints: the tip is fixed).
+    pub fn new(
+        joints: &[Joint<T>; N],
+        bodies: &[Body<T>; N],
+        tip: &Frame<T>,
+        gravity: [T; 3],
+        settings: &ModelSettings<T>,
+    ) -> Result<Self, ChainError> {
+        let tol = settings.rotation_tol;
+        let mut jd = [JointData {
+            kind: JointKind::Revolute,
+            rot: Matrix3::identity(),
+            trans: Vector3::zeros(),
+            axis: Vector3::z(),
+        }; N];
+        for (i, (j, d)) in joints.iter().zip(jd.iter_mut()).enumerate() {
+            let axis = Vector3::from(j.axis);
+            let n = axis.norm();
+            if !frame_finite(&j.origin) || !axis.iter().all(|v| v.finite()) || !(n > T::zero()) {
+                return Err(ChainError::Joint(i));
+            }
+            let rot = j.origin.matrix();
+            if !rotation_ok(&rot, tol) {
+                return Err(ChainError::JointRotation(i));
+            }
+            *d = JointData {
+                kind: j.kind,
+                rot,
+                trans: j.origin.vector(),
+                axis: axis / n,
+            };
+        }
+        let mut bd = [Inertia {
+            m: T::zero(),
+            h: Vector3::zeros(),
+            io: Matrix3::zeros(),
+        }; N];
+        for (i, (b, d)) in bodies.iter().zip(bd.iter_mut()).enumerate() {
+            let [ixx, iyy, izz, ixy, ixz, iyz] = b.inertia;
+            let ic = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+            let c = Vector3::from(b.com);
+            let finite = b.mass.finite()
+                && c.iter().all(|v| v.finite())
+                && b.inertia.iter().all(|v| v.finite());
+            let scale = (ixx.abs() + iyy.abs() + izz.abs()) * tol;
+            let m2 = ixx * iyy - ixy * ixy;
+            let psd = [ixx, iyy, izz].iter().all(|&v| v >= -scale)
+                && m2 >= -scale * scale.larger(ixx.abs() + iyy.abs())
+                && ic.determinant() >= -scale * (ixx * iyy + iyy * izz + ixx * izz).abs();
+            if !finite || !(b.mass >= T::zero()) || !psd {
+                return Err(ChainError::Body(i));
+            }
+            // About the frame's origin: I_o = I_c + m (|c|^2 1 - c c') = I_c - m [c]x [c]x.
+            let cx = c.cross_matrix();
+            *d = Inertia {
+                m: b.mass,
+                h: c * b.mass,
+                io: ic - cx * cx * b.mass,
+            };
+        }
+        let tip_rot = tip.matrix();
+        if !frame_finite(tip) || !rotation_ok(&tip_rot, tol) {
+            return Err(ChainError::Tip);
+        }
+        let gravity = Vector3::from(gravity);
+        if !gravity.iter().all(|v| v.finite()) {
+            return Err(ChainError::Gravity);
+        }
+        Ok(Self {
+            joints: jd,
+            bodies: bd,
+            tip_rot,
+            tip_trans: tip.vector(),
+            gravity,
+        })
+    }
+
+    /// The kind of each joint, root to tip.
+    pub fn joint_kinds(&self) -> [JointKind; N] {
+        self.joints.map(|j| j.kind)
+    }
+
+    /// Gravity in root coordinates.
+    pub fn gravity(&self) -> Vector3<T> {
+        self.gravity
+    }
+
+    /// Body `i`'s frame in its parent's: rotation (columns: child axes in parent coordinates)
+    /// and origin, at joint position `qi`.
+    fn local(j: &JointData<T>, qi: T) -> (Matrix3<T>, Vector3<T>) {
+        match j.kind {
+            JointKind::Revolute => {
+                // Rodrigues: R(axis, q) = 1 + s [a]x + (1 - c) [a]x^2.
+                let (s, c) = qi.sincos();
+                let k = j.axis.cross_matrix();
+                let r = Matrix3::identity() + k * s + k * k * (T::one() - c);
+                (j.rot * r, j.trans)
+            }
+            JointKind::Prismatic => (j.rot, j.trans + j.rot * (j.axis * qi)),
+        }
+    }
+
+    /// The motion subspace `S_i` of joint `i` in body `i`'s coordinates.
+    fn subspace(j: &JointData<T>) -> Sv<T> {
+        match j.kind {
+            JointKind::Revolute => Sv {
+                a: j.axis,
+                l: Vector3::zeros(),
+            },
+            JointKind::Prismatic => Sv {
+                a: Vector3::zeros(),
+                l: j.axis,
+            },
+        }
+    }
+
+    /// The forward pass: every body's transform from its parent, world pose, and the tip's.
+    fn pass(&self, q: &SVector<T, N>) -> ([Xform<T>; N], Poses<T, N>) {
+        let mut x = [Xform {
+            e: Matrix3::identity(),
+            r: Vector3::zeros(),
+        }; N];
+        let mut poses = Poses {
+            rotation: [Matrix3::identity(); N],
+            position: [Vector3::zeros(); N],
+            tip_rotation: Matrix3::identity(),
+            tip_position: Vector3::zeros(),
+        };
+        let (mut rw, mut pw) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
+        for i in 0..N {
+            let (r, p) = Self::local(&self.joints[i], q[i]);
+            x[i] = Xform {
+                e: r.transpose(),
+                r: p,
+            };
+            pw += rw * p;
+            rw *= r;
+            poses.rotation[i] = rw;
+            poses.position[i] = pw;
+        }
+        poses.tip_position = pw + rw * self.tip_trans;
+        poses.tip_rotation = rw * self.tip_rot;
+        (x, poses)
+    }
+
+    /// World poses of every body and of the tip at `q`.
+    pub fn forward_kinematics(&self, q: &SVector<T, N>) -> Poses<T, N> {
+        self.pass(q).1
+    }
+
+    /// Joint torques `tau = M(q) qdd + c(q, qd)` by recursive Newton-Euler (gravity included).
+    pub fn inverse_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        let (x, _) = self.pass(q);
+        self.rnea(&x, qd, qdd, true).0
+    }
+
+    /// Recursive Newton-Euler over the transforms `x`: the torques, and every body's velocity
+    /// and acceleration (the latter with gravity as a base acceleration when `gravity`).
+    fn rnea(
+        &self,
+        x: &[Xform<T>; N],
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+        gravity: bool,
+    ) -> (SVector<T, N>, [Sv<T>; N], [Sv<T>; N]) {
+        let mut v = [Sv::zero(); N];
+        let mut a = [Sv::zero(); N];
+        let mut f = [Sv::zero(); N];
+        let mut vp = Sv::zero();
+        let mut ap = Sv {
+            a: Vector3::zeros(),
+            l: if gravity {
+                -self.gravity
+            } else {
+                Vector3::zeros()
+            },
+        };
+        for i in 0..N {
+            let s = Self::subspace(&self.joints[i]);
+            let vj = Sv {
+                a: s.a * qd[i],
+                l: s.l * qd[i],
+            };
+            let vi = x[i].motion(&vp).add(&vj);
+            let ai = x[i]
+                .motion(&ap)
+                .add(&Sv {
+                    a: s.a * qdd[i],
+                    l: s.l * qdd[i],
+                })
+                .add(&vi.cross_motion(&vj));
+            let iv = self.bodies[i].apply(&vi);
+            f[i] = self.bodies[i].apply(&ai).add(&vi.cross_force(&iv));
+            v[i] = vi;
+            a[i] = ai;
+            vp = vi;
+            ap = ai;
+        }
+        let mut tau = SVector::<T, N>::zeros();
+        for i in (0..N).rev() {
+            tau[i] = Self::subspace(&self.joints[i]).dot(&f[i]);
+            if i > 0 {
+                let fp = x[i].force_to_parent(&f[i]);
+                f[i - 1] = f[i - 1].add(&fp);
+            }
+        }
+        (tau, v, a)
+    }
+
+    /// The joint-space inertia matrix by the composite-rigid-body algorithm.
+    fn crba(&self, x: &[Xform<T>; N]) -> SMatrix<T, N, N> {
+        let mut ic = self.bodies;
+        for i in (1..N).rev() {
+            let up = x[i].inertia_to_parent(&ic[i]);
+            ic[i - 1] = ic[i - 1].add(&up);
+        }
+        let mut m = SMatrix::<T, N, N>::zeros();
+        for i in 0..N {
+            let mut f = ic[i].apply(&Self::subspace(&self.joints[i]));
+            m[(i, i)] = Self::subspace(&self.joints[i]).dot(&f);
+            let mut j = i;
+            while j > 0 {
+                f = x[j].force_to_parent(&f);
+                j -= 1;
+                let mij = Self::subspace(&self.joints[j]).dot(&f);
+                m[(i, j)] = mij;
+                m[(j, i)] = mij;
+            }
+        }
+        m
+    }
+
+    /// The joint-space inertia matrix `M(q)`.
+    pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        self.crba(&self.pass(q).0)
+    }
+
+    /// The bias forces `c(q, qd)` (gravity, Coriolis, centrifugal).
+    pub fn bias(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        self.inverse_dynamics(q, qd, &SVector::zeros())
+    }
+
+    /// Forward dynamics `qdd = M(q)^-1 (tau - c(q, qd))`; `None` when `M` is not numerically
+    /// positive definite (e.g. massless bodies) or a value is not finite.
+    pub fn forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Option<SVector<T, N>> {
+        self.evaluate(q, qd).forward_dynamics(tau)
+    }
+}
+
+impl<T: Real, const N: usize> RobotModel<T, N> for Chain<T, N> {
+    fn evaluate(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> ModelState<T, N> {
+        let (x, poses) = self.pass(q);
+        let (bias, v, a) = self.rnea(&x, qd, &SVector::zeros(), true);
+        let mass = self.crba(&x);
+        let pt = poses.tip_position;
+        let mut jacobian = SMatrix::<T, 6, N>::zeros();
+        for i in 0..N {
+            let z = poses.rotation[i] * self.joints[i].axis;
+            let col = match self.joints[i].kind {
+                JointKind::Revolute => {
+                    let lin = z.cross(&(pt - poses.position[i]));
+                    Vector6::new(lin[0], lin[1], lin[2], z[0], z[1], z[2])
+                }
+                JointKind::Prismatic => {
+                    Vector6::new(z[0], z[1], z[2], T::zero(), T::zero(), T::zero())
+                }
+            };
+            jacobian.set_column(i, &col);
+        }
+        // Jdot qd: the last body's acceleration at qdd = 0 without gravity (the RNEA's minus
+        // the base acceleration -g, which reaches body i as the pure linear part R_i' (-g)),
+        // moved to the tip: a = a_s + w' x r + w x (v_s + w x r), with a_s, v_s the spatial
+        // (origin-point) acceleration and velocity, all in body coordinates.
+        let mut jdot_qd = Vector6::zeros();
+        if let (Some(vl), Some(al), Some(rl)) = (v.last(), a.last(), poses.rotation.last()) {
+            let w = vl.a;
+            let lin = al.l + rl.tr_mul(&self.gravity);
+            let r = self.tip_trans;
+            let acc = rl * (lin + al.a.cross(&r) + w.cross(&(vl.l + w.cross(&r))));
+            let dw = rl * al.a;
+            jdot_qd = Vector6::new(acc[0], acc[1], acc[2], dw[0], dw[1], dw[2]);
+        }
+        ModelState {
+            mass,
+            bias,
+            tip_position: pt,
+            tip_rotation: poses.tip_rotation,
+            jacobian,
+            jdot_qd,
+        }
+    }
+}
