@@ -3,6 +3,7 @@
 //! ```text
 //! wbc qp solve FILE [--solver kernel|clarabel|both] [--warm] [--max-iter K]
 //! wbc qp gen FAMILY [--seed S] [--count K] [--out FILE]
+//! wbc model --urdf FILE --tip LINK --states STATES.jsonl
 //! ```
 //!
 //! `wbc qp gen` writes benchmark problems; see [`run_gen`]. The rest of this page is
@@ -197,6 +198,8 @@ pub enum Command {
     },
     /// Closed-loop simulations of the 4-DoF arm (Sect. 4 of the paper).
     Sim(crate::cli_sim::SimArgs),
+    /// A URDF robot's rigid-body model (M, bias, tip pose, Jacobian, Jdot qd) at given states.
+    Model(crate::cli_model::ModelArgs),
 }
 
 /// `wbc qp ...` commands.
@@ -1085,6 +1088,7 @@ where
                     command: QpCommand::Gen(args),
                 } => run_gen(args, &mut out, &mut err),
                 Command::Sim(args) => crate::cli_sim::run_sim(args, &mut out, &mut err),
+                Command::Model(args) => crate::cli_model::run_model(args, &mut out, &mut err),
             };
             let _ = out.flush();
             code

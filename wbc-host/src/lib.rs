@@ -7,12 +7,14 @@
 //! format ([`qpjson`], [`dense`]), the Clarabel cross-check backend ([`clarabel_qp`]), the seeded
 //! test problems ([`gen`], and the hard classes of issue 10 in [`gen_hard`] with their judge
 //! [`hard_check`]; the benchmark families of issue 11 in [`bench_families`]) and the `wbc`
-//! command-line tool ([`cli`], [`cli_sim`]).
+//! command-line tool ([`cli`], [`cli_sim`], [`cli_model`]); robots from URDF files into the
+//! kernel's rigid-body chain ([`urdf`]).
 
 pub mod bench_families;
 #[cfg(feature = "clarabel")]
 pub mod clarabel_qp;
 pub mod cli;
+pub mod cli_model;
 pub mod cli_sim;
 pub mod dense;
 pub mod formulation;
@@ -21,3 +23,4 @@ pub mod gen_hard;
 pub mod hard_check;
 pub mod qpjson;
 pub mod sim;
+pub mod urdf;
