@@ -4,6 +4,7 @@
 //! wbc qp solve FILE [--solver kernel|clarabel|both] [--warm] [--max-iter K]
 //! wbc qp gen FAMILY [--seed S] [--count K] [--out FILE]
 //! wbc model --urdf FILE --tip LINK --states STATES.jsonl
+//! wbc codegen --urdf FILE --tip LINK [--out FILE]
 //! ```
 //!
 //! `wbc qp gen` writes benchmark problems; see [`run_gen`]. The rest of this page is
@@ -200,6 +201,8 @@ pub enum Command {
     Sim(crate::cli_sim::SimArgs),
     /// A URDF robot's rigid-body model (M, bias, tip pose, Jacobian, Jdot qd) at given states.
     Model(crate::cli_model::ModelArgs),
+    /// A URDF robot as `const` Rust items for no_std firmware.
+    Codegen(crate::cli_model::CodegenArgs),
 }
 
 /// `wbc qp ...` commands.
@@ -1089,6 +1092,7 @@ where
                 } => run_gen(args, &mut out, &mut err),
                 Command::Sim(args) => crate::cli_sim::run_sim(args, &mut out, &mut err),
                 Command::Model(args) => crate::cli_model::run_model(args, &mut out, &mut err),
+                Command::Codegen(args) => crate::cli_model::run_codegen(args, &mut out, &mut err),
             };
             let _ = out.flush();
             code

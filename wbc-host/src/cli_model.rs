@@ -1,5 +1,7 @@
-//! `wbc model`: a URDF robot's rigid-body model evaluated at given states (model stage, the
-//! command-line face of [`crate::urdf`] and the kernel's chain).
+//! `wbc model` and `wbc codegen`: a URDF robot's rigid-body model evaluated at given states,
+//! or written as Rust source (model stage, the command-line face of [`crate::urdf`],
+//! [`crate::codegen`] and the kernel's chain). `wbc codegen` is documented in
+//! [`crate::codegen`]; it exits 2 for a refused URDF or an unwritable `--out`.
 //!
 //! ```text
 //! wbc model --urdf FILE --tip LINK --states STATES.jsonl
@@ -51,6 +53,54 @@ pub struct ModelArgs {
     /// One state per line, {"q": [...], "qd": [...]}; `-` reads standard input.
     #[arg(long, value_name = "STATES")]
     pub states: PathBuf,
+}
+
+/// Arguments of `wbc codegen`.
+#[derive(Clone, Debug, Args)]
+pub struct CodegenArgs {
+    /// The robot's URDF file.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: PathBuf,
+    /// The tip link: the chain runs from the root link to it.
+    #[arg(long, value_name = "LINK")]
+    pub tip: String,
+    /// Write to FILE instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `wbc codegen`; returns the exit status.
+pub fn run_codegen(args: &CodegenArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let chain = match urdf::load_file(&args.urdf, &args.tip) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = writeln!(err, "wbc: {}: {e}", args.urdf.display());
+            return EXIT_INVALID;
+        }
+    };
+    // The header names the file, not the path it was read from: the output does not depend
+    // on where the command ran.
+    let file = args
+        .urdf
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let text = crate::codegen::render(
+        &chain,
+        &format!("wbc codegen --urdf {file} --tip {}", args.tip),
+    );
+    match &args.out {
+        Some(path) => {
+            if let Err(e) = std::fs::write(path, text) {
+                let _ = writeln!(err, "wbc: {}: {e}", path.display());
+                return EXIT_INVALID;
+            }
+        }
+        None => {
+            let _ = out.write_all(text.as_bytes());
+        }
+    }
+    EXIT_OK
 }
 
 #[derive(Deserialize)]

@@ -8,7 +8,7 @@
 //! test problems ([`gen`], and the hard classes of issue 10 in [`gen_hard`] with their judge
 //! [`hard_check`]; the benchmark families of issue 11 in [`bench_families`]) and the `wbc`
 //! command-line tool ([`cli`], [`cli_sim`], [`cli_model`]); robots from URDF files into the
-//! kernel's rigid-body chain ([`urdf`]).
+//! kernel's rigid-body chain ([`urdf`]) and into Rust source for firmware ([`codegen`]).
 
 pub mod bench_families;
 #[cfg(feature = "clarabel")]
@@ -16,6 +16,7 @@ pub mod clarabel_qp;
 pub mod cli;
 pub mod cli_model;
 pub mod cli_sim;
+pub mod codegen;
 pub mod dense;
 pub mod formulation;
 pub mod gen;
