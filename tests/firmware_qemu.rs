@@ -233,6 +233,15 @@ fn kernel_problem(q: &QpLine) -> QpProblem<f32, 8, 16> {
 /// Runs run-qemu.sh at the cargo profile `profile` (or reads the decoded log named by the
 /// environment variable `log_var`); returns (decoded log, summary, path of the decoded log).
 fn firmware_output(profile: &str, log_var: &str) -> Option<(String, String, PathBuf)> {
+    firmware_output_bin("wbc-firmware", profile, log_var)
+}
+
+/// [`firmware_output`] for the firmware binary `bin` (`WBC_FIRMWARE_BIN` of run-qemu.sh).
+fn firmware_output_bin(
+    bin: &str,
+    profile: &str,
+    log_var: &str,
+) -> Option<(String, String, PathBuf)> {
     if let Ok(path) = std::env::var(log_var) {
         let log = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {log_var}: {e}"));
         let summary = std::fs::read_to_string(format!("{path}.summary")).unwrap_or_default();
@@ -262,11 +271,17 @@ fn firmware_output(profile: &str, log_var: &str) -> Option<(String, String, Path
     }
     let dir = root().join("target").join("firmware-test");
     std::fs::create_dir_all(&dir).expect("mkdir");
-    let log_path = dir.join(format!("firmware-{profile}.log"));
+    let stem = if bin == "wbc-firmware" {
+        format!("firmware-{profile}")
+    } else {
+        format!("{bin}-{profile}")
+    };
+    let log_path = dir.join(format!("{stem}.log"));
     let out = Command::new("bash")
         .arg(root().join("examples/firmware/run-qemu.sh"))
         .env("WBC_FIRMWARE_LOG", &log_path)
         .env("WBC_FIRMWARE_PROFILE", profile)
+        .env("WBC_FIRMWARE_BIN", bin)
         .output()
         .expect("run run-qemu.sh");
     let summary = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -278,11 +293,7 @@ fn firmware_output(profile: &str, log_var: &str) -> Option<(String, String, Path
         out.status
     );
     let log = std::fs::read_to_string(&log_path).expect("decoded log");
-    std::fs::write(
-        dir.join(format!("firmware-{profile}.log.summary")),
-        &summary,
-    )
-    .expect("write summary");
+    std::fs::write(dir.join(format!("{stem}.log.summary")), &summary).expect("write summary");
     Some((log, summary, log_path))
 }
 
@@ -569,4 +580,92 @@ fn firmware_matches_host_kernel_under_qemu() {
         json.display(),
         String::from_utf8_lossy(&err)
     );
+}
+
+#[allow(dead_code)] // the test reads the f32 description only
+mod panda {
+    include!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/robots/panda_model.rs"
+    ));
+}
+
+/// Ceiling on one evaluation of the Panda's model on the M4F (M, bias, tip pose, Jacobian,
+/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (10 450 instructions over
+/// the 200 states) plus about 10 %, as for the steps above. Issue 12's aim is 15 000.
+const PANDA_MODEL_CEILING: u64 = 11_500;
+const PANDA_MODEL_AIM: u64 = 15_000;
+
+/// The firmware's state `k` (`src/bin/panda_model.rs`), computed by the same f32 operations.
+fn panda_state(k: u32) -> (nalgebra::SVector<f32, 7>, nalgebra::SVector<f32, 7>) {
+    let t = k as f32 * 0.01;
+    let mut q = nalgebra::SVector::<f32, 7>::zeros();
+    let mut qd = nalgebra::SVector::<f32, 7>::zeros();
+    for i in 0..7 {
+        let w = 1.0 + 0.37 * i as f32;
+        let (s, c) = wbc_kernel::sin_cos_f32(w * t);
+        let mid = 0.5 * (panda::in_f32::LOWER[i] + panda::in_f32::UPPER[i]);
+        q[i] = mid + 0.8 * s;
+        qd[i] = 0.8 * w * c;
+    }
+    (q, qd)
+}
+
+/// The Panda's model (the chain `wbc codegen` wrote, f32) on the M4F: every evaluation
+/// bit-identical to the host's f32 evaluation of the same chain (the same IEEE operations in
+/// the same order, the kernel's own sine and cosine on both sides, no fused multiply-adds),
+/// and within its instruction ceiling.
+#[test]
+fn panda_model_matches_host_under_qemu() {
+    use wbc_kernel::chain::{Chain, ModelSettings};
+    use wbc_kernel::model::RobotModel;
+    let Some((log, summary, _)) =
+        firmware_output_bin("panda-model", "release", "WBC_PANDA_DECODED_LOG")
+    else {
+        return;
+    };
+    let chain = Chain::new(
+        &panda::in_f32::JOINTS,
+        &panda::in_f32::BODIES,
+        &panda::in_f32::TIP,
+        panda::in_f32::GRAVITY,
+        &ModelSettings::default(),
+    )
+    .expect("the generated chain");
+    let mut n = 0;
+    for line in log.lines().filter(|l| l.starts_with("model panda_model ")) {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let nums = |key: &str, len: usize| -> Vec<f32> {
+            let i = t.iter().position(|w| *w == key).expect(key);
+            t[i + 1..i + 1 + len]
+                .iter()
+                .map(|s| s.parse().expect("number"))
+                .collect()
+        };
+        let k: u32 = t[3].parse().expect("cycle");
+        let (q, qd) = panda_state(k);
+        let m = chain.evaluate(&q, &qd);
+        let mdiag: Vec<f32> = (0..7).map(|i| m.mass[(i, i)]).collect();
+        assert_eq!(nums("bias", 7), m.bias.as_slice(), "state {k}: bias");
+        assert_eq!(nums("mdiag", 7), mdiag, "state {k}: M's diagonal");
+        assert_eq!(nums("tip", 3), m.tip_position.as_slice(), "state {k}: tip");
+        assert_eq!(nums("jdot", 6), m.jdot_qd.as_slice(), "state {k}: Jdot qd");
+        n += 1;
+    }
+    assert_eq!(n, 200, "model lines in the log");
+    let value = |key: &str| -> u64 {
+        summary
+            .lines()
+            .find_map(|l| l.strip_prefix(key)?.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no {key} in the summary"))
+    };
+    let worst = value("instructions panda_model ");
+    eprintln!(
+        "firmware_qemu: panda model: {worst} instructions (ceiling {PANDA_MODEL_CEILING}, aim {PANDA_MODEL_AIM})"
+    );
+    assert!(
+        worst <= PANDA_MODEL_CEILING,
+        "panda model {worst} > {PANDA_MODEL_CEILING}"
+    );
+    assert!(worst <= PANDA_MODEL_AIM);
 }

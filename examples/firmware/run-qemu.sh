@@ -14,19 +14,23 @@
 #   stack_peak_bytes N                 measured peak stack (painted stack)
 #   flash_bytes N / ram_static_bytes N / data_bytes N  from the linker symbols (data: .data,
 #                                      whose image is part of the flash)
+#   instructions panda_model N         (WBC_FIRMWARE_BIN=panda-model) largest count of one
+#                                      model evaluation of the Panda; _median follows
 #
 # Exits with the firmware's status (0: every step finite and optimal), or 124 on a timeout.
 # Installs nothing: needs qemu-system-arm, defmt-print and the thumbv7em-none-eabihf target.
 #
 # Environment: WBC_FIRMWARE_LOG (decoded log, default target/firmware.log),
 # WBC_FIRMWARE_PROFILE (cargo profile, default release), WBC_QEMU_TIMEOUT (seconds, 300),
-# WBC_BUILD_TIMEOUT (seconds, 3000).
+# WBC_BUILD_TIMEOUT (seconds, 3000), WBC_FIRMWARE_BIN (the binary: wbc-firmware, the arm's
+# scenario A, by default; panda-model, the Panda's model evaluations).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$here"
 
 profile="${WBC_FIRMWARE_PROFILE:-release}"
+bin="${WBC_FIRMWARE_BIN:-wbc-firmware}"
 log="${WBC_FIRMWARE_LOG:-$here/target/firmware.log}"
 qemu_timeout="${WBC_QEMU_TIMEOUT:-300}"
 build_timeout="${WBC_BUILD_TIMEOUT:-3000}"
@@ -40,12 +44,12 @@ for tool in cargo qemu-system-arm defmt-print timeout awk; do
 done
 
 echo "run-qemu.sh: building ($profile)" >&2
-timeout "$build_timeout" cargo build --locked --profile "$profile" --bin wbc-firmware >&2
-elf="${CARGO_TARGET_DIR:-$here/target}/thumbv7em-none-eabihf/$profile/wbc-firmware"
+timeout "$build_timeout" cargo build --locked --profile "$profile" --bin "$bin" >&2
+elf="${CARGO_TARGET_DIR:-$here/target}/thumbv7em-none-eabihf/$profile/$bin"
 [ -f "$elf" ] || { echo "run-qemu.sh: no ELF at $elf" >&2; exit 1; }
 
 mkdir -p "$(dirname "$log")" "$here/target"
-raw="$here/target/firmware-$profile.defmt"
+raw="$here/target/firmware-$bin-$profile.defmt"
 
 echo "run-qemu.sh: running under QEMU (-icount shift=$shift_n)" >&2
 set +e
@@ -99,10 +103,18 @@ $1 == "cycle" {
     if (cnt[a] == 1) { first[a] = ins; firstq[a] = qp }
     if (!(a in order)) { order[a] = ++na; names[na] = a }
 }
+$1 == "model" {
+    # model NAME cycle K ticks T ...: one timed model evaluation (no clock inside).
+    if (ratio <= 0) { print "run-qemu.sh: no calibration line before the model lines" > "/dev/stderr"; exit 1 }
+    a = $2; ins = int(($6 - empty) / ratio + 0.5)
+    mcnt[a]++; mv[a, mcnt[a]] = ins
+    if (!(a in mmx) || ins > mmx[a]) mmx[a] = ins
+    if (!(a in morder)) { morder[a] = ++nm; mnames[nm] = a }
+}
 $1 == "stack_peak_bytes" { stack = $2 }
 $1 == "flash_bytes" { flash = $2; ram = $4; data = $6 }
 END {
-    if (na == 0) { print "run-qemu.sh: no cycle lines in the log" > "/dev/stderr"; exit 1 }
+    if (na == 0 && nm == 0) { print "run-qemu.sh: no cycle or model lines in the log" > "/dev/stderr"; exit 1 }
     printf "ticks_per_instruction %s\n", ratio
     printf "instructions empty_region %d\n", int(empty / ratio + 0.5)
     printf "instructions clock_read %d\n", int(clock_read / ratio + 0.5)
@@ -117,6 +129,13 @@ END {
         printf "instructions %s_qp_median %d\n", a, median(w, n)
         printf "instructions %s_qp_first %d\n", a, firstq[a]
         printf "cycles %s %d\n", a, n
+    }
+    for (k = 1; k <= nm; k++) {
+        a = mnames[k]; n = mcnt[a]
+        for (i = 1; i <= n; i++) w[i] = mv[a, i]
+        printf "instructions %s %d\n", a, mmx[a]
+        printf "instructions %s_median %d\n", a, median(w, n)
+        printf "evaluations %s %d\n", a, n
     }
     if (stack != "") printf "stack_peak_bytes %d\n", stack
     if (flash != "") printf "flash_bytes %d\nram_static_bytes %d\ndata_bytes %d\n", flash, ram, data

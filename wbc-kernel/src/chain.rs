@@ -230,14 +230,17 @@ impl<T: Real> Xform<T> {
     }
     /// An inertia from child to parent coordinates.
     fn inertia_to_parent(&self, i: &Inertia<T>) -> Inertia<T> {
+        // I_o' = E' I_o E - [r]x [E'h]x - [h']x [r]x with h' = E'h + m r; for skew matrices
+        // [a]x [b]x = b a' - (a . b) 1, so the two products are outer products.
         let eh = self.e.tr_mul(&i.h);
         let h = eh + self.r * i.m;
-        let rx = self.r.cross_matrix();
-        Inertia {
-            m: i.m,
-            h,
-            io: self.e.transpose() * i.io * self.e - rx * eh.cross_matrix() - h.cross_matrix() * rx,
+        let r = self.r;
+        let d = r.dot(&eh) + h.dot(&r);
+        let mut io = self.e.tr_mul(&(i.io * self.e)) - eh * r.transpose() - r * h.transpose();
+        for k in 0..3 {
+            io[(k, k)] += d;
         }
+        Inertia { m: i.m, h, io }
     }
 }
 
@@ -393,10 +396,13 @@ impl<T: Real, const N: usize> Chain<T, N> {
     fn local(j: &JointData<T>, qi: T) -> (Matrix3<T>, Vector3<T>) {
         match j.kind {
             JointKind::Revolute => {
-                // Rodrigues: R(axis, q) = 1 + s [a]x + (1 - c) [a]x^2.
+                // Rodrigues for a unit axis: R(a, q) = c 1 + s [a]x + (1 - c) a a'.
                 let (s, c) = qi.sincos();
-                let k = j.axis.cross_matrix();
-                let r = Matrix3::identity() + k * s + k * k * (T::one() - c);
+                let a = j.axis;
+                let mut r = a * (a.transpose() * (T::one() - c)) + a.cross_matrix() * s;
+                for k in 0..3 {
+                    r[(k, k)] += c;
+                }
                 (j.rot * r, j.trans)
             }
             JointKind::Prismatic => (j.rot, j.trans + j.rot * (j.axis * qi)),
