@@ -39,6 +39,7 @@
 pub mod arm4;
 pub mod arm4_control;
 pub mod chain;
+pub mod controller;
 pub mod dls;
 pub mod hqp;
 pub mod model;
@@ -46,6 +47,7 @@ pub mod nullspace;
 pub mod qp;
 mod reduced;
 pub mod report;
+pub mod robot_tasks;
 mod scalar;
 pub mod tasks;
 pub mod wqp;
