@@ -591,9 +591,10 @@ mod panda {
 }
 
 /// Ceiling on one evaluation of the Panda's model on the M4F (M, bias, tip pose, Jacobian,
-/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (10 450 instructions over
-/// the 200 states) plus about 10 %, as for the steps above. Issue 12's aim is 15 000.
-const PANDA_MODEL_CEILING: u64 = 11_500;
+/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (11 069 instructions over
+/// the 200 states, in the binary that also runs the reach below) plus about 10 %, as for the
+/// steps above. Issue 12's aim is 15 000.
+const PANDA_MODEL_CEILING: u64 = 12_200;
 const PANDA_MODEL_AIM: u64 = 15_000;
 
 /// The firmware's state `k` (`src/bin/panda_model.rs`), computed by the same f32 operations.
@@ -615,15 +616,9 @@ fn panda_state(k: u32) -> (nalgebra::SVector<f32, 7>, nalgebra::SVector<f32, 7>)
 /// bit-identical to the host's f32 evaluation of the same chain (the same IEEE operations in
 /// the same order, the kernel's own sine and cosine on both sides, no fused multiply-adds),
 /// and within its instruction ceiling.
-#[test]
-fn panda_model_matches_host_under_qemu() {
+fn check_panda_model(log: &str, summary: &str) {
     use wbc_kernel::chain::{Chain, ModelSettings};
     use wbc_kernel::model::RobotModel;
-    let Some((log, summary, _)) =
-        firmware_output_bin("panda-model", "release", "WBC_PANDA_DECODED_LOG")
-    else {
-        return;
-    };
     let chain = Chain::new(
         &panda::in_f32::JOINTS,
         &panda::in_f32::BODIES,
@@ -668,4 +663,145 @@ fn panda_model_matches_host_under_qemu() {
         "panda model {worst} > {PANDA_MODEL_CEILING}"
     );
     assert!(worst <= PANDA_MODEL_AIM);
+}
+
+/// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
+/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 734
+/// instructions over the 200 cycles) plus about 10 %. Issue 12's aim is 60 000, not met.
+const PANDA_HQP_CEILING: u64 = 98_700;
+const PANDA_HQP_AIM: u64 = 60_000;
+/// Torque agreement of the firmware's reach with the host's, relative to each joint's effort
+/// limit. Not bit for bit as the arm's: the orientation error's `atan2` is the target's libm
+/// on the chip and the platform's on the host, which differ in the last bit (measured from
+/// cycle 3 on, ~1e-6 relative); through the stable closed loop the difference stays at
+/// round-off (measured: 7.6e-7 of the effort at worst, 5 of 200 cycles identical). Bound
+/// 1e-4.
+const PANDA_TAU_TOL: f32 = 1e-4;
+
+/// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
+/// chain, tasks and reference (the reference rotation by Rodrigues with the kernel's own sine
+/// and cosine, as there): the same torques on every cycle to [`PANDA_TAU_TOL`], every cycle
+/// optimal, and the step's count within its ceiling.
+fn check_panda_reach(log: &str, summary: &str) {
+    use nalgebra::{Matrix3, SVector, Vector3};
+    use wbc_kernel::arm4_control::{Gains, JointLimit};
+    use wbc_kernel::chain::{Chain, ModelSettings};
+    use wbc_kernel::controller::{Controller, Formulation};
+    use wbc_kernel::model::RobotModel;
+    use wbc_kernel::robot_tasks::{Task, TipReference};
+    let chain = Chain::new(
+        &panda::in_f32::JOINTS,
+        &panda::in_f32::BODIES,
+        &panda::in_f32::TIP,
+        panda::in_f32::GRAVITY,
+        &ModelSettings::default(),
+    )
+    .expect("the generated chain");
+    let q_ready = SVector::<f32, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let start = chain.forward_kinematics(&q_ready);
+    let axis = Vector3::new(1.0f32, 1.0, 0.0) * std::f32::consts::FRAC_1_SQRT_2;
+    let (s, c) = wbc_kernel::sin_cos_f32(0.3);
+    let k = axis.cross_matrix();
+    let turn = Matrix3::identity() + k * s + k * k * (1.0 - c);
+    let reference = TipReference::fixed(
+        start.tip_position + Vector3::new(0.05, -0.1, -0.05),
+        turn * start.tip_rotation,
+    );
+    let limit = |j: usize| Task::JointLimit {
+        joint: j,
+        limit: JointLimit {
+            lo: panda::in_f32::LOWER[j],
+            hi: panda::in_f32::UPPER[j],
+            beta: 0.1,
+            kp: 400.0,
+            kv: 40.0,
+        },
+    };
+    let g = Gains {
+        kp: 100.0,
+        kd: 20.0,
+    };
+    let tasks = [
+        limit(3),
+        limit(5),
+        Task::Pose {
+            position: g,
+            orientation: g,
+        },
+        Task::Posture {
+            reference: q_ready,
+            gains: Gains { kp: 10.0, kd: 6.0 },
+        },
+    ];
+    let mut ctrl =
+        Controller::<f32, 7, 14, 16, 4, 14, 32>::new(&tasks, SVector::from(panda::in_f32::EFFORT))
+            .expect("controller");
+    let (mut q, mut qd) = (q_ready, SVector::<f32, 7>::zeros());
+    let mut n = 0;
+    let mut identical = 0;
+    let mut worst_diff = (0.0f32, 0, 0);
+    for line in log
+        .lines()
+        .filter(|l| l.starts_with("model panda_hqp_step "))
+    {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let i = t.iter().position(|w| *w == "tau").expect("tau");
+        let fw: Vec<f32> = t[i + 1..i + 8]
+            .iter()
+            .map(|s| s.parse().expect("tau"))
+            .collect();
+        assert_eq!(t[i + 9], "optimal", "cycle {n}: {line}");
+        let cmd = ctrl.step(&chain, &q, &qd, &reference, Formulation::HqpNullspace);
+        for (j, (a, b)) in fw.iter().zip(cmd.tau.iter()).enumerate() {
+            let d = (a - b).abs() / panda::in_f32::EFFORT[j];
+            if d > worst_diff.0 {
+                worst_diff = (d, n, j);
+            }
+        }
+        identical += usize::from(fw.as_slice() == cmd.tau.as_slice());
+        let m = chain.evaluate(&q, &qd);
+        let qdd = m.forward_dynamics(&cmd.tau).expect("plant");
+        qd += qdd * 1e-3;
+        q += qd * 1e-3;
+        n += 1;
+    }
+    assert_eq!(n, 200, "step lines in the log");
+    eprintln!(
+        "firmware_qemu: panda hqp: {identical}/200 cycles bit-identical, largest |dtau| / effort {:e} (cycle {}, joint {})",
+        worst_diff.0, worst_diff.1, worst_diff.2
+    );
+    assert!(
+        worst_diff.0 <= PANDA_TAU_TOL,
+        "torques differ by {worst_diff:?}"
+    );
+    let worst: u64 = summary
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("instructions panda_hqp_step ")?
+                .trim()
+                .parse()
+                .ok()
+        })
+        .expect("panda_hqp_step in the summary");
+    eprintln!(
+        "firmware_qemu: panda hqp step: {worst} instructions (ceiling {PANDA_HQP_CEILING}, aim {PANDA_HQP_AIM}{})",
+        if worst <= PANDA_HQP_AIM { ", met" } else { ", NOT met" }
+    );
+    assert!(
+        worst <= PANDA_HQP_CEILING,
+        "panda hqp step {worst} > {PANDA_HQP_CEILING}"
+    );
+}
+
+/// The Panda firmware (`panda-model`, one run): its model evaluations and its reach against
+/// the host ([`check_panda_model`], [`check_panda_reach`]).
+#[test]
+fn panda_firmware_matches_host_under_qemu() {
+    let Some((log, summary, _)) =
+        firmware_output_bin("panda-model", "release", "WBC_PANDA_DECODED_LOG")
+    else {
+        return;
+    };
+    check_panda_model(&log, &summary);
+    check_panda_reach(&log, &summary);
 }
