@@ -4,6 +4,8 @@
 //! wbc sim --scenario fixed|transition|both (--algo NAME | --all) --out DIR
 //!         [--plot] [--export-qps FILE.jsonl [--export-form solved|paper]]
 //!         [--export-hierarchy FILE.jsonl] [--steps N] [--max-iter K] [--f32]
+//! wbc sim --scenario reach --robot FILE --tip LINK (--algo wqp|hqp-nullspace | --all)
+//!         --out DIR [--plot] [--steps N]
 //! ```
 //!
 //! One algorithm writes `DIR/trajectory.csv` and `DIR/summary.json` and prints the summary;
@@ -24,6 +26,10 @@
 //! still completes and is written; stderr gives the count per run, the trajectory's `status`
 //! column the cycles); 2 for a usage error (an algorithm the scenario does not run, `--f32`
 //! with HQP-original, `--steps` out of range) or an output that cannot be written.
+//!
+//! `--scenario reach --robot FILE --tip LINK (--algo wqp|hqp-nullspace | --all)` runs the
+//! reaching scenario of any URDF robot instead ([`crate::sim::reach`]): `trajectory.csv`,
+//! `summary.json`, and with `--plot` `figures/reach_errors` and `figures/reach_joints`.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -45,6 +51,9 @@ pub enum SimScenario {
     Transition,
     /// Both, into `OUT/fixed/` and `OUT/transition/`.
     Both,
+    /// Any robot from `--robot FILE --tip LINK` reaching a pose (`wbc_host::sim::reach`),
+    /// with `--algo wqp|hqp-nullspace` or `--all` (both).
+    Reach,
 }
 
 /// Arguments of `wbc sim`.
@@ -91,6 +100,12 @@ pub struct SimArgs {
     /// a host reference in `f64` only: refused with `--algo`, left out with `--all`.
     #[arg(long)]
     pub f32: bool,
+    /// The robot of `--scenario reach`: a URDF file.
+    #[arg(long, value_name = "FILE", requires = "tip")]
+    pub robot: Option<PathBuf>,
+    /// The tip link of `--robot`'s chain.
+    #[arg(long, value_name = "LINK", requires = "robot")]
+    pub tip: Option<String>,
 }
 
 /// `--export-form`.
@@ -102,8 +117,108 @@ pub enum ExportForm {
     Paper,
 }
 
+/// `wbc sim --scenario reach --robot FILE --tip LINK (--algo wqp|hqp-nullspace | --all)`:
+/// runs the reaching scenario, writes `trajectory.csv` and `summary.json` (and with `--plot`
+/// `figures/reach_errors` and `figures/reach_joints`) into `OUT` (`OUT/NAME/` with `--all`),
+/// prints each summary as a JSON line. Exit 0 when every cycle was optimal, 1 otherwise, 2
+/// for a usage error or a refused URDF.
+fn run_reach_cli(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    use crate::sim::reach::{self, ReachAlgo};
+    let (Some(robot), Some(tip)) = (&args.robot, &args.tip) else {
+        let _ = writeln!(
+            err,
+            "wbc sim: --scenario reach needs --robot FILE and --tip LINK"
+        );
+        return 2;
+    };
+    if args.scenario != SimScenario::Reach {
+        let _ = writeln!(err, "wbc sim: --robot runs --scenario reach only");
+        return 2;
+    }
+    if args.export_qps.is_some()
+        || args.export_hierarchy.is_some()
+        || args.f32
+        || args.max_iter.is_some()
+    {
+        let _ = writeln!(
+            err,
+            "wbc sim: --export-qps, --export-hierarchy, --f32 and --max-iter are options of the arm's scenarios"
+        );
+        return 2;
+    }
+    let algos = match (args.all, args.algo) {
+        (true, _) => vec![ReachAlgo::Wqp, ReachAlgo::HqpNullspace],
+        (false, Some(Algo::Wqp1)) => vec![ReachAlgo::Wqp],
+        (false, Some(Algo::HqpNullspace)) => vec![ReachAlgo::HqpNullspace],
+        (false, Some(a)) => {
+            let _ = writeln!(
+                err,
+                "wbc sim: algorithm '{}' does not run in scenario 'reach' (available: wqp, hqp-nullspace)",
+                a.name()
+            );
+            return 2;
+        }
+        (false, None) => {
+            let _ = writeln!(err, "wbc sim: give --algo NAME or --all");
+            return 2;
+        }
+    };
+    let chain = match crate::urdf::load_file(robot, tip) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = writeln!(err, "wbc sim: {}: {e}", robot.display());
+            return 2;
+        }
+    };
+    let mut code = 0;
+    for algo in algos {
+        let dir = if args.all {
+            args.out.join(algo.name())
+        } else {
+            args.out.clone()
+        };
+        let r = match reach::run_reach(&chain, tip, algo, args.steps) {
+            Ok(r) => r,
+            Err(e) => {
+                let _ = writeln!(err, "wbc sim: {}: {e}", robot.display());
+                return 2;
+            }
+        };
+        if let Err(e) = reach::write_reach_outputs(&dir, &r) {
+            let _ = writeln!(err, "wbc sim: {}: {e}", dir.display());
+            return 2;
+        }
+        if args.plot {
+            if let Err(e) = crate::sim::plots::reach_figures(&r.plot(), &dir.join("figures")) {
+                let _ = writeln!(err, "wbc sim: {e}");
+                return 2;
+            }
+        }
+        let s = r.summary();
+        if s.non_optimal_cycles > 0 {
+            let _ = writeln!(
+                err,
+                "wbc sim: reach {}: {} of {} cycles not optimal",
+                algo.name(),
+                s.non_optimal_cycles,
+                s.steps
+            );
+            code = 1;
+        }
+        let _ = writeln!(out, "{}", serde_json::to_string(&s).unwrap_or_default());
+    }
+    code
+}
+
 /// Runs `wbc sim`; returns the exit code (module docs).
 pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    if args.steps == 0 || args.steps > 1_000_000 {
+        let _ = writeln!(err, "wbc sim: --steps must be in 1..=1000000");
+        return 2;
+    }
+    if args.scenario == SimScenario::Reach || args.robot.is_some() {
+        return run_reach_cli(args, out, err);
+    }
     if args.steps == 0 || args.steps > 1_000_000 {
         let _ = writeln!(err, "wbc sim: --steps must be in 1..=1000000");
         return 2;
@@ -112,6 +227,8 @@ pub fn run_sim(args: &SimArgs, out: &mut dyn Write, err: &mut dyn Write) -> i32 
         SimScenario::Fixed => &[ScenarioId::Fixed],
         SimScenario::Transition => &[ScenarioId::Transition],
         SimScenario::Both => &[ScenarioId::Fixed, ScenarioId::Transition],
+        // Handled above.
+        SimScenario::Reach => &[],
     };
     if (args.export_qps.is_some() || args.export_hierarchy.is_some()) && scenarios.len() > 1 {
         let _ = writeln!(

@@ -1381,3 +1381,106 @@ impl Figure for SplitFigure {
         Ok(())
     }
 }
+
+/// One reaching run of any robot, as [`reach_figures`] draws it.
+pub struct ReachPlot {
+    /// Legend entry of the run (the algorithm).
+    pub label: String,
+    /// Time of each cycle (s).
+    pub t: Vec<f64>,
+    /// Tip position error `|p_ref - p|` (m) per cycle.
+    pub position_error: Vec<f64>,
+    /// Tip orientation error `|log(R_ref R')|` (rad) per cycle.
+    pub orientation_error: Vec<f64>,
+    /// Per joint, `(q - lo) / (hi - lo)` per cycle: 0 and 1 are the limits.
+    pub joint_range: Vec<Vec<f64>>,
+    /// Per joint, `tau / effort` per cycle: -1 and 1 are the limits.
+    pub torque_ratio: Vec<Vec<f64>>,
+}
+
+/// The reaching scenario's figures: `reach_errors` (tip position and orientation error
+/// against time) and `reach_joints` (each joint's position within its range and its torque
+/// relative to its effort limit, the limits drawn as lines), PNG and SVG, into `dir`.
+pub fn reach_figures(r: &ReachPlot, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    let joints = r.joint_range.len();
+    if joints > MAX_RUNS {
+        return Err(PlotError::TooManyRuns {
+            stem: "reach_joints".into(),
+            runs: joints,
+        });
+    }
+    let x = min_max(&r.t);
+    let panel = |caption: &str, y_desc: &str, lines: Vec<Vec<Vec<(f64, f64)>>>, hl: &[f64]| {
+        let mut v = visible_values(&lines, x);
+        v.extend_from_slice(hl);
+        let (lo, hi) = min_max(&v);
+        LinePanel {
+            caption: caption.to_string(),
+            x_desc: "t (s)".into(),
+            y_desc: y_desc.to_string(),
+            x,
+            y: padded_range(lo, hi, 0.05),
+            runs: lines,
+            hlines: hl.iter().map(|&y| HLine { y, dashed: true }).collect(),
+            zero_line: true,
+            ..LinePanel::default()
+        }
+    };
+    let errors = PanelsFigure {
+        title: format!("Reaching: tip errors ({})", r.label),
+        legend: vec![LegendEntry {
+            label: r.label.clone(),
+            mark: Mark::Line(run_color(0)),
+        }],
+        grid: (1, 2),
+        panels: vec![
+            panel(
+                "(a) position error",
+                "|p_ref - p| (m)",
+                vec![split_finite(&r.t, r.position_error.iter().copied())],
+                &[],
+            ),
+            panel(
+                "(b) orientation error",
+                "|log(R_ref R')| (rad)",
+                vec![split_finite(&r.t, r.orientation_error.iter().copied())],
+                &[],
+            ),
+        ],
+    };
+    let per_joint = |v: &[Vec<f64>]| {
+        v.iter()
+            .map(|j| split_finite(&r.t, j.iter().copied()))
+            .collect::<Vec<_>>()
+    };
+    let joints_fig = PanelsFigure {
+        title: format!(
+            "Reaching: joints and torques against their limits ({})",
+            r.label
+        ),
+        legend: (0..joints)
+            .map(|i| LegendEntry {
+                label: format!("joint {}", i + 1),
+                mark: Mark::Line(run_color(i)),
+            })
+            .collect(),
+        grid: (1, 2),
+        panels: vec![
+            panel(
+                "(a) position within the range",
+                "(q - lo) / (hi - lo)",
+                per_joint(&r.joint_range),
+                &[0.0, 1.0],
+            ),
+            panel(
+                "(b) torque against the effort limit",
+                "tau / effort",
+                per_joint(&r.torque_ratio),
+                &[-1.0, 1.0],
+            ),
+        ],
+    };
+    let mut files = write_figure(&errors, (1600, 700), dir, "reach_errors")?;
+    files.extend(write_figure(&joints_fig, (1600, 700), dir, "reach_joints")?);
+    Ok(files)
+}

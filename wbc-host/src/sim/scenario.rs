@@ -110,7 +110,9 @@ impl ScenarioId {
 /// The algorithms of the simulations (command-line names in kebab case).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Algo {
-    /// WQP (eq. 8) with weights 1000/100/10/1 (scenario B: joint limit 10 000 alpha).
+    /// WQP (eq. 8) with weights 1000/100/10/1 (scenario B: joint limit 10 000 alpha); `wqp`
+    /// too, the name the reaching scenario uses (its weights are its own).
+    #[value(alias = "wqp")]
     Wqp1,
     /// WQP with weights 15/10/5/1.
     Wqp2,
