@@ -26,8 +26,9 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
 /// share of it), set at the values reached: the maxima with rustc 1.95 after the hard
-/// equalities were taken out at once (`NullspaceBasis::eliminate_pivoted`; WQP-1 step
-/// 15 924, HQP-nullspace step 32 075, both the first, cold cycle) and at `0b1aaa4` for the
+/// equalities were taken out at once (`NullspaceBasis::eliminate_pivoted`) and the build's
+/// Hessian mirror lost its panic path (WQP-1 step 15 991, HQP-nullspace step 32 202, both
+/// the first, cold cycle) and at `0b1aaa4` for the
 /// QPs (WQP-1's 6 207, HQP-nullspace's four level QPs 16 139), plus about 10 %. For one
 /// compiler the counts are exact and repeat on every run; the toolchain is not pinned, and the
 /// margin is for another compiler's code generation. A change to the kernel that costs more
@@ -43,8 +44,8 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 628 B static, the controller in `.bss`, + 2 260 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (60 612 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (113 824 B), whose
+/// is the ceiling. Flash meets its aim at `release-size` (60 604 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (114 088 B), whose
 /// ceiling is about 10 % above that, at the value reached.
 const FLASH_CEILING: u64 = 122 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
@@ -666,7 +667,7 @@ fn check_panda_model(log: &str, summary: &str) {
 }
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
-/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 734
+/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 762
 /// instructions over the 200 cycles) plus about 10 %. Issue 12's aim is 60 000, not met.
 const PANDA_HQP_CEILING: u64 = 98_700;
 const PANDA_HQP_AIM: u64 = 60_000;

@@ -295,16 +295,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // Regularise the diagonal and mirror the lower triangle into the upper one.
         let h = &mut self.qp.hessian_mut().data.0;
         for p in 0..nz.min(NQ) {
-            let (left, right) = h.split_at_mut(p);
-            if let Some(cp) = right.first_mut() {
-                for (q, cq) in left.iter().enumerate() {
-                    if let (Some(up), Some(&low)) = (cp.get_mut(q), cq.get(p)) {
-                        *up = low;
-                    }
+            for q in 0..p {
+                let low = h.get(q).and_then(|c| c.get(p)).copied();
+                if let (Some(low), Some(up)) = (low, h.get_mut(p).and_then(|c| c.get_mut(q))) {
+                    *up = low;
                 }
-                if let Some(d) = cp.get_mut(p) {
-                    *d += s.regularization;
-                }
+            }
+            if let Some(d) = h.get_mut(p).and_then(|c| c.get_mut(p)) {
+                *d += s.regularization;
             }
         }
         Ok(())

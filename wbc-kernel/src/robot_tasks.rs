@@ -123,10 +123,17 @@ pub fn so3_log<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
             ((r[(2, 2)] - c) / d).larger(T::zero()).sqrt(),
         );
         // Signs relative to the largest component, from the off-diagonal terms.
-        let k = (0..3).fold(0, |b, i| if a[i] > a[b] { i } else { b });
-        for i in 0..3 {
-            if i != k && (r[(i, k)] + r[(k, i)]) < T::zero() {
-                a[i] = -a[i];
+        let k = if a[0] >= a[1] && a[0] >= a[2] {
+            0
+        } else if a[1] >= a[2] {
+            1
+        } else {
+            2
+        };
+        let at = |i: usize, j: usize| r.get((i, j)).copied().unwrap_or(T::zero());
+        for (i, ai) in a.iter_mut().enumerate() {
+            if i != k && (at(i, k) + at(k, i)) < T::zero() {
+                *ai = -*ai;
             }
         }
         // The sign of the whole axis from the skew part (sin theta a).
