@@ -598,36 +598,34 @@ mod panda {
 const PANDA_MODEL_CEILING: u64 = 12_200;
 const PANDA_MODEL_AIM: u64 = 15_000;
 
-/// The firmware's state `k` (`src/bin/panda_model.rs`), computed by the same f32 operations.
-fn panda_state(k: u32) -> (nalgebra::SVector<f32, 7>, nalgebra::SVector<f32, 7>) {
-    let t = k as f32 * 0.01;
-    let mut q = nalgebra::SVector::<f32, 7>::zeros();
-    let mut qd = nalgebra::SVector::<f32, 7>::zeros();
-    for i in 0..7 {
-        let w = 1.0 + 0.37 * i as f32;
-        let (s, c) = wbc_kernel::sin_cos_f32(w * t);
-        let mid = 0.5 * (panda::in_f32::LOWER[i] + panda::in_f32::UPPER[i]);
-        q[i] = mid + 0.8 * s;
-        qd[i] = 0.8 * w * c;
-    }
-    (q, qd)
+/// The Panda firmware's states, tasks and reference: the firmware's own code
+/// (`examples/firmware/src/panda_setup.rs`), so that both sides compute the same.
+#[allow(dead_code)]
+mod setup {
+    include!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/firmware/src/panda_setup.rs"
+    ));
+}
+
+/// The generated Panda chain in f32.
+fn panda_chain() -> wbc_kernel::chain::Chain<f32, 7> {
+    wbc_kernel::chain::Chain::new(
+        &panda::in_f32::JOINTS,
+        &panda::in_f32::BODIES,
+        &panda::in_f32::TIP,
+        panda::in_f32::GRAVITY,
+        &wbc_kernel::chain::ModelSettings::default(),
+    )
+    .expect("the generated chain")
 }
 
 /// The Panda's model (the chain `wbc codegen` wrote, f32) on the M4F: every evaluation
 /// bit-identical to the host's f32 evaluation of the same chain (the same IEEE operations in
 /// the same order, the kernel's own sine and cosine on both sides, no fused multiply-adds),
 /// and within its instruction ceiling.
-fn check_panda_model(log: &str, summary: &str) {
-    use wbc_kernel::chain::{Chain, ModelSettings};
+fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summary: &str) {
     use wbc_kernel::model::RobotModel;
-    let chain = Chain::new(
-        &panda::in_f32::JOINTS,
-        &panda::in_f32::BODIES,
-        &panda::in_f32::TIP,
-        panda::in_f32::GRAVITY,
-        &ModelSettings::default(),
-    )
-    .expect("the generated chain");
     let mut n = 0;
     for line in log.lines().filter(|l| l.starts_with("model panda_model ")) {
         let t: Vec<&str> = line.split_whitespace().collect();
@@ -639,7 +637,7 @@ fn check_panda_model(log: &str, summary: &str) {
                 .collect()
         };
         let k: u32 = t[3].parse().expect("cycle");
-        let (q, qd) = panda_state(k);
+        let (q, qd) = setup::state(k);
         let m = chain.evaluate(&q, &qd);
         let mdiag: Vec<f32> = (0..7).map(|i| m.mass[(i, i)]).collect();
         assert_eq!(nums("bias", 7), m.bias.as_slice(), "state {k}: bias");
@@ -680,63 +678,15 @@ const PANDA_HQP_AIM: u64 = 60_000;
 const PANDA_TAU_TOL: f32 = 1e-4;
 
 /// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
-/// chain, tasks and reference (the reference rotation by Rodrigues with the kernel's own sine
-/// and cosine, as there): the same torques on every cycle to [`PANDA_TAU_TOL`], every cycle
+/// chain, tasks and reference (`setup`, the firmware's own code): the same torques on every cycle to [`PANDA_TAU_TOL`], every cycle
 /// optimal, and the step's count within its ceiling.
-fn check_panda_reach(log: &str, summary: &str) {
-    use nalgebra::{Matrix3, SVector, Vector3};
-    use wbc_kernel::arm4_control::{Gains, JointLimit};
-    use wbc_kernel::chain::{Chain, ModelSettings};
-    use wbc_kernel::controller::{Controller, Formulation};
+fn check_panda_reach(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summary: &str) {
+    use nalgebra::SVector;
+    use wbc_kernel::controller::Formulation;
     use wbc_kernel::model::RobotModel;
-    use wbc_kernel::robot_tasks::{Task, TipReference};
-    let chain = Chain::new(
-        &panda::in_f32::JOINTS,
-        &panda::in_f32::BODIES,
-        &panda::in_f32::TIP,
-        panda::in_f32::GRAVITY,
-        &ModelSettings::default(),
-    )
-    .expect("the generated chain");
-    let q_ready = SVector::<f32, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
-    let start = chain.forward_kinematics(&q_ready);
-    let axis = Vector3::new(1.0f32, 1.0, 0.0) * std::f32::consts::FRAC_1_SQRT_2;
-    let (s, c) = wbc_kernel::sin_cos_f32(0.3);
-    let k = axis.cross_matrix();
-    let turn = Matrix3::identity() + k * s + k * k * (1.0 - c);
-    let reference = TipReference::fixed(
-        start.tip_position + Vector3::new(0.05, -0.1, -0.05),
-        turn * start.tip_rotation,
-    );
-    let limit = |j: usize| Task::JointLimit {
-        joint: j,
-        limit: JointLimit {
-            lo: panda::in_f32::LOWER[j],
-            hi: panda::in_f32::UPPER[j],
-            beta: 0.1,
-            kp: 400.0,
-            kv: 40.0,
-        },
-    };
-    let g = Gains {
-        kp: 100.0,
-        kd: 20.0,
-    };
-    let tasks = [
-        limit(3),
-        limit(5),
-        Task::Pose {
-            position: g,
-            orientation: g,
-        },
-        Task::Posture {
-            reference: q_ready,
-            gains: Gains { kp: 10.0, kd: 6.0 },
-        },
-    ];
-    let mut ctrl =
-        Controller::<f32, 7, 14, 16, 4, 14, 32>::new(&tasks, SVector::from(panda::in_f32::EFFORT))
-            .expect("controller");
+    let (tasks, effort, reference) = setup::reach_setup(chain);
+    let mut ctrl = setup::PandaController::new(&tasks, effort).expect("controller");
+    let q_ready = SVector::<f32, 7>::from(setup::Q_READY);
     let (mut q, mut qd) = (q_ready, SVector::<f32, 7>::zeros());
     let mut n = 0;
     let mut identical = 0;
@@ -752,7 +702,7 @@ fn check_panda_reach(log: &str, summary: &str) {
             .map(|s| s.parse().expect("tau"))
             .collect();
         assert_eq!(t[i + 9], "optimal", "cycle {n}: {line}");
-        let cmd = ctrl.step(&chain, &q, &qd, &reference, Formulation::HqpNullspace);
+        let cmd = ctrl.step(chain, &q, &qd, &reference, Formulation::HqpNullspace);
         for (j, (a, b)) in fw.iter().zip(cmd.tau.iter()).enumerate() {
             let d = (a - b).abs() / panda::in_f32::EFFORT[j];
             if d > worst_diff.0 {
@@ -803,6 +753,7 @@ fn panda_firmware_matches_host_under_qemu() {
     else {
         return;
     };
-    check_panda_model(&log, &summary);
-    check_panda_reach(&log, &summary);
+    let chain = panda_chain();
+    check_panda_model(&chain, &log, &summary);
+    check_panda_reach(&chain, &log, &summary);
 }

@@ -12,7 +12,6 @@
 use core::sync::atomic::{compiler_fence, Ordering};
 
 use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use nalgebra::{Vector3, Vector4};
 use static_cell::ConstStaticCell;
@@ -22,13 +21,13 @@ use wbc_kernel::qp::{QpProblem, Status};
 
 use defmt_semihosting as _;
 
+mod clock;
+use clock::{elapsed, measure_empty, measure_nops, now, RELOAD};
+
 /// Cycles of scenario A per algorithm (the first is cold, the rest warm-started).
 const CYCLES: u32 = 200;
 /// Control period.
 const DT: f32 = 1e-3;
-/// SysTick reload: the full 24-bit range.
-const RELOAD: u32 = 0x00FF_FFFF;
-
 /// Exit codes (also documented in the README).
 const EXIT_NONFINITE: i32 = 1;
 const EXIT_NOT_OPTIMAL: i32 = 2;
@@ -67,18 +66,6 @@ impl Algo {
             Algo::HqpNullspace => Priority::Nullspace,
         }
     }
-}
-
-#[inline(always)]
-fn now() -> u32 {
-    SYST::get_current()
-}
-
-/// Ticks from `start` to `end` of the down-counting 24-bit SysTick (one wrap at most: every
-/// measured region is far below 2^24 ticks).
-#[inline(always)]
-fn elapsed(start: u32, end: u32) -> u32 {
-    start.wrapping_sub(end) & RELOAD
 }
 
 /// A monotonic tick counter over the down-counting 24-bit SysTick, for the kernel's clocked
@@ -138,35 +125,6 @@ fn control_step(
         || clock.read(),
         out,
     );
-}
-
-/// Ticks of an empty measured region (the two SysTick reads and the fences).
-#[inline(never)]
-fn measure_empty() -> u32 {
-    let t0 = now();
-    compiler_fence(Ordering::SeqCst);
-    compiler_fence(Ordering::SeqCst);
-    let t1 = now();
-    elapsed(t0, t1)
-}
-
-/// Ticks of a region of exactly 1000 `nop`s plus the empty region's overhead.
-#[inline(never)]
-fn measure_nops() -> u32 {
-    let t0 = now();
-    compiler_fence(Ordering::SeqCst);
-    // SAFETY: 1000 `nop`s touch neither memory nor registers.
-    unsafe {
-        core::arch::asm!(
-            ".rept 1000",
-            "nop",
-            ".endr",
-            options(nomem, nostack, preserves_flags)
-        )
-    };
-    compiler_fence(Ordering::SeqCst);
-    let t1 = now();
-    elapsed(t0, t1)
 }
 
 /// The clock's own cost, in ticks: a measured region holding one [`TickClock::read`] (the

@@ -40,16 +40,33 @@ fn run_panda(cycles: u32) -> bool {
     ) else {
         return false;
     };
-    let g = Gains { kp: 100.0f32, kd: 20.0 };
-    let q0 = black_box(SVector::<f32, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]));
+    let g = Gains {
+        kp: 100.0f32,
+        kd: 20.0,
+    };
+    let q0 = black_box(SVector::<f32, 7>::from([
+        0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785,
+    ]));
     let tasks = [
         Task::JointLimit {
             joint: black_box(3),
-            limit: JointLimit { lo: -3.0, hi: -0.07, beta: 0.1, kp: 400.0, kv: 40.0 },
+            limit: JointLimit {
+                lo: -3.0,
+                hi: -0.07,
+                beta: 0.1,
+                kp: 400.0,
+                kv: 40.0,
+            },
         },
         Task::Orientation { gains: g },
-        Task::Pose { position: g, orientation: g },
-        Task::Posture { reference: q0, gains: g },
+        Task::Pose {
+            position: g,
+            orientation: g,
+        },
+        Task::Posture {
+            reference: q0,
+            gains: g,
+        },
     ];
     let Ok(mut ctrl) = Controller::<f32, 7, 14, 20, 5, 14, 32>::new(
         black_box(&tasks),

@@ -17,17 +17,13 @@
 use core::sync::atomic::{compiler_fence, Ordering};
 
 use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m::peripheral::SYST;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use nalgebra::SVector;
-use nalgebra::{Matrix3, Vector3};
-use wbc_kernel::arm4_control::{Gains, JointLimit};
 use wbc_kernel::chain::{Chain, ModelSettings};
-use wbc_kernel::controller::{Controller, Formulation};
+use wbc_kernel::controller::Formulation;
 use wbc_kernel::model::RobotModel;
 use wbc_kernel::qp::Status;
-use wbc_kernel::robot_tasks::{Task, TipReference};
-use wbc_kernel::sin_cos_f32;
+use wbc_kernel::robot_tasks::TipReference;
 
 use defmt_semihosting as _;
 
@@ -36,116 +32,23 @@ mod panda {
     include!("../../../robots/panda_model.rs");
 }
 
+/// The states, tasks and reference, shared with the host test.
+#[path = "../panda_setup.rs"]
+mod setup;
+use setup::{reach_setup, state, PandaController, Q_READY};
+
+#[path = "../clock.rs"]
+mod clock;
+use clock::{elapsed, measure_empty, measure_nops, now, RELOAD};
+
 const STATES: u32 = 200;
-const RELOAD: u32 = 0x00FF_FFFF;
 const EXIT_BAD_MODEL: i32 = 1;
 const EXIT_NOT_OPTIMAL: i32 = 3;
 const CYCLES: u32 = 200;
-
-/// The firmware's controller: 7 joints, `x = [qdd; tau]`, 16 task rows, 4 levels, level QPs of
-/// up to 14 variables and 32 rows.
-type PandaController = Controller<f32, 7, 14, 16, 4, 14, 32>;
-
-/// The Franka "ready" posture.
-const Q_READY: [f32; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
-
-/// Rotation by `angle` about the unit `axis` (Rodrigues, with the kernel's sine and cosine,
-/// so that the host computes the same bits).
-fn axis_angle(axis: Vector3<f32>, angle: f32) -> Matrix3<f32> {
-    let (s, c) = sin_cos_f32(angle);
-    let k = axis.cross_matrix();
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
-}
-
-/// The reach's tasks (limits of joints 4 and 6, pose, posture), torque limits and reference.
-fn reach_setup(
-    chain: &Chain<f32, 7>,
-) -> ([Task<f32, 7>; 4], nalgebra::SVector<f32, 7>, TipReference<f32>) {
-    let q0 = nalgebra::SVector::<f32, 7>::from(Q_READY);
-    let start = chain.forward_kinematics(&q0);
-    let axis = Vector3::new(1.0f32, 1.0, 0.0) * core::f32::consts::FRAC_1_SQRT_2;
-    let reference = TipReference::fixed(
-        start.tip_position + Vector3::new(0.05, -0.1, -0.05),
-        axis_angle(axis, 0.3) * start.tip_rotation,
-    );
-    let limit = |j: usize| Task::JointLimit {
-        joint: j,
-        limit: JointLimit {
-            lo: panda::in_f32::LOWER[j],
-            hi: panda::in_f32::UPPER[j],
-            beta: 0.1,
-            kp: 400.0,
-            kv: 40.0,
-        },
-    };
-    let g = Gains { kp: 100.0, kd: 20.0 };
-    let tasks = [
-        limit(3),
-        limit(5),
-        Task::Pose { position: g, orientation: g },
-        Task::Posture { reference: q0, gains: Gains { kp: 10.0, kd: 6.0 } },
-    ];
-    (tasks, nalgebra::SVector::from(panda::in_f32::EFFORT), reference)
-}
 const EXIT_NONFINITE: i32 = 2;
 const EXIT_HARDFAULT: i32 = 4;
 const EXIT_NO_PERIPHERALS: i32 = 5;
 const EXIT_PANIC: i32 = 101;
-
-#[inline(always)]
-fn now() -> u32 {
-    SYST::get_current()
-}
-
-#[inline(always)]
-fn elapsed(start: u32, end: u32) -> u32 {
-    start.wrapping_sub(end) & RELOAD
-}
-
-/// Ticks of an empty measured region (the two SysTick reads and the fences).
-#[inline(never)]
-fn measure_empty() -> u32 {
-    let t0 = now();
-    compiler_fence(Ordering::SeqCst);
-    compiler_fence(Ordering::SeqCst);
-    let t1 = now();
-    elapsed(t0, t1)
-}
-
-/// Ticks of exactly 1000 `nop`s plus the empty region's overhead (the calibration).
-#[inline(never)]
-fn measure_nops() -> u32 {
-    let t0 = now();
-    compiler_fence(Ordering::SeqCst);
-    // SAFETY: 1000 `nop`s touch neither memory nor registers.
-    unsafe {
-        core::arch::asm!(
-            ".rept 1000",
-            "nop",
-            ".endr",
-            options(nomem, nostack, preserves_flags)
-        )
-    };
-    compiler_fence(Ordering::SeqCst);
-    let t1 = now();
-    elapsed(t0, t1)
-}
-
-/// State `k`: every joint swept by a sine of its own frequency around the middle of its
-/// range, the velocities their derivatives (the host test computes the same states).
-fn state(k: u32) -> (SVector<f32, 7>, SVector<f32, 7>) {
-    let t = k as f32 * 0.01;
-    let mut q = SVector::<f32, 7>::zeros();
-    let mut qd = SVector::<f32, 7>::zeros();
-    for i in 0..7 {
-        let w = 1.0 + 0.37 * i as f32;
-        let (s, c) = sin_cos_f32(w * t);
-        let mid = 0.5 * (panda::in_f32::LOWER[i] + panda::in_f32::UPPER[i]);
-        q[i] = mid + 0.8 * s;
-        qd[i] = 0.8 * w * c;
-    }
-    (q, qd)
-}
 
 #[inline(never)]
 fn evaluate(
