@@ -214,6 +214,25 @@ fn capacity_mistakes_are_named_at_construction() {
     )
     .unwrap_err();
     assert_eq!(e.field, "joint");
+    let wide = JointLimit {
+        lo: -0.1,
+        hi: 0.1,
+        beta: 0.2,
+        kp: 1.0,
+        kv: 1.0,
+    };
+    let e = PandaController::new(
+        &[
+            pose,
+            Task::JointLimit {
+                joint: 2,
+                limit: wide,
+            },
+        ],
+        tau,
+    )
+    .unwrap_err();
+    assert_eq!((e.field, e.index), ("limit", 1));
     let mut bad = tau;
     bad[3] = 0.0;
     let e = PandaController::new(&[pose], bad).unwrap_err();

@@ -85,8 +85,9 @@ impl<
     /// A controller for `tasks` (level 0 first) and torque limits `tau_max` (`> 0`).
     /// Compile-time: `NX == 2 N`, `NQ >= N`, `MQ >= N`. Refused with a named error: more tasks
     /// than `NL` (`"tasks"`, `Capacity`), more task rows than `NR` (`"task_rows"`), a joint
-    /// limit on a joint beyond `N` (`"joint"`, `Length`), a non-positive or non-finite torque
-    /// limit (`"tau_max"`, `OutOfRange`).
+    /// limit on a joint beyond `N` (`"joint"`, `Length`) or with non-finite values or a buffer
+    /// outside `0 < beta <= (hi - lo) / 2` (`"limit"`, `OutOfRange`, at the task's index), a
+    /// non-positive or non-finite torque limit (`"tau_max"`, `OutOfRange`).
     pub fn new(tasks: &[Task<T, N>], tau_max: SVector<T, N>) -> Result<Self, InputError> {
         const {
             assert!(NX == 2 * N, "NX must be 2 N: x = [qdd; tau]");
@@ -111,9 +112,18 @@ impl<
             ));
         }
         for (i, t) in tasks.iter().enumerate() {
-            if let Task::JointLimit { joint, .. } = t {
+            if let Task::JointLimit { joint, limit } = t {
                 if *joint >= N {
                     return Err(InputError::new("joint", i, InputErrorKind::Length));
+                }
+                let width = limit.hi - limit.lo;
+                let ok = [limit.lo, limit.hi, limit.beta, limit.kp, limit.kv]
+                    .iter()
+                    .all(|v| v.finite())
+                    && limit.beta > T::zero()
+                    && limit.beta * T::c(2.0) <= width;
+                if !ok {
+                    return Err(InputError::new("limit", i, InputErrorKind::OutOfRange));
                 }
             }
         }
