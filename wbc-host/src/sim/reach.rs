@@ -71,7 +71,7 @@ pub struct ReachSample {
     pub status: Status,
     /// Working-set changes of the step.
     pub iterations: u32,
-    /// Wall time of the controller's step (s).
+    /// Wall time of the controller's step, the model's evaluation excluded (s).
     pub step_s: f64,
 }
 
@@ -116,7 +116,8 @@ pub struct ReachSummary {
     pub max_torque_ratio: f64,
     /// Cycles whose step did not end optimal.
     pub non_optimal_cycles: usize,
-    /// Mean wall time of a controller step (us).
+    /// Mean wall time of a controller step: task stack, formulation and QPs, the model's
+    /// evaluation excluded (us).
     pub mean_step_us: f64,
 }
 
