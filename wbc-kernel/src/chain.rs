@@ -562,7 +562,10 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Option<SVector<T, N>> {
-        self.evaluate(q, qd).forward_dynamics(tau)
+        // M and c from one forward pass; no tip kinematics.
+        let (x, _) = self.pass(q);
+        let bias = self.rnea(&x, qd, &SVector::zeros(), true).0;
+        crate::model::solve_dynamics(&self.crba(&x), &bias, tau)
     }
 }
 

@@ -43,13 +43,23 @@ impl<T: Real, const N: usize> ModelState<T, N> {
     /// `None` (never a panic) when `M` is not numerically positive definite or a value is not
     /// finite.
     pub fn forward_dynamics(&self, tau: &SVector<T, N>) -> Option<SVector<T, N>> {
-        let rhs = tau - self.bias;
-        if !rhs.iter().chain(self.mass.iter()).all(|v| v.finite()) {
-            return None;
-        }
-        let qdd = self.mass.cholesky()?.solve(&rhs);
-        qdd.iter().all(|v| v.finite()).then_some(qdd)
+        solve_dynamics(&self.mass, &self.bias, tau)
     }
+}
+
+/// `qdd = M^-1 (tau - c)` by a Cholesky factorisation; `None` when `M` is not numerically
+/// positive definite or a value is not finite.
+pub(crate) fn solve_dynamics<T: Real, const N: usize>(
+    mass: &SMatrix<T, N, N>,
+    bias: &SVector<T, N>,
+    tau: &SVector<T, N>,
+) -> Option<SVector<T, N>> {
+    let rhs = tau - bias;
+    if !rhs.iter().chain(mass.iter()).all(|v| v.finite()) {
+        return None;
+    }
+    let qdd = mass.cholesky()?.solve(&rhs);
+    qdd.iter().all(|v| v.finite()).then_some(qdd)
 }
 
 /// A robot model with `N` joints: the one interface the controller and the tasks use.

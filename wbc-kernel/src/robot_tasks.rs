@@ -198,31 +198,36 @@ pub fn add_task<
     reference: &TipReference<T>,
     weight: T,
 ) -> Result<(), InputError> {
-    let v = m.jacobian * qd;
-    // The PD target of tip row `r` with error `e`.
+    // The PD target of tip row `r` with error `e` (the row's velocity `J_r qd` only for the
+    // rows a task uses).
     let target = |r: usize, e: T, g: &Gains<T>| {
-        reference.acceleration[r] + g.kp * e + g.kd * (reference.velocity[r] - v[r]) - m.jdot_qd[r]
+        let v = m.jacobian.row(r).transpose().dot(qd);
+        reference.acceleration[r] + g.kp * e + g.kd * (reference.velocity[r] - v) - m.jdot_qd[r]
     };
-    let pos_err = reference.position - m.tip_position;
-    let rot_err = so3_log(&(reference.rotation * m.tip_rotation.transpose()));
+    // The errors, computed by the tasks that use them (the SO(3) log is the dear one).
+    let pos_err = || reference.position - m.tip_position;
+    let rot_err = || so3_log(&(reference.rotation * m.tip_rotation.transpose()));
     match task {
         Task::Position { gains } => {
-            let b = Vector3::from_fn(|i, _| target(i, pos_err[i], gains));
+            let e = pos_err();
+            let b = Vector3::from_fn(|i, _| target(i, e[i], gains));
             ts.add_task(&m.jacobian.fixed_rows::<3>(0), &b, weight)
         }
         Task::Orientation { gains } => {
-            let b = Vector3::from_fn(|i, _| target(3 + i, rot_err[i], gains));
+            let e = rot_err();
+            let b = Vector3::from_fn(|i, _| target(3 + i, e[i], gains));
             ts.add_task(&m.jacobian.fixed_rows::<3>(3), &b, weight)
         }
         Task::Pose {
             position,
             orientation,
         } => {
+            let (ep, er) = (pos_err(), rot_err());
             let b = Vector6::from_fn(|i, _| {
                 if i < 3 {
-                    target(i, pos_err[i], position)
+                    target(i, ep[i], position)
                 } else {
-                    target(i, rot_err[i - 3], orientation)
+                    target(i, er[i - 3], orientation)
                 }
             });
             ts.add_task(&m.jacobian, &b, weight)
@@ -244,9 +249,10 @@ pub fn add_task<
             a.set_row(0, &m.jacobian.row(0));
             a.set_row(1, &m.jacobian.row(1));
             a.set_row(2, &m.jacobian.row(5));
+            let e = pos_err();
             let b = Vector3::new(
-                target(0, pos_err[0], xy),
-                target(1, pos_err[1], xy),
+                target(0, e[0], xy),
+                target(1, e[1], xy),
                 target(5, d, theta),
             );
             ts.add_task(&a, &b, weight)

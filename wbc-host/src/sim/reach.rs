@@ -15,7 +15,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::{Rotation3, SVector, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, SVector, Unit, Vector3};
 use serde::Serialize;
 use wbc_kernel::arm4_control::{Gains, JointLimit};
 use wbc_kernel::chain::Chain;
@@ -292,22 +292,24 @@ fn run_n<
         .map_err(|e| format!("the controller refused its tasks: {e:?}"))?;
     let (mut q, mut qd) = (q0, SVector::<f64, N>::zeros());
     let mut samples = Vec::with_capacity(steps + 1);
+    // A cycle's record; `tip` the pose at `q` (the cycle's model evaluation has it).
     let sample = |t: f64,
                   q: &SVector<f64, N>,
                   qd: &SVector<f64, N>,
+                  tip: (Vector3<f64>, Matrix3<f64>),
                   tau: &[f64],
                   status,
                   iterations,
                   step_s| {
-        let k = chain.forward_kinematics(q);
+        let (p, r) = tip;
         ReachSample {
             t,
             q: q.iter().copied().collect(),
             qd: qd.iter().copied().collect(),
             tau: tau.to_vec(),
-            tip: [k.tip_position[0], k.tip_position[1], k.tip_position[2]],
-            position_error: (reference.position - k.tip_position).norm(),
-            orientation_error: so3_log(&(reference.rotation * k.tip_rotation.transpose())).norm(),
+            tip: [p[0], p[1], p[2]],
+            position_error: (reference.position - p).norm(),
+            orientation_error: so3_log(&(reference.rotation * r.transpose())).norm(),
             status,
             iterations,
             step_s,
@@ -324,6 +326,7 @@ fn run_n<
             k as f64 * REACH_DT,
             &q,
             &qd,
+            (m.tip_position, m.tip_rotation),
             &tau,
             cmd.report.status,
             cmd.report.iterations,
@@ -336,10 +339,12 @@ fn run_n<
         q += qd * REACH_DT;
         last = (tau, cmd.report.status, cmd.report.iterations);
     }
+    let end = chain.forward_kinematics(&q);
     samples.push(sample(
         steps as f64 * REACH_DT,
         &q,
         &qd,
+        (end.tip_position, end.tip_rotation),
         &last.0,
         last.1,
         last.2,
