@@ -44,8 +44,8 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 628 B static, the controller in `.bss`, + 2 260 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (60 604 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (114 088 B), whose
+/// is the ceiling. Flash meets its aim at `release-size` (60 612 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (114 104 B), whose
 /// ceiling is about 10 % above that, at the value reached.
 const FLASH_CEILING: u64 = 122 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
@@ -592,7 +592,7 @@ mod panda {
 }
 
 /// Ceiling on one evaluation of the Panda's model on the M4F (M, bias, tip pose, Jacobian,
-/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (11 069 instructions over
+/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (11 068 instructions over
 /// the 200 states, in the binary that also runs the reach below) plus about 10 %, as for the
 /// steps above. Issue 12's aim is 15 000.
 const PANDA_MODEL_CEILING: u64 = 12_200;
@@ -665,7 +665,7 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 }
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
-/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 762
+/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 614
 /// instructions over the 200 cycles) plus about 10 %. Issue 12's aim is 60 000, not met.
 const PANDA_HQP_CEILING: u64 = 98_700;
 const PANDA_HQP_AIM: u64 = 60_000;

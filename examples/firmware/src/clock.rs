@@ -3,7 +3,17 @@
 
 use core::sync::atomic::{compiler_fence, Ordering};
 
+use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
+
+/// Starts SysTick counting down from its full 24-bit range on the core clock (under
+/// `-icount`, 25.6 ticks per executed instruction).
+pub fn start(mut syst: SYST) {
+    syst.set_clock_source(SystClkSource::Core);
+    syst.set_reload(RELOAD);
+    syst.clear_current();
+    syst.enable_counter();
+}
 
 /// SysTick's reload value: the full 24 bits.
 pub const RELOAD: u32 = 0x00FF_FFFF;

@@ -11,7 +11,6 @@
 
 use core::sync::atomic::{compiler_fence, Ordering};
 
-use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use nalgebra::{Vector3, Vector4};
 use static_cell::ConstStaticCell;
@@ -22,7 +21,7 @@ use wbc_kernel::qp::{QpProblem, Status};
 use defmt_semihosting as _;
 
 mod clock;
-use clock::{elapsed, measure_empty, measure_nops, now, RELOAD};
+use clock::{elapsed, measure_empty, measure_nops, now};
 
 /// Cycles of scenario A per algorithm (the first is cold, the rest warm-started).
 const CYCLES: u32 = 200;
@@ -426,11 +425,7 @@ fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else {
         exit(EXIT_NO_PERIPHERALS)
     };
-    let mut syst = cp.SYST;
-    syst.set_clock_source(SystClkSource::Core);
-    syst.set_reload(RELOAD);
-    syst.clear_current();
-    syst.enable_counter();
+    clock::start(cp.SYST);
 
     defmt::println!(
         "wbc-firmware scenario A, {=u32} cycles per algorithm",

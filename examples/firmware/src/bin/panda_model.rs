@@ -16,7 +16,6 @@
 
 use core::sync::atomic::{compiler_fence, Ordering};
 
-use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use nalgebra::SVector;
 use wbc_kernel::chain::{Chain, ModelSettings};
@@ -39,7 +38,7 @@ use setup::{reach_setup, state, PandaController, Q_READY};
 
 #[path = "../clock.rs"]
 mod clock;
-use clock::{elapsed, measure_empty, measure_nops, now, RELOAD};
+use clock::{elapsed, measure_empty, measure_nops, now};
 
 const STATES: u32 = 200;
 const EXIT_BAD_MODEL: i32 = 1;
@@ -64,11 +63,7 @@ fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else {
         exit(EXIT_NO_PERIPHERALS)
     };
-    let mut syst = cp.SYST;
-    syst.set_clock_source(SystClkSource::Core);
-    syst.set_reload(RELOAD);
-    syst.clear_current();
-    syst.enable_counter();
+    clock::start(cp.SYST);
     defmt::println!("wbc-firmware panda model, {=u32} states", STATES);
     let empty = measure_empty();
     let nops = measure_nops();
