@@ -29,7 +29,9 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// equalities were taken out at once (`NullspaceBasis::eliminate_pivoted`) and the build's
 /// Hessian mirror lost its panic path (WQP-1 step 15 991, HQP-nullspace step 32 202, both
 /// the first, cold cycle) and at `0b1aaa4` for the
-/// QPs (WQP-1's 6 207, HQP-nullspace's four level QPs 16 139), plus about 10 %. For one
+/// QPs (WQP-1's 6 207, HQP-nullspace's four level QPs 16 139), plus about 10 %. The arm's
+/// rows built by the generic task objects since cost 669 more per step (16 660 and 32 871;
+/// the ceilings were kept, so the margin on the steps is now about 5 %). For one
 /// compiler the counts are exact and repeat on every run; the toolchain is not pinned, and the
 /// margin is for another compiler's code generation. A change to the kernel that costs more
 /// than that fails here. (Before the values were reached the ceilings were 25 000 and
@@ -43,10 +45,10 @@ const HQP_QP_CEILING: u64 = 17_800;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 628 B static, the controller in `.bss`, + 2 260 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (60 612 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (114 104 B), whose
-/// ceiling is about 10 % above that, at the value reached.
+/// (measured 10 628 B static, the controller in `.bss`, + 2 276 B peak stack), so the aim
+/// is the ceiling. Flash meets its aim at `release-size` (61 732 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (115 624 B; the ceiling
+/// was set about 10 % above the 114 104 B reached before the generic task objects).
 const FLASH_CEILING: u64 = 122 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
@@ -666,20 +668,16 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
 /// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 614
-/// instructions over the 200 cycles) plus about 10 %. Issue 12's aim is 60 000, not met.
+/// instructions over the 200 cycles; 89 438 since the kernel's own `atan2_f32`) plus about
+/// 10 %. Issue 12's aim is 60 000, not met.
 const PANDA_HQP_CEILING: u64 = 98_700;
 const PANDA_HQP_AIM: u64 = 60_000;
-/// Torque agreement of the firmware's reach with the host's, relative to each joint's effort
-/// limit. Not bit for bit as the arm's: the orientation error's `atan2` is the target's libm
-/// on the chip and the platform's on the host, which differ in the last bit (measured from
-/// cycle 3 on, ~1e-6 relative); through the stable closed loop the difference stays at
-/// round-off (measured: 7.6e-7 of the effort at worst, 5 of 200 cycles identical). Bound
-/// 1e-4.
-const PANDA_TAU_TOL: f32 = 1e-4;
-
 /// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
-/// chain, tasks and reference (`setup`, the firmware's own code): the same torques on every cycle to [`PANDA_TAU_TOL`], every cycle
-/// optimal, and the step's count within its ceiling.
+/// chain, tasks and reference (`setup`, the firmware's own code): the same torque bits on
+/// every cycle (as the arm's: every operation on the path is IEEE basic arithmetic or the
+/// kernel's own `sin_cos_f32`, `atan2_f32` and correctly rounded square root, so chip and host
+/// compute the same numbers; the orientation error's `atan2` was libm's before, and differed
+/// in the last bit), every cycle optimal, and the step's count within its ceiling.
 fn check_panda_reach(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summary: &str) {
     use nalgebra::SVector;
     use wbc_kernel::controller::Formulation;
@@ -721,9 +719,9 @@ fn check_panda_reach(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
         "firmware_qemu: panda hqp: {identical}/200 cycles bit-identical, largest |dtau| / effort {:e} (cycle {}, joint {})",
         worst_diff.0, worst_diff.1, worst_diff.2
     );
-    assert!(
-        worst_diff.0 <= PANDA_TAU_TOL,
-        "torques differ by {worst_diff:?}"
+    assert_eq!(
+        identical, 200,
+        "firmware and host torques must be bit-identical (largest |dtau| / effort {worst_diff:?})"
     );
     let worst: u64 = summary
         .lines()

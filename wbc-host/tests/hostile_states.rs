@@ -34,7 +34,14 @@
 //! cycles, measured) are reported `Infeasible` by the f32 solver although the same QP widened
 //! to f64 is solved (degenerate rows whose intervals were clamped to end at the current
 //! point, at f32 round-off of torques ~1e2 N m); that level keeps the solution of the level
-//! above (`fallback`), and the torque invariants still hold. There `Infeasible` is accepted.
+//! above (`fallback`), and the torque invariants still hold. There `Infeasible` is accepted,
+//! and so is `Inaccurate`: since the theta task's error is wrapped into half a turn (the
+//! generic planar task; before, the arm's own code chased `theta_ref - phi_4` over several
+//! turns), the loops pass through a state (cycle 1116 of the first target under
+//! HQP-nullspace, `qd ~ 84 rad/s`) whose second level QP has almost no curvature in two
+//! directions in f32 (entries of `H` ~1e-2 against a gradient of ~50): the f32 solver's
+//! proximal rounds end 0.03 outside a row, and it says `Inaccurate` rather than optimal (the
+//! same QP in f64 is solved and agrees with Clarabel). The level falls back as above.
 
 use nalgebra::{Vector3, Vector4};
 use rand::rngs::SmallRng;
@@ -97,8 +104,8 @@ fn check_refused<T: Real>(cmd: &ArmCommand<T>, what: &str) {
     assert_eq!(cmd.qdd, Vector4::zeros(), "{what}");
 }
 
-/// A finite, moderate input: `Optimal`; with `degenerate_f32`, in f32 `Optimal` or
-/// `Infeasible` (the unreachable targets' exception, see the module docs). An optimal step's
+/// A finite, moderate input: `Optimal`; with `degenerate_f32`, in f32 `Optimal`,
+/// `Infeasible` or `Inaccurate` (the unreachable targets' exception, see the module docs). An optimal step's
 /// QP solution `[qdd; tau]` (before the controller's clamp) keeps `|tau_i| <= tau_max_i` to
 /// the solver's own bound tolerance `primal_tol * (1 + tau_max_i)` (a bound row has norm 1;
 /// doubled, as the reduced QP checks the bound on a row of `Z`, not on `tau` itself) plus
@@ -115,7 +122,10 @@ fn check_solved<T: Real>(
     let st = cmd.report.status;
     if T::SINGLE && degenerate_f32 {
         assert!(
-            matches!(st, Status::Optimal | Status::Infeasible),
+            matches!(
+                st,
+                Status::Optimal | Status::Infeasible | Status::Inaccurate
+            ),
             "{what}: {st}"
         );
     } else {

@@ -78,6 +78,9 @@ pub struct Arm4<T> {
 pub struct ArmModel<T> {
     /// TCP pose `(x, y, theta)`: `x = sum l_k cos phi_k`, `y = sum l_k sin phi_k`, `theta = phi_4`.
     pub tcp: Vector3<T>,
+    /// `(sin theta, cos theta)`: the TCP frame's rotation about `z` (computed once for the
+    /// kinematics, kept for the model embedded in 3-D, [`crate::model::ModelState`]).
+    pub tcp_sin_cos: (T, T),
     /// TCP Jacobian `d(x, y, theta) / dq` (rows x, y, theta):
     /// column `j` is `(-sum_{i>=j} l_i sin phi_i, sum_{i>=j} l_i cos phi_i, 1)`.
     pub jacobian: Matrix3x4<T>,
@@ -170,6 +173,7 @@ impl<T: Real> Arm4<T> {
         let k = self.consts();
         ArmModel {
             tcp: self.tcp_from(&t),
+            tcp_sin_cos: (t.s[3], t.c[3]),
             jacobian: self.jacobian_from(&t),
             jdot_qd: self.jdot_qd_from(&t, &w),
             mass: self.mass_from(&t, &k),

@@ -7,13 +7,26 @@
 //! `b = xdd_ref + Kp (x_ref - x) + Kd (xd_ref - xd) - Jdot_i qd`, posture `A = [I, 0]`,
 //! `b = Kp (q_ref - q) - Kd qd`. It is then solved by WQP (priority as weights) or
 //! HQP-nullspace (strict priority). Everything is fixed-size; nothing allocates.
+//!
+//! The rows come from the generic task objects ([`crate::robot_tasks`]) on the arm's model
+//! embedded in 3-D ([`ModelState`]): one-row [`TipAxis`] tasks for x, y and theta, a
+//! posture task, a joint-acceleration task for the limit; this file holds only the arm's
+//! parameters, its task list and the controller's state. The rows are the paper's bit for
+//! bit but for theta's target: the generic planar task reads the tip angle back from the
+//! tip's rotation (`atan2` of `sin`, `cos`), a few ulps from `phi_4`, and turns the short way
+//! when `|theta_ref - theta| > pi` (`wbc-kernel/tests/arm_on_task_objects.rs`).
 
-use nalgebra::{Matrix1x4, Matrix4, Vector1, Vector3, Vector4};
+use nalgebra::{Vector3, Vector4, Vector6};
 
 use crate::arm4::{Arm4, ArmModel};
 use crate::hqp::HqpNullspace;
+use crate::model::{planar_rotation, ModelState};
 use crate::qp::Status;
 use crate::report::{WbcReport, WbcSettings};
+use crate::robot_tasks::{
+    add_dynamics, add_joint_acceleration, add_posture, add_tip_axis, TipAxis, TipReference,
+};
+pub use crate::robot_tasks::{Gains, JointLimit, LimitTask};
 use crate::scalar::zero_matrix;
 use crate::tasks::TaskStack;
 use crate::wqp::Wqp;
@@ -38,16 +51,6 @@ pub enum Priority<T> {
     Weighted([T; ARM_LEVELS]),
     /// Strict hierarchy, HQP-nullspace; every row weight 1.
     Nullspace,
-}
-
-/// A PD gain pair.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Gains<T> {
-    /// Proportional gain.
-    pub kp: T,
-    /// Derivative gain.
-    pub kd: T,
 }
 
 /// Controller parameters: gains, torque limits, posture reference.
@@ -107,69 +110,21 @@ impl<T: Real> TcpReference<T> {
             a: Vector3::zeros(),
         }
     }
-}
 
-/// An optional joint-limit task on `q_1` (scenario B's task 5): `A = [1 0 0 0 | 0]`, target
-/// acceleration `b`, with its activation `alpha` (the weight factor for WQP).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LimitTask<T> {
-    /// Target acceleration of joint 1 (eq. 32).
-    pub b: T,
-    /// Activation in `[0, 1]` (eq. 35).
-    pub alpha: T,
-}
-
-/// A joint-position limit with a buffer zone (Sect. 4.2, eqs. 31-35): `lo <= q <= hi`, the
-/// task becomes active inside the buffer of width `beta` at either end and pushes the joint
-/// back to the buffer's inner edge with a PD law.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct JointLimit<T> {
-    /// Lower limit (rad).
-    pub lo: T,
-    /// Upper limit (rad).
-    pub hi: T,
-    /// Buffer width `beta` (rad), `0 < beta <= (hi - lo) / 2`.
-    pub beta: T,
-    /// Proportional gain `k_p` of eq. 32 (1/s^2).
-    pub kp: T,
-    /// Velocity gain `k_v` of eq. 32 (1/s).
-    pub kv: T,
-}
-
-impl<T: Real> JointLimit<T> {
-    /// Target acceleration of eq. 32 at joint angle `q` and velocity `qd`: `kp (lo + beta - q)
-    /// - kv qd` below `lo + beta`, `kp (hi - beta - q) - kv qd` above `hi - beta`, else 0.
-    pub fn target(&self, q: T, qd: T) -> T {
-        if q < self.lo + self.beta {
-            self.kp * (self.lo + self.beta - q) - self.kv * qd
-        } else if q > self.hi - self.beta {
-            self.kp * (self.hi - self.beta - q) - self.kv * qd
-        } else {
-            T::zero()
-        }
-    }
-
-    /// Activation `alpha` of eq. 35: 0 between the buffers, 1 outside `[lo, hi]`, linear in
-    /// between (`(lo + beta - q) / beta` in the lower buffer, `(q - hi + beta) / beta` in the
-    /// upper one). Continuous in `q`; a NaN `q` gives 1 (the limit fully active).
-    pub fn activation(&self, q: T) -> T {
-        if q >= self.lo + self.beta && q < self.hi - self.beta {
-            T::zero()
-        } else if q >= self.lo && q < self.lo + self.beta {
-            (self.lo + self.beta - q) / self.beta
-        } else if q >= self.hi - self.beta && q <= self.hi {
-            (q - self.hi + self.beta) / self.beta
-        } else {
-            T::one()
-        }
-    }
-
-    /// The joint-limit task of [`build_tasks`] at `(q, qd)`: target and activation.
-    pub fn task(&self, q: T, qd: T) -> LimitTask<T> {
-        LimitTask {
-            b: self.target(q, qd),
-            alpha: self.activation(q),
+    /// The reference as a tip pose in the `x-y` plane of root coordinates: position
+    /// `(x, y, 0)`, rotation by `theta` about `z`, velocity and acceleration on the rows
+    /// `vx, vy, wz`.
+    pub fn tip(&self) -> TipReference<T> {
+        let (s, c) = self.p[2].sincos();
+        let planar = |v: &Vector3<T>| {
+            let o = T::zero();
+            Vector6::new(v[0], v[1], o, o, o, v[2])
+        };
+        TipReference {
+            position: Vector3::new(self.p[0], self.p[1], T::zero()),
+            rotation: planar_rotation(s, c),
+            velocity: planar(&self.v),
+            acceleration: planar(&self.a),
         }
     }
 }
@@ -200,40 +155,25 @@ pub fn build_tasks<T: Real>(
     ts: &mut ArmTasks<T>,
 ) -> Result<(), crate::qp::InputError> {
     ts.clear();
-    // Hard: M qdd - tau = -c, |tau| <= tau_max.
-    let mut dyn_rows = nalgebra::SMatrix::<T, 4, 8>::zeros();
-    dyn_rows.fixed_view_mut::<4, 4>(0, 0).copy_from(&model.mass);
-    dyn_rows
-        .fixed_view_mut::<4, 4>(0, 4)
-        .copy_from(&(-Matrix4::identity()));
-    let rhs = -model.bias;
-    ts.add_hard(&dyn_rows, &rhs, &rhs)?;
-    for i in 0..4 {
-        ts.set_bounds(4 + i, -params.tau_max[i], params.tau_max[i])?;
-    }
-    let xd = model.jacobian * qd;
-    let gains = [params.xy, params.xy, params.theta];
-    for t in 0..3 {
-        let g = gains[t];
-        let b = reference.a[t]
-            + g.kp * (reference.p[t] - model.tcp[t])
-            + g.kd * (reference.v[t] - xd[t])
-            - model.jdot_qd[t];
+    let m = ModelState::from(model);
+    add_dynamics(ts, &m, &params.tau_max)?;
+    let tip = reference.tip();
+    // The task objects' own row builders, called directly (the list is fixed: a firmware
+    // links only these four, not every task `add_task` dispatches to).
+    let axes = [
+        (TipAxis::X, params.xy),
+        (TipAxis::Y, params.xy),
+        (TipAxis::PlanarAngle, params.theta),
+    ];
+    for ((axis, gains), w) in axes.iter().zip(weights) {
         ts.begin_level()?;
-        ts.add_task(
-            &model.jacobian.fixed_rows::<1>(t),
-            &Vector1::new(b),
-            weights[t],
-        )?;
+        add_tip_axis(ts, *axis, gains, &m, qd, &tip, *w)?;
     }
-    let g = params.posture;
-    let bp = (params.q_ref - q) * g.kp - qd * g.kd;
     ts.begin_level()?;
-    ts.add_task(&Matrix4::<T>::identity(), &bp, weights[3])?;
+    add_posture(ts, &params.q_ref, &params.posture, q, qd, weights[3])?;
     if let Some(l) = limit {
         ts.begin_level()?;
-        let a = Matrix1x4::new(T::one(), T::zero(), T::zero(), T::zero());
-        ts.add_task(&a, &Vector1::new(l.b), weights[4])?;
+        add_joint_acceleration::<T, 4, 8, 8, 4, ARM_LEVELS>(ts, 0, l.b, weights[4])?;
     }
     Ok(())
 }

@@ -68,7 +68,7 @@ fn rows<T: Real, const N: usize>(t: &Task<T, N>) -> usize {
         Task::Position { .. } | Task::Orientation { .. } | Task::Planar { .. } => 3,
         Task::Pose { .. } => 6,
         Task::Posture { .. } => N,
-        Task::JointLimit { .. } => 1,
+        Task::JointLimit { .. } | Task::TipAxis { .. } | Task::JointAcceleration { .. } => 1,
     }
 }
 
@@ -85,9 +85,11 @@ impl<
     /// A controller for `tasks` (level 0 first) and torque limits `tau_max` (`> 0`).
     /// Compile-time: `NX == 2 N`, `NQ >= N`, `MQ >= N`. Refused with a named error: more tasks
     /// than `NL` (`"tasks"`, `Capacity`), more task rows than `NR` (`"task_rows"`), a joint
-    /// limit on a joint beyond `N` (`"joint"`, `Length`) or with non-finite values or a buffer
-    /// outside `0 < beta <= (hi - lo) / 2` (`"limit"`, `OutOfRange`, at the task's index), a
-    /// non-positive or non-finite torque limit (`"tau_max"`, `OutOfRange`).
+    /// limit or joint acceleration on a joint beyond `N` (`"joint"`, `Length`), a non-finite
+    /// joint acceleration (`"acceleration"`, `OutOfRange`), a joint limit with non-finite
+    /// values or a buffer outside `0 < beta <= (hi - lo) / 2` (`"limit"`, `OutOfRange`; these
+    /// at the task's index), a non-positive or non-finite torque limit (`"tau_max"`,
+    /// `OutOfRange`).
     pub fn new(tasks: &[Task<T, N>], tau_max: SVector<T, N>) -> Result<Self, InputError> {
         const {
             assert!(NX == 2 * N, "NX must be 2 N: x = [qdd; tau]");
@@ -112,6 +114,22 @@ impl<
             ));
         }
         for (i, t) in tasks.iter().enumerate() {
+            if let Task::JointAcceleration {
+                joint,
+                acceleration,
+            } = t
+            {
+                if *joint >= N {
+                    return Err(InputError::new("joint", i, InputErrorKind::Length));
+                }
+                if !acceleration.finite() {
+                    return Err(InputError::new(
+                        "acceleration",
+                        i,
+                        InputErrorKind::OutOfRange,
+                    ));
+                }
+            }
             if let Task::JointLimit { joint, limit } = t {
                 if *joint >= N {
                     return Err(InputError::new("joint", i, InputErrorKind::Length));

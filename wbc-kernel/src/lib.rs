@@ -52,4 +52,4 @@ mod scalar;
 pub mod tasks;
 pub mod wqp;
 
-pub use scalar::{sin_cos_f32, Real};
+pub use scalar::{atan2_f32, sin_cos_f32, Real};

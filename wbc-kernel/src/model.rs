@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
-use crate::arm4::Arm4;
+use crate::arm4::{Arm4, ArmModel};
 use crate::Real;
 
 /// Everything a control cycle needs from the model at one state `(q, qd)`.
@@ -75,31 +75,34 @@ pub trait RobotModel<T: Real, const N: usize> {
 /// zero.
 impl<T: Real> RobotModel<T, 4> for Arm4<T> {
     fn evaluate(&self, q: &SVector<T, 4>, qd: &SVector<T, 4>) -> ModelState<T, 4> {
-        let m = self.model(q, qd);
-        let (s, c) = m.tcp[2].sincos();
+        ModelState::from(&self.model(q, qd))
+    }
+}
+
+/// The arm's planar model embedded in 3-D (see the [`RobotModel`] impl of [`Arm4`]).
+impl<T: Real> From<&ArmModel<T>> for ModelState<T, 4> {
+    fn from(m: &ArmModel<T>) -> Self {
+        let (s, c) = m.tcp_sin_cos;
+        // Rows x, y, theta go to vx, vy, wz (written out: constant indices, no bounds checks).
         let mut jacobian = SMatrix::<T, 6, 4>::zeros();
-        let mut jdot_qd = Vector6::zeros();
-        for (row, src) in [(0, 0), (1, 1), (5, 2)] {
-            jacobian.set_row(row, &m.jacobian.row(src));
-            jdot_qd[row] = m.jdot_qd[src];
-        }
+        jacobian.set_row(0, &m.jacobian.row(0));
+        jacobian.set_row(1, &m.jacobian.row(1));
+        jacobian.set_row(5, &m.jacobian.row(2));
+        let (jd, o) = (&m.jdot_qd, T::zero());
+        let jdot_qd = Vector6::new(jd[0], jd[1], o, o, o, jd[2]);
         ModelState {
             mass: m.mass,
             bias: m.bias,
             tip_position: Vector3::new(m.tcp[0], m.tcp[1], T::zero()),
-            tip_rotation: Matrix3::new(
-                c,
-                -s,
-                T::zero(),
-                s,
-                c,
-                T::zero(),
-                T::zero(),
-                T::zero(),
-                T::one(),
-            ),
+            tip_rotation: planar_rotation(s, c),
             jacobian,
             jdot_qd,
         }
     }
+}
+
+/// The rotation by the angle with sine `s` and cosine `c` about `z`.
+pub fn planar_rotation<T: Real>(s: T, c: T) -> Matrix3<T> {
+    let (o, l) = (T::zero(), T::one());
+    Matrix3::new(c, -s, o, s, c, o, o, o, l)
 }

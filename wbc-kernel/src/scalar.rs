@@ -73,6 +73,11 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
     /// [`sin_cos_f32`]): libm's `sinf`/`cosf` evaluate in `f64`, which is soft-float on a
     /// Cortex-M4F (about 2 000 instructions a pair). Elsewhere it is libm's.
     fn sincos(self) -> (Self, Self);
+    /// `atan2(self, x)`: the angle of the point `(x, self)` in `[-pi, pi]`. For `f32` it is
+    /// computed in `f32` arithmetic only ([`atan2_f32`]), so that a microcontroller and a host
+    /// give the same bits (libm's `atan2f` differs between platforms in the last bit);
+    /// `f64` uses libm's.
+    fn angle(self, x: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -106,6 +111,10 @@ impl Real for f64 {
     fn sincos(self) -> (Self, Self) {
         ComplexField::sin_cos(self)
     }
+    #[inline(always)]
+    fn angle(self, x: Self) -> Self {
+        RealField::atan2(self, x)
+    }
 }
 
 impl Real for f32 {
@@ -138,6 +147,10 @@ impl Real for f32 {
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         sin_cos_f32(self)
+    }
+    #[inline(always)]
+    fn angle(self, x: Self) -> Self {
+        atan2_f32(self, x)
     }
 }
 
@@ -204,6 +217,49 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
+    }
+}
+
+/// `tan(pi/8)`: above it the argument of the arctangent is reduced by `pi/4`.
+const TAN_PI_8: f32 = 0.414_213_57;
+
+/// `atan2(y, x)` in `f32` arithmetic only (basic IEEE operations, hence the same bits on every
+/// platform): the ratio `t = min(|x|, |y|) / max(|x|, |y|)` in `[0, 1]`, reduced to
+/// `|r| <= tan(pi/8)` by `atan t = pi/4 + atan((t - 1) / (t + 1))`, the minimax polynomial of
+/// Cephes' `atanf` (S. Moshier) on that interval, then the octant and the signs. Signed zeros
+/// and quadrants as libm (`atan2(0, -1) = pi`, `atan2(-0, -1) = -pi`).
+///
+/// Error: within 3e-7 of the exact value for finite inputs (asserted against `f64` `atan2`
+/// in the kernel's tests); infinities and NaN go to libm's `atan2f`.
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    let (ay, ax) = (y.abs(), x.abs());
+    let big = if ay > ax { ay } else { ax };
+    if !(y.is_finite() && x.is_finite()) || big == 0.0 {
+        return RealField::atan2(y, x);
+    }
+    let t = if ay > ax { ax / ay } else { ay / ax };
+    let (base, r) = if t > TAN_PI_8 {
+        (core::f32::consts::FRAC_PI_4, (t - 1.0) / (t + 1.0))
+    } else {
+        (0.0, t)
+    };
+    let z = r * r;
+    let p = ((8.053_744_5e-2 * z - 1.387_768_5e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1;
+    let a = base + (p * z * r + r);
+    let a = if ay > ax {
+        core::f32::consts::FRAC_PI_2 - a
+    } else {
+        a
+    };
+    let a = if x < 0.0 {
+        core::f32::consts::PI - a
+    } else {
+        a
+    };
+    if y.is_sign_negative() {
+        -a
+    } else {
+        a
     }
 }
 

@@ -1,9 +1,10 @@
 //! The kernel's own scalar functions against independent references: `sin_cos_f32` against
 //! the host's `f64` `sin`/`cos` (correctly rounded to well under an f32 ulp), `Real::root`
 //! against `f64::sqrt` rounded to f32 (IEEE square root is correctly rounded, so they must be
-//! identical), `larger`/`smaller` against comparisons.
+//! identical), `atan2_f32` (`Real::angle`) against `f64::atan2`, `larger`/`smaller` against
+//! comparisons.
 
-use wbc_kernel::{sin_cos_f32, Real};
+use wbc_kernel::{atan2_f32, sin_cos_f32, Real};
 
 /// Absolute error bound of `sin_cos_f32` for |x| <= 8192: the polynomial error (~1e-8 on
 /// [-pi/4, pi/4]) plus the f32 rounding of the evaluation (a few half-ulps of 1, ~6e-8 each)
@@ -67,6 +68,55 @@ fn sin_cos_f32_outside_the_fast_range_and_non_finite() {
         assert!(s.is_nan() && c.is_nan(), "{x}");
     }
     assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+}
+
+/// Absolute error bound of `atan2_f32` for finite inputs: the polynomial's relative error on
+/// `|r| <= tan(pi/8)` (~1e-7 of a value below pi/4) and the f32 rounding of its evaluation,
+/// plus, in the outer octants, the roundings of `pi/2 - a` and `pi - a` and of the f32
+/// constants `pi/2`, `pi` (half an ulp of pi, 1.2e-7, each): 4e-7 covers the sum.
+const ATAN2_TOL: f64 = 4.0e-7;
+
+#[test]
+fn atan2_f32_against_f64_on_circles_and_axes() {
+    let mut worst = 0.0f64;
+    let mut check = |y: f32, x: f32| {
+        let a = atan2_f32(y, x);
+        let e = (a as f64 - (y as f64).atan2(x as f64)).abs();
+        worst = worst.max(e);
+        assert!(e <= ATAN2_TOL, "atan2({y:e}, {x:e}) = {a:e}, error {e:e}");
+        assert_eq!(a, y.angle(x), "Real::angle is atan2_f32 for f32");
+    };
+    // Points on circles of radii 1e-30 .. 1e30, every angle at 2^-14 of a turn.
+    for r in [1e-30f32, 1e-3, 1.0, 7.5, 1e30] {
+        for k in 0..16384 {
+            let (s, c) = (k as f64 * core::f64::consts::TAU / 16384.0).sin_cos();
+            check((r as f64 * s) as f32, (r as f64 * c) as f32);
+        }
+    }
+    // The octant boundaries |y| = |x| and |y| = tan(pi/8) |x|, and the axes.
+    for x in [-3.0f32, -1.0, 1.0, 2.5] {
+        for t in [1.0f32, 0.414_213_57, 0.414_213_6, 0.0] {
+            for sy in [-1.0f32, 1.0] {
+                check(sy * t * x, x);
+                check(x, sy * t * x);
+            }
+        }
+    }
+    eprintln!("atan2_f32: largest error {worst:e} (bound {ATAN2_TOL:e})");
+}
+
+#[test]
+fn atan2_f32_signed_zeros_and_non_finite_as_libm() {
+    let pi = core::f32::consts::PI;
+    assert_eq!(atan2_f32(0.0, 1.0).to_bits(), 0.0f32.to_bits());
+    assert_eq!(atan2_f32(-0.0, 1.0).to_bits(), (-0.0f32).to_bits());
+    assert_eq!(atan2_f32(0.0, -1.0), pi);
+    assert_eq!(atan2_f32(-0.0, -1.0), -pi);
+    assert_eq!(atan2_f32(0.0, 0.0), 0.0f32.atan2(0.0));
+    assert_eq!(atan2_f32(0.0, -0.0), 0.0f32.atan2(-0.0));
+    assert_eq!(atan2_f32(1.0, f32::INFINITY), 0.0);
+    assert!(atan2_f32(f32::NAN, 1.0).is_nan() && atan2_f32(1.0, f32::NAN).is_nan());
+    assert!((atan2_f32(f32::INFINITY, 1.0) - pi / 2.0).abs() <= 1e-7);
 }
 
 #[test]
