@@ -8,13 +8,23 @@
 //! middle of its range (as the Panda firmware, `examples/firmware/src/bin/panda_model.rs`),
 //! cycled through so that no state is cached. `cargo bench --bench model`; issue 12's aim
 //! for the Panda is under 1 us on the host.
+//!
+//! And one whole control step of the Panda (`controller::Controller::step`: the model, the
+//! task rows, the formulation and its QPs), WQP and HQP-nullspace, `f64` and `f32`: the
+//! firmware's reach (`examples/firmware/src/panda_setup.rs`: the buffer-zone limits of joints
+//! 4 and 6, the pose 0.12 m and 0.3 rad away, the posture), on the 200 states of its own closed
+//! loop from the ready posture (recorded first, then replayed in order, warm-started from the
+//! step before as in the loop). Issue 12's aim for the HQP step is under 5 us.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::{SVector, Vector4};
+use nalgebra::{Matrix3, SVector, Vector3, Vector4};
 use std::hint::black_box;
 use wbc_kernel::arm4::Arm4;
+use wbc_kernel::arm4_control::{Gains, JointLimit};
 use wbc_kernel::chain::{Chain, ModelSettings};
+use wbc_kernel::controller::{Controller, Formulation};
 use wbc_kernel::model::RobotModel;
+use wbc_kernel::robot_tasks::{Task, TipReference};
 use wbc_kernel::Real;
 
 #[allow(dead_code)]
@@ -140,5 +150,120 @@ fn models(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, models);
+/// The Panda's controller at the firmware's capacities (7 joints, 16 task rows, 4 levels).
+type PandaController<T> = Controller<T, 7, 14, 16, 4, 14, 32>;
+
+/// The firmware's reach (`panda_setup.rs`), in `T`: tasks, effort limits, reference.
+fn reach<T: Real>(
+    chain: &Chain<T, 7>,
+    lower: &[T; 7],
+    upper: &[T; 7],
+) -> (
+    [Task<T, 7>; 4],
+    SVector<T, 7>,
+    TipReference<T>,
+    SVector<T, 7>,
+) {
+    let q0 = SVector::<T, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785].map(T::c));
+    let start = chain.forward_kinematics(&q0);
+    let axis = Vector3::new(T::one(), T::one(), T::zero()).normalize();
+    let turn =
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), T::c(0.3));
+    let reference = TipReference::fixed(
+        start.tip_position + Vector3::new(T::c(0.05), T::c(-0.1), T::c(-0.05)),
+        Matrix3::from(turn) * start.tip_rotation,
+    );
+    let limit = |j: usize| Task::JointLimit {
+        joint: j,
+        limit: JointLimit {
+            lo: lower[j],
+            hi: upper[j],
+            beta: T::c(0.1),
+            kp: T::c(400.0),
+            kv: T::c(40.0),
+        },
+    };
+    let g = Gains {
+        kp: T::c(100.0),
+        kd: T::c(20.0),
+    };
+    let tasks = [
+        limit(3),
+        limit(5),
+        Task::Pose {
+            position: g,
+            orientation: g,
+        },
+        Task::Posture {
+            reference: q0,
+            gains: Gains {
+                kp: T::c(10.0),
+                kd: T::c(6.0),
+            },
+        },
+    ];
+    (
+        tasks,
+        SVector::from(panda::in_f64::EFFORT.map(T::c)),
+        reference,
+        q0,
+    )
+}
+
+fn bench_step<T: Real>(c: &mut Criterion, chain: &Chain<T, 7>, lower: &[T; 7], upper: &[T; 7]) {
+    let (tasks, effort, reference, q0) = reach(chain, lower, upper);
+    for (name, form) in [
+        // The reach scenario's weights (`wbc_host::sim::reach`): 1 for the limits and the
+        // pose, 1e-3 for the posture.
+        (
+            "wqp",
+            Formulation::Wqp([T::one(), T::one(), T::one(), T::c(1e-3)]),
+        ),
+        ("hqp-nullspace", Formulation::HqpNullspace),
+    ] {
+        // The loop's states, recorded with the controller that is then timed.
+        let mut ctrl = PandaController::<T>::new(&tasks, effort).unwrap();
+        let (mut q, mut qd) = (q0, SVector::<T, 7>::zeros());
+        let mut pool = Vec::new();
+        for _ in 0..200 {
+            pool.push((q, qd));
+            let cmd = ctrl.step(chain, &q, &qd, &reference, form);
+            let qdd = chain.forward_dynamics(&q, &qd, &cmd.tau).unwrap();
+            qd += qdd * T::c(1e-3);
+            q += qd * T::c(1e-3);
+        }
+        let mut ctrl = PandaController::<T>::new(&tasks, effort).unwrap();
+        let mut k = 0;
+        c.bench_function(&format!("step/panda/{name}/{}", T::name()), |b| {
+            b.iter(|| {
+                let (q, qd) = &pool[k % pool.len()];
+                k += 1;
+                black_box(ctrl.step(chain, black_box(q), black_box(qd), &reference, form))
+            })
+        });
+    }
+}
+
+fn steps(c: &mut Criterion) {
+    let p64 = Chain::new(
+        &panda::in_f64::JOINTS,
+        &panda::in_f64::BODIES,
+        &panda::in_f64::TIP,
+        panda::in_f64::GRAVITY,
+        &ModelSettings::default(),
+    )
+    .unwrap();
+    let p32 = Chain::new(
+        &panda::in_f32::JOINTS,
+        &panda::in_f32::BODIES,
+        &panda::in_f32::TIP,
+        panda::in_f32::GRAVITY,
+        &ModelSettings::default(),
+    )
+    .unwrap();
+    bench_step(c, &p64, &panda::in_f64::LOWER, &panda::in_f64::UPPER);
+    bench_step(c, &p32, &panda::in_f32::LOWER, &panda::in_f32::UPPER);
+}
+
+criterion_group!(benches, models, steps);
 criterion_main!(benches);

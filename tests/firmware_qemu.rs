@@ -594,10 +594,11 @@ mod panda {
 }
 
 /// Ceiling on one evaluation of the Panda's model on the M4F (M, bias, tip pose, Jacobian,
-/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (11 068 instructions over
-/// the 200 states, in the binary that also runs the reach below) plus about 10 %, as for the
-/// steps above. Issue 12's aim is 15 000.
-const PANDA_MODEL_CEILING: u64 = 12_200;
+/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (7 573 instructions over
+/// the 200 states since the recursions run in root coordinates, 11 068 in body coordinates,
+/// in the binary that also runs the reach below) plus about 10 %, as for the steps above.
+/// Issue 12's aim is 15 000.
+const PANDA_MODEL_CEILING: u64 = 8_300;
 const PANDA_MODEL_AIM: u64 = 15_000;
 
 /// The Panda firmware's states, tasks and reference: the firmware's own code
@@ -667,10 +668,10 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 }
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
-/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (89 614
-/// instructions over the 200 cycles; 89 438 since the kernel's own `atan2_f32`) plus about
-/// 10 %. Issue 12's aim is 60 000, not met.
-const PANDA_HQP_CEILING: u64 = 98_700;
+/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (85 895
+/// instructions over the 200 cycles, with the model in root coordinates) plus about 10 %.
+/// Issue 12's aim is 60 000, not met.
+const PANDA_HQP_CEILING: u64 = 94_500;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
 /// chain, tasks and reference (`setup`, the firmware's own code): the same torque bits on

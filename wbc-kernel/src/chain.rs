@@ -12,19 +12,24 @@
 //!
 //! # The algorithms (Featherstone, *Rigid Body Dynamics Algorithms*, 2008, chs. 2-6)
 //!
-//! Spatial vectors in body coordinates: motions `(w, v)` (angular velocity, velocity of the
-//! body-fixed point at the frame's origin) and forces `(n, f)` (moment about the origin,
-//! force). The transform from parent to child coordinates is `(E, r)`: `E` rotates parent to
-//! child coordinates and `r` is the child's origin in parent coordinates. A body's spatial
+//! Spatial vectors in root coordinates, about the root's origin (the "spatial in world"
+//! form): motions `(w, v)` (angular velocity, velocity of the body-fixed point at the root's
+//! origin) and forces `(n, f)` (moment about the root's origin, force). A body's spatial
 //! inertia is kept as `(m, h = m c, I_o)` (mass, first moment, rotational inertia about the
-//! frame's origin), ten numbers instead of a `6 x 6` matrix.
+//! origin), ten numbers instead of a `6 x 6` matrix. The forward pass places every body and
+//! turns its inertia and its joint's motion subspace `S_i` into root coordinates once; after
+//! that the recursions need no coordinate transforms between bodies (a child's velocity is its
+//! parent's plus `S_i qd_i`, a child's force adds to its parent's as it is), which is what
+//! makes this form cheaper than body coordinates for a serial chain whose every quantity is
+//! wanted at once.
 //!
-//! * `M(q)`: composite-rigid-body algorithm, the composite inertias accumulated from the tip
-//!   down, one column per joint carried to the root (`O(n^2)`, the algorithm's own bound).
+//! * `M(q)`: composite-rigid-body algorithm, the composite inertias summed from the tip down,
+//!   `M_ij = S_j' (I^c_i S_i)` for `j <= i` (`O(n^2)` dot products).
 //! * `c(q, qd)`: recursive Newton-Euler with `qdd = 0`, gravity as a base acceleration
-//!   `-g` (`O(n)`).
-//! * Tip pose, Jacobian and `Jdot qd`: the forward pass's world poses, and the body velocities
-//!   and accelerations of the same recursion without gravity (`O(n)`).
+//!   `-g` (`O(n)`): `v_i = v_{i-1} + S_i qd_i`, `a_i = a_{i-1} + S_i qdd_i + v_i x S_i qd_i`,
+//!   `f_i = I_i a_i + v_i x* I_i v_i`, `tau_i = S_i' sum_{k >= i} f_k`.
+//! * Tip pose, Jacobian (`S_i` moved to the tip point) and `Jdot qd` (the last body's
+//!   acceleration of the same recursion without gravity, at the tip point) (`O(n)`).
 //!
 //! Nothing allocates; every loop runs over the compile-time `N`; nothing indexes past it.
 
@@ -205,7 +210,8 @@ impl<T: Real> Sv<T> {
     }
 }
 
-/// Parent-to-child transform `(E, r)`.
+/// Parent-to-child transform `(E, r)`: `E` rotates parent to child coordinates, `r` is the
+/// child's origin in parent coordinates.
 #[derive(Clone, Copy, Debug)]
 struct Xform<T: Real> {
     e: Matrix3<T>,
@@ -213,21 +219,6 @@ struct Xform<T: Real> {
 }
 
 impl<T: Real> Xform<T> {
-    /// A motion from parent to child coordinates.
-    fn motion(&self, m: &Sv<T>) -> Sv<T> {
-        Sv {
-            a: self.e * m.a,
-            l: self.e * (m.l - self.r.cross(&m.a)),
-        }
-    }
-    /// A force from child to parent coordinates.
-    fn force_to_parent(&self, f: &Sv<T>) -> Sv<T> {
-        let fl = self.e.tr_mul(&f.l);
-        Sv {
-            a: self.e.tr_mul(&f.a) + self.r.cross(&fl),
-            l: fl,
-        }
-    }
     /// An inertia from child to parent coordinates.
     fn inertia_to_parent(&self, i: &Inertia<T>) -> Inertia<T> {
         // I_o' = E' I_o E - [r]x [E'h]x - [h']x [r]x with h' = E'h + m r; for skew matrices
@@ -271,6 +262,14 @@ pub struct Chain<T: Real, const N: usize> {
     tip_rot: Matrix3<T>,
     tip_trans: Vector3<T>,
     gravity: Vector3<T>,
+}
+
+/// The chain at one `q` in root coordinates: poses, joint motion subspaces, body inertias.
+#[derive(Clone, Copy, Debug)]
+struct World<T: Real, const N: usize> {
+    poses: Poses<T, N>,
+    s: [Sv<T>; N],
+    inertia: [Inertia<T>; N],
 }
 
 /// Poses of every body and of the tip in root coordinates, from [`Chain::forward_kinematics`].
@@ -409,52 +408,54 @@ impl<T: Real, const N: usize> Chain<T, N> {
         }
     }
 
-    /// The motion subspace `S_i` of joint `i` in body `i`'s coordinates.
-    fn subspace(j: &JointData<T>) -> Sv<T> {
-        match j.kind {
-            JointKind::Revolute => Sv {
-                a: j.axis,
-                l: Vector3::zeros(),
+    /// The forward pass: every body's pose, and its joint's motion subspace and its spatial
+    /// inertia in root coordinates (about the root's origin).
+    fn world(&self, q: &SVector<T, N>) -> World<T, N> {
+        let mut w = World {
+            poses: Poses {
+                rotation: [Matrix3::identity(); N],
+                position: [Vector3::zeros(); N],
+                tip_rotation: Matrix3::identity(),
+                tip_position: Vector3::zeros(),
             },
-            JointKind::Prismatic => Sv {
-                a: Vector3::zeros(),
-                l: j.axis,
-            },
-        }
-    }
-
-    /// The forward pass: every body's transform from its parent, world pose, and the tip's.
-    fn pass(&self, q: &SVector<T, N>) -> ([Xform<T>; N], Poses<T, N>) {
-        let mut x = [Xform {
-            e: Matrix3::identity(),
-            r: Vector3::zeros(),
-        }; N];
-        let mut poses = Poses {
-            rotation: [Matrix3::identity(); N],
-            position: [Vector3::zeros(); N],
-            tip_rotation: Matrix3::identity(),
-            tip_position: Vector3::zeros(),
+            s: [Sv::zero(); N],
+            inertia: self.bodies,
         };
         let (mut rw, mut pw) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
         for i in 0..N {
-            let (r, p) = Self::local(&self.joints[i], q[i]);
-            x[i] = Xform {
-                e: r.transpose(),
-                r: p,
-            };
+            let j = &self.joints[i];
+            let (r, p) = Self::local(j, q[i]);
             pw += rw * p;
             rw *= r;
-            poses.rotation[i] = rw;
-            poses.position[i] = pw;
+            w.poses.rotation[i] = rw;
+            w.poses.position[i] = pw;
+            // The axis in root coordinates; a revolute joint's motion at the root's origin is
+            // `(z, p x z)` (the velocity there of a rotation about the line through p).
+            let z = rw * j.axis;
+            w.s[i] = match j.kind {
+                JointKind::Revolute => Sv {
+                    a: z,
+                    l: pw.cross(&z),
+                },
+                JointKind::Prismatic => Sv {
+                    a: Vector3::zeros(),
+                    l: z,
+                },
+            };
+            w.inertia[i] = Xform {
+                e: rw.transpose(),
+                r: pw,
+            }
+            .inertia_to_parent(&self.bodies[i]);
         }
-        poses.tip_position = pw + rw * self.tip_trans;
-        poses.tip_rotation = rw * self.tip_rot;
-        (x, poses)
+        w.poses.tip_position = pw + rw * self.tip_trans;
+        w.poses.tip_rotation = rw * self.tip_rot;
+        w
     }
 
     /// World poses of every body and of the tip at `q`.
     pub fn forward_kinematics(&self, q: &SVector<T, N>) -> Poses<T, N> {
-        self.pass(q).1
+        self.world(q).poses
     }
 
     /// Joint torques `tau = M(q) qdd + c(q, qd)` by recursive Newton-Euler (gravity included).
@@ -464,24 +465,21 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
     ) -> SVector<T, N> {
-        let (x, _) = self.pass(q);
-        self.rnea(&x, qd, qdd, true).0
+        self.rnea(&self.world(q), qd, qdd, true).0
     }
 
-    /// Recursive Newton-Euler over the transforms `x`: the torques, and every body's velocity
+    /// Recursive Newton-Euler in root coordinates: the torques, and the last body's velocity
     /// and acceleration (the latter with gravity as a base acceleration when `gravity`).
     fn rnea(
         &self,
-        x: &[Xform<T>; N],
+        w: &World<T, N>,
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
         gravity: bool,
-    ) -> (SVector<T, N>, [Sv<T>; N], [Sv<T>; N]) {
-        let mut v = [Sv::zero(); N];
-        let mut a = [Sv::zero(); N];
+    ) -> (SVector<T, N>, Sv<T>, Sv<T>) {
         let mut f = [Sv::zero(); N];
-        let mut vp = Sv::zero();
-        let mut ap = Sv {
+        let mut v = Sv::zero();
+        let mut a = Sv {
             a: Vector3::zeros(),
             l: if gravity {
                 -self.gravity
@@ -490,63 +488,53 @@ impl<T: Real, const N: usize> Chain<T, N> {
             },
         };
         for i in 0..N {
-            let s = Self::subspace(&self.joints[i]);
+            let s = &w.s[i];
             let vj = Sv {
                 a: s.a * qd[i],
                 l: s.l * qd[i],
             };
-            let vi = x[i].motion(&vp).add(&vj);
-            let ai = x[i]
-                .motion(&ap)
+            v = v.add(&vj);
+            a = a
                 .add(&Sv {
                     a: s.a * qdd[i],
                     l: s.l * qdd[i],
                 })
-                .add(&vi.cross_motion(&vj));
-            let iv = self.bodies[i].apply(&vi);
-            f[i] = self.bodies[i].apply(&ai).add(&vi.cross_force(&iv));
-            v[i] = vi;
-            a[i] = ai;
-            vp = vi;
-            ap = ai;
+                .add(&v.cross_motion(&vj));
+            let inertia = &w.inertia[i];
+            f[i] = inertia.apply(&a).add(&v.cross_force(&inertia.apply(&v)));
         }
         let mut tau = SVector::<T, N>::zeros();
+        let mut acc = Sv::zero();
         for i in (0..N).rev() {
-            tau[i] = Self::subspace(&self.joints[i]).dot(&f[i]);
-            if i > 0 {
-                let fp = x[i].force_to_parent(&f[i]);
-                f[i - 1] = f[i - 1].add(&fp);
-            }
+            acc = acc.add(&f[i]);
+            tau[i] = w.s[i].dot(&acc);
         }
         (tau, v, a)
     }
 
     /// The joint-space inertia matrix by the composite-rigid-body algorithm.
-    fn crba(&self, x: &[Xform<T>; N]) -> SMatrix<T, N, N> {
-        let mut ic = self.bodies;
-        for i in (1..N).rev() {
-            let up = x[i].inertia_to_parent(&ic[i]);
-            ic[i - 1] = ic[i - 1].add(&up);
-        }
+    fn crba(&self, w: &World<T, N>) -> SMatrix<T, N, N> {
         let mut m = SMatrix::<T, N, N>::zeros();
-        for i in 0..N {
-            let mut f = ic[i].apply(&Self::subspace(&self.joints[i]));
-            m[(i, i)] = Self::subspace(&self.joints[i]).dot(&f);
-            let mut j = i;
-            while j > 0 {
-                f = x[j].force_to_parent(&f);
-                j -= 1;
-                let mij = Self::subspace(&self.joints[j]).dot(&f);
+        let mut ic: Option<Inertia<T>> = None;
+        for i in (0..N).rev() {
+            let c = match ic {
+                Some(c) => c.add(&w.inertia[i]),
+                None => w.inertia[i],
+            };
+            let f = c.apply(&w.s[i]);
+            for j in 0..=i {
+                let mij = w.s[j].dot(&f);
                 m[(i, j)] = mij;
                 m[(j, i)] = mij;
             }
+            ic = Some(c);
         }
         m
     }
 
     /// The joint-space inertia matrix `M(q)`.
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        self.crba(&self.pass(q).0)
+        self.crba(&self.world(q))
     }
 
     /// The bias forces `c(q, qd)` (gravity, Coriolis, centrifugal).
@@ -562,51 +550,45 @@ impl<T: Real, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Option<SVector<T, N>> {
-        // M and c from one forward pass; no tip kinematics.
-        let (x, _) = self.pass(q);
-        let bias = self.rnea(&x, qd, &SVector::zeros(), true).0;
-        crate::model::solve_dynamics(&self.crba(&x), &bias, tau)
+        // M and c from one forward pass.
+        let w = self.world(q);
+        let bias = self.rnea(&w, qd, &SVector::zeros(), true).0;
+        crate::model::solve_dynamics(&self.crba(&w), &bias, tau)
     }
 }
 
 impl<T: Real, const N: usize> RobotModel<T, N> for Chain<T, N> {
     fn evaluate(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> ModelState<T, N> {
-        let (x, poses) = self.pass(q);
-        let (bias, v, a) = self.rnea(&x, qd, &SVector::zeros(), true);
-        let mass = self.crba(&x);
-        let pt = poses.tip_position;
+        let w = self.world(q);
+        let (bias, vl, al) = self.rnea(&w, qd, &SVector::zeros(), true);
+        let mass = self.crba(&w);
+        let pt = w.poses.tip_position;
+        // Column i: joint i's motion at the tip point, `(v + w x p_t, w)`.
         let mut jacobian = SMatrix::<T, 6, N>::zeros();
-        for i in 0..N {
-            let z = poses.rotation[i] * self.joints[i].axis;
-            let col = match self.joints[i].kind {
-                JointKind::Revolute => {
-                    let lin = z.cross(&(pt - poses.position[i]));
-                    Vector6::new(lin[0], lin[1], lin[2], z[0], z[1], z[2])
-                }
-                JointKind::Prismatic => {
-                    Vector6::new(z[0], z[1], z[2], T::zero(), T::zero(), T::zero())
-                }
-            };
-            jacobian.set_column(i, &col);
+        for (i, s) in w.s.iter().enumerate() {
+            let lin = s.l + s.a.cross(&pt);
+            jacobian.set_column(
+                i,
+                &Vector6::new(lin[0], lin[1], lin[2], s.a[0], s.a[1], s.a[2]),
+            );
         }
-        // Jdot qd: the last body's acceleration at qdd = 0 without gravity (the RNEA's minus
-        // the base acceleration -g, which reaches body i as the pure linear part R_i' (-g)),
-        // moved to the tip: a = a_s + w' x r + w x (v_s + w x r), with a_s, v_s the spatial
-        // (origin-point) acceleration and velocity, all in body coordinates.
-        let mut jdot_qd = Vector6::zeros();
-        if let (Some(vl), Some(al), Some(rl)) = (v.last(), a.last(), poses.rotation.last()) {
-            let w = vl.a;
-            let lin = al.l + rl.tr_mul(&self.gravity);
-            let r = self.tip_trans;
-            let acc = rl * (lin + al.a.cross(&r) + w.cross(&(vl.l + w.cross(&r))));
-            let dw = rl * al.a;
-            jdot_qd = Vector6::new(acc[0], acc[1], acc[2], dw[0], dw[1], dw[2]);
-        }
+        // Jdot qd: the last body's acceleration at qdd = 0 without gravity (the recursion's
+        // minus its base acceleration -g, which every body's linear part carries unchanged in
+        // root coordinates), at the tip point: a = a_O + w' x p + w x (v_O + w x p).
+        let jdot_qd = if N > 0 {
+            let wv = vl.a;
+            let lin = al.l + self.gravity;
+            let acc = lin + al.a.cross(&pt) + wv.cross(&(vl.l + wv.cross(&pt)));
+            let dw = al.a;
+            Vector6::new(acc[0], acc[1], acc[2], dw[0], dw[1], dw[2])
+        } else {
+            Vector6::zeros()
+        };
         ModelState {
             mass,
             bias,
             tip_position: pt,
-            tip_rotation: poses.tip_rotation,
+            tip_rotation: w.poses.tip_rotation,
             jacobian,
             jdot_qd,
         }

@@ -237,7 +237,7 @@ pub fn so3_log<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     let c = ((r[(0, 0)] + r[(1, 1)] + r[(2, 2)] - T::one()) * half)
         .larger(-T::one())
         .smaller(T::one());
-    let s = w.norm();
+    let s = w.norm_squared().root();
     let theta = s.angle(c);
     if c > -T::c(0.99) {
         // theta / sin(theta) -> 1 as theta -> 0.
@@ -250,9 +250,9 @@ pub fn so3_log<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
         // Near pi: the axis from the symmetric part, R + R' = 2 (cos t 1 + (1 - cos t) a a').
         let d = T::one() - c;
         let mut a = Vector3::new(
-            ((r[(0, 0)] - c) / d).larger(T::zero()).sqrt(),
-            ((r[(1, 1)] - c) / d).larger(T::zero()).sqrt(),
-            ((r[(2, 2)] - c) / d).larger(T::zero()).sqrt(),
+            ((r[(0, 0)] - c) / d).larger(T::zero()).root(),
+            ((r[(1, 1)] - c) / d).larger(T::zero()).root(),
+            ((r[(2, 2)] - c) / d).larger(T::zero()).root(),
         );
         // Signs relative to the largest component, from the off-diagonal terms.
         let k = if a[0] >= a[1] && a[0] >= a[2] {
@@ -272,7 +272,7 @@ pub fn so3_log<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
         if a.dot(&w) < T::zero() {
             a = -a;
         }
-        let n = a.norm();
+        let n = a.norm_squared().root();
         if n > T::zero() {
             a * (theta / n)
         } else {
