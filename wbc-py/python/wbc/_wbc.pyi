@@ -1,0 +1,31 @@
+"""Type stubs of the native module (src/lib.rs); the documented API is wbc.qp, wbc.model, wbc.sim."""
+
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+class NativeSolver:
+    def __init__(self, max_iter: Optional[int] = None) -> None: ...
+    def solve(
+        self,
+        h: np.ndarray,
+        f: np.ndarray,
+        a: Optional[np.ndarray] = None,
+        bl: Optional[np.ndarray] = None,
+        bu: Optional[np.ndarray] = None,
+        lb: Optional[np.ndarray] = None,
+        ub: Optional[np.ndarray] = None,
+        warm: Union[None, str, List[Tuple[int, bool]]] = None,
+    ) -> Dict[str, Any]: ...
+
+class NativeChain:
+    def __init__(self, path: str, tip: str) -> None: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def joint_names(self) -> List[str]: ...
+    @property
+    def limits(self) -> List[Tuple[float, float, float, float]]: ...
+    def evaluate(self, q: np.ndarray, qd: np.ndarray) -> Dict[str, np.ndarray]: ...
+
+def sim_run(scenario: str, algo: str, steps: Optional[int] = None) -> Tuple[Dict[str, Any], str]: ...

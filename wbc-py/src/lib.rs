@@ -1,0 +1,505 @@
+//! Native part of the `wbc` Python package (bindings stage): the kernel's QP solver, the URDF
+//! chain model and the arm simulations behind NumPy arrays. The Python modules in
+//! `python/wbc/` wrap these functions into the documented API (`wbc.qp`, `wbc.model`,
+//! `wbc.sim`); this file converts and checks arguments, raises `ValueError` naming the
+//! offending argument, and releases the GIL around every solve and simulation. Nothing here
+//! panics across the boundary: every error is a Python exception.
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::time::Instant;
+
+use wbc_host::cli::{map_kernel_status, CliProblem, CliSolver, CLI_MAX_M, CLI_MAX_N};
+use wbc_host::sim::arm::{run, SimOptions};
+use wbc_host::sim::scenario::{Algo, ScenarioId};
+use wbc_host::urdf;
+use wbc_kernel::model::RobotModel;
+use wbc_kernel::qp::{ActiveConstraint, Settings};
+
+fn value_error(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+/// A vector argument of length `n` (or its default when absent), checked: the name, the
+/// expected length, and no NaN.
+fn vector(
+    name: &str,
+    v: Option<PyReadonlyArray1<'_, f64>>,
+    n: usize,
+    default: f64,
+) -> PyResult<Vec<f64>> {
+    let Some(v) = v else {
+        return Ok(vec![default; n]);
+    };
+    let a = v.as_array();
+    if a.len() != n {
+        return Err(value_error(format!(
+            "{name}: expected {n} entries, got {}",
+            a.len()
+        )));
+    }
+    let out: Vec<f64> = a.iter().copied().collect();
+    if let Some(i) = out.iter().position(|x| x.is_nan()) {
+        return Err(value_error(format!("{name}[{i}] is NaN")));
+    }
+    Ok(out)
+}
+
+/// A matrix argument of shape `(rows, cols)`, row-major, checked as [`vector`]; every entry
+/// finite.
+fn matrix(
+    name: &str,
+    m: &PyReadonlyArray2<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Vec<f64>> {
+    let s = m.shape();
+    if s != [rows, cols] {
+        return Err(value_error(format!(
+            "{name}: expected shape ({rows}, {cols}), got ({}, {})",
+            s[0], s[1]
+        )));
+    }
+    let a = m.as_array();
+    let mut out = Vec::with_capacity(rows * cols);
+    for i in 0..rows {
+        for j in 0..cols {
+            let x = a[[i, j]];
+            if !x.is_finite() {
+                return Err(value_error(format!("{name}[{i}, {j}] is not finite ({x})")));
+            }
+            out.push(x);
+        }
+    }
+    Ok(out)
+}
+
+/// `lo <= hi` entry by entry, or an error naming both arguments.
+fn ordered(lo_name: &str, lo: &[f64], hi_name: &str, hi: &[f64]) -> PyResult<()> {
+    match lo.iter().zip(hi).position(|(l, h)| l > h) {
+        Some(i) => Err(value_error(format!(
+            "{lo_name}[{i}] = {:?} > {hi_name}[{i}] = {:?}",
+            lo[i], hi[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// One QP's checked data, row-major.
+struct QpData {
+    n: usize,
+    m: usize,
+    h: Vec<f64>,
+    f: Vec<f64>,
+    a: Vec<f64>,
+    bl: Vec<f64>,
+    bu: Vec<f64>,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+}
+
+#[allow(clippy::too_many_arguments)] // the QP's arguments, as the Python call names them
+fn qp_data(
+    h: PyReadonlyArray2<'_, f64>,
+    f: PyReadonlyArray1<'_, f64>,
+    a: Option<PyReadonlyArray2<'_, f64>>,
+    bl: Option<PyReadonlyArray1<'_, f64>>,
+    bu: Option<PyReadonlyArray1<'_, f64>>,
+    lb: Option<PyReadonlyArray1<'_, f64>>,
+    ub: Option<PyReadonlyArray1<'_, f64>>,
+) -> PyResult<QpData> {
+    let n = f.as_array().len();
+    if n == 0 {
+        return Err(value_error("f: a QP has at least one variable"));
+    }
+    let hv = matrix("H", &h, n, n)?;
+    let f = vector("f", Some(f), n, 0.0)?;
+    if let Some(i) = f.iter().position(|x| !x.is_finite()) {
+        return Err(value_error(format!("f[{i}] is not finite")));
+    }
+    let (m, av) = match &a {
+        Some(a) => {
+            let rows = a.shape()[0];
+            (rows, matrix("A", a, rows, n)?)
+        }
+        None => (0, vec![]),
+    };
+    if a.is_none() && (bl.is_some() || bu.is_some()) {
+        return Err(value_error("bl/bu: given without A"));
+    }
+    let bl = vector("bl", bl, m, f64::NEG_INFINITY)?;
+    let bu = vector("bu", bu, m, f64::INFINITY)?;
+    let lb = vector("lb", lb, n, f64::NEG_INFINITY)?;
+    let ub = vector("ub", ub, n, f64::INFINITY)?;
+    ordered("bl", &bl, "bu", &bu)?;
+    ordered("lb", &lb, "ub", &ub)?;
+    if n > CLI_MAX_N || m > CLI_MAX_M {
+        return Err(value_error(format!(
+            "H/A: {n} variables and {m} rows exceed the solver's capacity ({CLI_MAX_N} and {CLI_MAX_M})"
+        )));
+    }
+    Ok(QpData {
+        n,
+        m,
+        h: hv,
+        f,
+        a: av,
+        bl,
+        bu,
+        lb,
+        ub,
+    })
+}
+
+/// The kernel's QP solver at the `wbc` tool's capacity (128 variables, 512 rows), with its
+/// problem container; keeps the working set (and, for unchanged `H` and `A`, the factors)
+/// from one solve to the next.
+#[pyclass(module = "wbc._wbc")]
+pub struct NativeSolver {
+    problem: Box<CliProblem>,
+    solver: Box<CliSolver>,
+    settings: Settings<f64>,
+    /// The container holds the problem the solver solved last.
+    solved: bool,
+}
+
+impl NativeSolver {
+    /// Fills the container; `true` when `H` and `A` equal the previous problem's (the factors
+    /// can be kept).
+    fn fill(&mut self, d: &QpData) -> PyResult<bool> {
+        let p = &mut *self.problem;
+        let same = self.solved
+            && p.n() == d.n
+            && p.m() == d.m
+            && (0..d.n).all(|i| (0..d.n).all(|j| p.hessian()[(i, j)] == d.h[i * d.n + j]))
+            && (0..d.m).all(|i| p.row(i)[..d.n] == d.a[i * d.n..(i + 1) * d.n]);
+        self.solved = false;
+        let err = |e: wbc_kernel::qp::InputError| value_error(format!("invalid QP: {e}"));
+        p.reset(d.n, d.m).map_err(err)?;
+        {
+            let h = p.hessian_mut();
+            for i in 0..d.n {
+                for j in 0..d.n {
+                    h[(i, j)] = d.h[i * d.n + j];
+                }
+            }
+        }
+        p.linear_mut().as_mut_slice()[..d.n].copy_from_slice(&d.f);
+        for i in 0..d.m {
+            p.row_mut(i)[..d.n].copy_from_slice(&d.a[i * d.n..(i + 1) * d.n]);
+            p.set_row_bounds(i, d.bl[i], d.bu[i]).map_err(err)?;
+        }
+        for j in 0..d.n {
+            p.set_var_bounds(j, d.lb[j], d.ub[j]).map_err(err)?;
+        }
+        Ok(same)
+    }
+}
+
+#[pymethods]
+impl NativeSolver {
+    /// A solver with the kernel's default settings (`max_iter` replaces the iteration limit).
+    #[new]
+    #[pyo3(signature = (max_iter=None))]
+    fn new(max_iter: Option<u32>) -> Self {
+        let mut settings = Settings::default();
+        if let Some(k) = max_iter {
+            settings.max_iterations = k;
+        }
+        Self {
+            problem: Box::new(CliProblem::empty()),
+            solver: Box::new(CliSolver::new()),
+            settings,
+            solved: false,
+        }
+    }
+
+    /// Solves one QP (see `wbc.qp.solve`). `warm`: `None` for a cold solve, `"previous"` to
+    /// start from the previous solve's working set, or a list of `(index, upper)` pairs
+    /// seeding it. Returns a dict (status, message, x, the multipliers, iterations,
+    /// objective, max_violation, solve_time_us, working_set).
+    #[pyo3(signature = (h, f, a=None, bl=None, bu=None, lb=None, ub=None, warm=None))]
+    #[allow(clippy::too_many_arguments)] // the QP's arguments, as the Python call names them
+    fn solve<'py>(
+        &mut self,
+        py: Python<'py>,
+        h: PyReadonlyArray2<'py, f64>,
+        f: PyReadonlyArray1<'py, f64>,
+        a: Option<PyReadonlyArray2<'py, f64>>,
+        bl: Option<PyReadonlyArray1<'py, f64>>,
+        bu: Option<PyReadonlyArray1<'py, f64>>,
+        lb: Option<PyReadonlyArray1<'py, f64>>,
+        ub: Option<PyReadonlyArray1<'py, f64>>,
+        warm: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = qp_data(h, f, a, bl, bu, lb, ub)?;
+        let start = Instant::now();
+        let same = self.fill(&d)?;
+        // `None`: cold; "previous": the stored working set; a list: a seed.
+        let mode = match &warm {
+            None => 0,
+            Some(w) if w.extract::<String>().is_ok_and(|s| s == "previous") => {
+                if same {
+                    2
+                } else {
+                    1
+                }
+            }
+            Some(w) => {
+                let seed: Vec<(u32, bool)> = w.extract().map_err(|_| {
+                    value_error("warm: None, \"previous\", or a list of (index, upper) pairs")
+                })?;
+                let ws: Vec<ActiveConstraint> = seed
+                    .into_iter()
+                    .map(|(id, upper)| ActiveConstraint { id, upper })
+                    .collect();
+                self.solver
+                    .set_working_set(&self.problem, &ws)
+                    .map_err(|e| value_error(format!("warm: {e}")))?;
+                1
+            }
+        };
+        let (problem, solver, settings) = (&*self.problem, &mut *self.solver, &self.settings);
+        let info = py.detach(|| match mode {
+            2 => solver.solve_update(problem, settings),
+            1 => solver.solve_warm(problem, settings),
+            _ => solver.solve(problem, settings),
+        });
+        self.solved = true;
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        let (status, message, _) = map_kernel_status(&info.status);
+        let out = PyDict::new(py);
+        out.set_item("status", status)?;
+        out.set_item("message", message)?;
+        out.set_item("x", PyArray1::from_slice(py, self.solver.solution()))?;
+        out.set_item(
+            "bound_multipliers",
+            PyArray1::from_slice(py, self.solver.bound_multipliers()),
+        )?;
+        out.set_item(
+            "row_multipliers",
+            PyArray1::from_slice(py, self.solver.row_multipliers()),
+        )?;
+        out.set_item("iterations", info.iterations)?;
+        out.set_item("objective", info.objective)?;
+        out.set_item("max_violation", info.max_violation)?;
+        out.set_item("solve_time_us", us)?;
+        let ws: Vec<(u32, bool)> = self
+            .solver
+            .working_set()
+            .iter()
+            .map(|c| (c.id, c.upper))
+            .collect();
+        out.set_item("working_set", ws)?;
+        Ok(out)
+    }
+}
+
+/// A rigid-body chain loaded from a URDF file, from its root link to `tip`.
+#[pyclass(module = "wbc._wbc")]
+pub struct NativeChain {
+    chain: urdf::UrdfChain,
+}
+
+/// What one evaluation gives, row-major.
+struct ModelOut {
+    mass: Vec<f64>,
+    bias: Vec<f64>,
+    tip_position: Vec<f64>,
+    tip_rotation: Vec<f64>,
+    jacobian: Vec<f64>,
+    jdot_qd: Vec<f64>,
+}
+
+fn evaluate_n<const N: usize>(c: &urdf::UrdfChain, q: &[f64], qd: &[f64]) -> Option<ModelOut> {
+    let chain = c.chain::<N>()?;
+    let q = nalgebra::SVector::<f64, N>::from_column_slice(q);
+    let qd = nalgebra::SVector::<f64, N>::from_column_slice(qd);
+    let m = chain.evaluate(&q, &qd);
+    let rows = |r: usize, c: usize, at: &dyn Fn(usize, usize) -> f64| {
+        (0..r)
+            .flat_map(|i| (0..c).map(move |j| (i, j)))
+            .map(|(i, j)| at(i, j))
+            .collect::<Vec<f64>>()
+    };
+    Some(ModelOut {
+        mass: rows(N, N, &|i, j| m.mass[(i, j)]),
+        bias: m.bias.iter().copied().collect(),
+        tip_position: m.tip_position.iter().copied().collect(),
+        tip_rotation: rows(3, 3, &|i, j| m.tip_rotation[(i, j)]),
+        jacobian: rows(6, N, &|i, j| m.jacobian[(i, j)]),
+        jdot_qd: m.jdot_qd.iter().copied().collect(),
+    })
+}
+
+#[pymethods]
+impl NativeChain {
+    /// Loads the chain of `path` from its root link to the link `tip`.
+    #[new]
+    fn new(path: &str, tip: &str) -> PyResult<Self> {
+        let chain = urdf::load_file(std::path::Path::new(path), tip)
+            .map_err(|e| value_error(format!("{path}: {e}")))?;
+        if !(1..=12).contains(&chain.dof()) {
+            return Err(value_error(format!(
+                "{path}: the chain has {} movable joints; the bindings evaluate 1 to 12",
+                chain.dof()
+            )));
+        }
+        Ok(Self { chain })
+    }
+
+    /// Number of movable joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// The movable joints' names, root to tip.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.chain.joint_names.clone()
+    }
+
+    /// `(lower, upper, velocity, effort)` per joint.
+    #[getter]
+    fn limits(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.chain
+            .limits
+            .iter()
+            .map(|l| (l.lower, l.upper, l.velocity, l.effort))
+            .collect()
+    }
+
+    /// M, bias, tip pose, Jacobian and `Jdot qd` at `(q, qd)`, as a dict of arrays.
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.chain.dof();
+        let q = vector("q", Some(q), n, 0.0)?;
+        let qd = vector("qd", Some(qd), n, 0.0)?;
+        for (name, v) in [("q", &q), ("qd", &qd)] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(value_error(format!("{name}[{i}] is not finite")));
+            }
+        }
+        macro_rules! dispatch {
+            ($($k:literal)*) => {
+                match n {
+                    $($k => evaluate_n::<$k>(&self.chain, &q, &qd),)*
+                    _ => None,
+                }
+            };
+        }
+        let m = dispatch!(1 2 3 4 5 6 7 8 9 10 11 12)
+            .ok_or_else(|| PyRuntimeError::new_err("the chain could not be built"))?;
+        let mat = |v: &[f64], r: usize, c: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let rows: Vec<Vec<f64>> = v.chunks(c).map(|s| s.to_vec()).collect();
+            debug_assert_eq!(rows.len(), r);
+            PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        };
+        let out = PyDict::new(py);
+        out.set_item("M", mat(&m.mass, n, n)?)?;
+        out.set_item("bias", PyArray1::from_slice(py, &m.bias))?;
+        out.set_item("tip_position", PyArray1::from_slice(py, &m.tip_position))?;
+        out.set_item("tip_rotation", mat(&m.tip_rotation, 3, 3)?)?;
+        out.set_item("jacobian", mat(&m.jacobian, 6, n)?)?;
+        out.set_item("jdot_qd", PyArray1::from_slice(py, &m.jdot_qd))?;
+        Ok(out)
+    }
+}
+
+/// Runs one arm simulation (`wbc sim`'s scenario and algorithm names) in `f64` and returns
+/// `(columns, summary_json)`: the trajectory's columns as arrays (`t`, `q`, `qd`, `qdd`,
+/// `tau` of shape (rows, 4), `tcp`, `tcp_ref` (rows, 3), `alpha`, `limit_target`,
+/// `iterations`, `status`) and the summary as JSON text (`summary.json`'s).
+#[pyfunction]
+#[pyo3(signature = (scenario, algo, steps=None))]
+fn sim_run<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    algo: &str,
+    steps: Option<usize>,
+) -> PyResult<(Bound<'py, PyDict>, String)> {
+    let sc = match scenario {
+        "fixed" => ScenarioId::Fixed,
+        "transition" => ScenarioId::Transition,
+        _ => {
+            return Err(value_error(format!(
+                "scenario: {scenario:?} is none of \"fixed\", \"transition\""
+            )))
+        }
+    };
+    let al = Algo::parse(algo)
+        .filter(|a| sc.supports(*a))
+        .ok_or_else(|| {
+            value_error(format!(
+                "algo: {algo:?} is not an algorithm of scenario {scenario:?} ({})",
+                sc.algorithm_names()
+            ))
+        })?;
+    let mut opts = SimOptions::default();
+    if let Some(s) = steps {
+        if s == 0 {
+            return Err(value_error("steps: at least 1"));
+        }
+        opts.steps = s;
+    }
+    // On a thread with a large stack (the controllers' workspaces are large), the GIL released.
+    let r = py
+        .detach(|| {
+            std::thread::Builder::new()
+                .stack_size(64 << 20)
+                .spawn(move || run(sc, al, &opts))
+                .map_err(|e| e.to_string())?
+                .join()
+                .map_err(|_| "the simulation panicked".to_string())?
+                .map_err(|e| e.to_string())
+        })
+        .map_err(PyRuntimeError::new_err)?;
+    let cols = PyDict::new(py);
+    let tr = &r.trajectory;
+    let scalar =
+        |f: &dyn Fn(&wbc_host::sim::arm::Sample) -> f64| -> Vec<f64> { tr.iter().map(f).collect() };
+    let block = |k: usize, f: &dyn Fn(&wbc_host::sim::arm::Sample, usize) -> f64| {
+        let rows: Vec<Vec<f64>> = tr
+            .iter()
+            .map(|s| (0..k).map(|i| f(s, i)).collect())
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    };
+    cols.set_item("t", PyArray1::from_vec(py, scalar(&|s| s.t)))?;
+    cols.set_item("q", block(4, &|s, i| s.q[i])?)?;
+    cols.set_item("qd", block(4, &|s, i| s.qd[i])?)?;
+    cols.set_item("qdd", block(4, &|s, i| s.qdd[i])?)?;
+    cols.set_item("tau", block(4, &|s, i| s.tau[i])?)?;
+    cols.set_item("tcp", block(3, &|s, i| s.tcp[i])?)?;
+    cols.set_item("tcp_ref", block(3, &|s, i| s.tcp_ref[i])?)?;
+    cols.set_item("alpha", PyArray1::from_vec(py, scalar(&|s| s.alpha)))?;
+    cols.set_item(
+        "limit_target",
+        PyArray1::from_vec(py, scalar(&|s| s.limit_target)),
+    )?;
+    cols.set_item(
+        "iterations",
+        PyArray1::from_vec(py, scalar(&|s| f64::from(s.iterations))),
+    )?;
+    let status: Vec<&str> = tr.iter().map(|s| map_kernel_status(&s.status).0).collect();
+    cols.set_item("status", status)?;
+    let summary =
+        serde_json::to_string(&r.summary).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok((cols, summary))
+}
+
+/// The native module `wbc._wbc`.
+#[pymodule]
+fn _wbc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeSolver>()?;
+    m.add_class::<NativeChain>()?;
+    m.add_function(wrap_pyfunction!(sim_run, m)?)?;
+    Ok(())
+}
