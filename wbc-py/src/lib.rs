@@ -495,11 +495,262 @@ fn sim_run<'py>(
     Ok((cols, summary))
 }
 
+/// Capacities of the task stacks the bindings solve: variables, task rows, hard rows, levels.
+const PX: usize = 16;
+const PR: usize = 64;
+const PH: usize = 16;
+const PL: usize = 8;
+/// QP capacities of WQP, HQP-nullspace and RHP (variables `>= nx + soft rows`, rows `>= hard
+/// rows + bounds + soft rows`), and of GHC (one copy of the free variables per task).
+const PQ: usize = PX + PR;
+const PM: usize = PH + PX + PR;
+const GQ: usize = PL * PX + PR;
+type Stack = wbc_kernel::tasks::TaskStack<f64, PX, PR, PH, PL>;
+
+/// One task row from Python: `(level, soft, row, lo, hi, weight)`.
+type PyRow = (usize, bool, Vec<f64>, f64, f64, f64);
+
+fn stack_error(what: &str, e: wbc_kernel::qp::InputError) -> PyErr {
+    value_error(format!("{what}: {e}"))
+}
+
+/// Builds the task stack: `hard` rows `(row, lo, hi)`, variable bounds, and the task rows.
+fn build_stack(
+    nx: usize,
+    hard: &[(Vec<f64>, f64, f64)],
+    lb: &[f64],
+    ub: &[f64],
+    rows: &[PyRow],
+    levels: usize,
+) -> PyResult<Box<Stack>> {
+    let mut ts = Box::new(Stack::new(nx).map_err(|e| stack_error("nx", e))?);
+    let row = |r: &[f64], what: &str| -> PyResult<nalgebra::DMatrix<f64>> {
+        if r.len() != nx {
+            return Err(value_error(format!(
+                "{what}: a row of {} entries in a stack of {nx} variables",
+                r.len()
+            )));
+        }
+        Ok(nalgebra::DMatrix::from_row_slice(1, nx, r))
+    };
+    for (i, (r, lo, hi)) in hard.iter().enumerate() {
+        let v = nalgebra::DVector::from_element(1, *lo);
+        let w = nalgebra::DVector::from_element(1, *hi);
+        ts.add_hard(&row(r, "hard")?, &v, &w)
+            .map_err(|e| stack_error(&format!("hard row {i}"), e))?;
+    }
+    for j in 0..nx {
+        ts.set_bounds(j, lb[j], ub[j])
+            .map_err(|e| stack_error("bounds", e))?;
+    }
+    for k in 0..levels {
+        ts.begin_level().map_err(|e| stack_error("levels", e))?;
+        for (i, (_, soft, r, lo, hi, w)) in rows.iter().enumerate().filter(|(_, r)| r.0 == k) {
+            let a = row(r, "task")?;
+            let (l, h) = (
+                nalgebra::DVector::from_element(1, *lo),
+                nalgebra::DVector::from_element(1, *hi),
+            );
+            let res = if *soft {
+                ts.add_soft_inequality(&a, &l, &h, *w)
+            } else {
+                ts.add_task(&a, &l, *w)
+            };
+            res.map_err(|e| stack_error(&format!("task row {i} (level {k})"), e))?;
+        }
+    }
+    Ok(ts)
+}
+
+fn level_dicts<'py>(
+    py: Python<'py>,
+    levels: &[wbc_kernel::report::LevelReport<f64>],
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    levels
+        .iter()
+        .map(|l| {
+            let d = PyDict::new(py);
+            d.set_item("status", map_kernel_status(&l.status).0)?;
+            d.set_item("rank", l.rank)?;
+            d.set_item("nullspace_dim", l.nullspace_dim)?;
+            d.set_item("residual", l.residual)?;
+            d.set_item("slack_norm", l.slack_norm)?;
+            d.set_item("iterations", l.iterations)?;
+            d.set_item("fallback", l.fallback)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// What a formulation's solve gives: status, `x`, per-level reports.
+struct FormOut {
+    status: wbc_kernel::qp::Status,
+    x: Vec<f64>,
+    levels: Vec<wbc_kernel::report::LevelReport<f64>>,
+}
+
+/// Solves a task stack with one of the five formulations (see `wbc.formulation.solve`).
+#[pyfunction]
+#[pyo3(signature = (nx, hard, lb, ub, rows, levels, algo, psi=None, np=None))]
+#[allow(clippy::too_many_arguments)] // the stack's parts, as the Python wrapper passes them
+fn formulation_solve<'py>(
+    py: Python<'py>,
+    nx: usize,
+    hard: Vec<(Vec<f64>, f64, f64)>,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    rows: Vec<PyRow>,
+    levels: usize,
+    algo: &str,
+    psi: Option<Vec<Vec<f64>>>,
+    np: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use wbc_host::formulation::{ghc, hqp_original, priority, rhp};
+    if nx == 0 || nx > PX || hard.len() > PH || rows.len() > PR || levels == 0 || levels > PL {
+        return Err(value_error(format!(
+            "the stack ({nx} variables, {} hard rows, {} task rows, {levels} levels) must have 1 to {PX} variables, at most {PH} hard rows, {PR} task rows and 1 to {PL} levels",
+            hard.len(),
+            rows.len()
+        )));
+    }
+    if lb.len() != nx || ub.len() != nx {
+        return Err(value_error(format!("lb/ub: expected {nx} entries each")));
+    }
+    if let Some(i) = rows.iter().position(|r| r.0 >= levels) {
+        return Err(value_error(format!(
+            "task row {i}: level beyond the stack's {levels}"
+        )));
+    }
+    let ts = build_stack(nx, &hard, &lb, &ub, &rows, levels)?;
+    let s = wbc_kernel::report::WbcSettings::<f64>::default();
+    let psi_of = |r: usize, c: usize| -> PyResult<priority::Psi<f64, PL, PL>> {
+        let Some(p) = &psi else {
+            return Err(value_error("psi: required"));
+        };
+        if p.len() != r || p.iter().any(|row| row.len() != c) {
+            return Err(value_error(format!("psi: expected shape ({r}, {c})")));
+        }
+        priority::Psi::from_fn(r, c, |i, j| p[i][j]).map_err(|e| value_error(format!("psi: {e}")))
+    };
+    let algo_owned = algo.to_string();
+    let hard_eq = (0..ts.hard_rows())
+        .filter(|&r| ts.hard_is_equality(r))
+        .count();
+    let np = np.unwrap_or(nx.saturating_sub(hard_eq));
+    // GHC's and RHP's priorities, checked with the GIL held (errors are Python's).
+    let ghc_psi = if algo == "ghc" {
+        let p = match &psi {
+            Some(_) => psi_of(levels, levels)?,
+            None => *priority::GhcPriority::<f64, PL>::strict(levels)
+                .map_err(|e| value_error(format!("psi: {e}")))?
+                .psi(),
+        };
+        Some(
+            priority::GhcPriority::<f64, PL>::new(p, s.priority_tol)
+                .map_err(|e| value_error(format!("psi: {e}")))?,
+        )
+    } else {
+        None
+    };
+    let rhp_psi = if algo == "rhp" {
+        let p = match &psi {
+            Some(v) => psi_of(v.len(), levels)?,
+            None => *priority::RhpPriority::<f64, PL, PL>::strict(levels)
+                .map_err(|e| value_error(format!("psi: {e}")))?
+                .psi(),
+        };
+        Some(
+            priority::RhpPriority::<f64, PL, PL>::new(p, s.priority_tol)
+                .map_err(|e| value_error(format!("psi: {e}")))?,
+        )
+    } else {
+        None
+    };
+    if !["wqp", "hqp-nullspace", "hqp-original", "ghc", "rhp"].contains(&algo) {
+        return Err(value_error(format!(
+            "algo: {algo:?} is none of \"wqp\", \"hqp-nullspace\", \"hqp-original\", \"ghc\", \"rhp\""
+        )));
+    }
+    // The workspaces are large: built and solved on a thread with a large stack, the GIL
+    // released.
+    let out: FormOut = py
+        .detach(move || {
+            std::thread::Builder::new()
+                .stack_size(64 << 20)
+                .spawn(move || -> FormOut {
+                    let of = |r: &wbc_kernel::report::WbcReport<f64, PL>, x: &[f64]| FormOut {
+                        status: r.status,
+                        x: x.to_vec(),
+                        levels: r.level[..r.levels.min(PL)].to_vec(),
+                    };
+                    match algo_owned.as_str() {
+                        "wqp" => {
+                            let mut w = Box::new(wbc_kernel::wqp::Wqp::<f64, PX, PQ, PM>::new());
+                            let r = w.solve(&ts, &s, false);
+                            of(&r, w.solution())
+                        }
+                        "hqp-nullspace" => {
+                            let mut h =
+                                Box::new(
+                                    wbc_kernel::hqp::HqpNullspace::<f64, PX, PQ, PM, PL>::new(),
+                                );
+                            let r = h.solve(&ts, &s, false);
+                            of(&r, h.solution())
+                        }
+                        "hqp-original" => {
+                            let mut h =
+                                hqp_original::HqpOriginal::new(hqp_original::Backend::Kernel);
+                            let (x, lv) = h.solve(&ts, &s, |_, _| {});
+                            let status = lv
+                                .iter()
+                                .map(|l| l.status)
+                                .find(|st| *st != wbc_kernel::qp::Status::Optimal)
+                                .unwrap_or(wbc_kernel::qp::Status::Optimal);
+                            let levels = lv
+                                .iter()
+                                .map(|l| wbc_kernel::report::LevelReport {
+                                    status: l.status,
+                                    iterations: l.iterations,
+                                    fallback: l.fallback,
+                                    ..Default::default()
+                                })
+                                .collect();
+                            FormOut { status, x, levels }
+                        }
+                        "ghc" => {
+                            let mut g = Box::new(ghc::Ghc::<f64, PX, PH, GQ, PM, PL>::new(np));
+                            let psi = ghc_psi.expect("checked above");
+                            let r = g.solve(&ts, &psi, &s, false);
+                            of(&r, g.solution())
+                        }
+                        _ => {
+                            let mut h = Box::new(rhp::Rhp::<f64, PX, PQ, PM, PL, PL>::new());
+                            let psi = rhp_psi.expect("checked above");
+                            let r = h.solve(&ts, &psi, &s, false);
+                            of(&r, h.solution())
+                        }
+                    }
+                })
+                .map_err(|e| e.to_string())?
+                .join()
+                .map_err(|_| "the solve panicked".to_string())
+        })
+        .map_err(PyRuntimeError::new_err)?;
+    let d = PyDict::new(py);
+    let (status, message, _) = map_kernel_status(&out.status);
+    d.set_item("status", status)?;
+    d.set_item("message", message)?;
+    d.set_item("x", PyArray1::from_slice(py, &out.x))?;
+    d.set_item("levels", level_dicts(py, &out.levels)?)?;
+    Ok(d)
+}
+
 /// The native module `wbc._wbc`.
 #[pymodule]
 fn _wbc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeSolver>()?;
     m.add_class::<NativeChain>()?;
     m.add_function(wrap_pyfunction!(sim_run, m)?)?;
+    m.add_function(wrap_pyfunction!(formulation_solve, m)?)?;
     Ok(())
 }

@@ -44,3 +44,27 @@ def test_columns_and_a_transition_run():
 def test_unknown_names_raise(args, needle):
     with pytest.raises(ValueError, match=needle):
         wbc.sim.run(*args)
+
+
+def test_a_simulation_releases_the_gil():
+    # While one thread is inside the native simulation, the main thread keeps running Python.
+    # Were the GIL held for the call (~0.1 s or more), the main thread could not run a single
+    # bytecode until it returned: `ticks` would stay at (almost) zero.
+    import threading
+
+    inside = threading.Event()
+    done = threading.Event()
+
+    def work():
+        inside.set()
+        wbc.sim.run("fixed", "rhp")
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    inside.wait()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+    t.join()
+    assert ticks > 1000, ticks

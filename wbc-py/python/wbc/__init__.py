@@ -6,6 +6,8 @@ chain models) behind NumPy arrays:
 * :mod:`wbc.qp` -- ``solve(H, f, A, bl, bu, lb, ub)`` and a warm-starting :class:`wbc.qp.Solver`;
 * :mod:`wbc.model` -- a serial chain loaded from a URDF file: ``M``, bias, tip pose, Jacobian,
   ``Jdot qd``;
+* :mod:`wbc.formulation` -- task stacks and the five formulations (WQP, HQP-nullspace,
+  HQP-original, GHC, RHP) with per-level reports;
 * :mod:`wbc.sim` -- the paper's arm simulations (scenario A, Table 2; scenario B), with the
   ``wbc sim`` command's scenario and algorithm names.
 
@@ -13,7 +15,7 @@ Every error is a Python exception (``ValueError`` naming the offending argument)
 simulations release the GIL.
 """
 
-from . import model, qp, sim
+from . import formulation, model, qp, sim
 
-__all__ = ["qp", "model", "sim"]
+__all__ = ["qp", "model", "formulation", "sim"]
 __version__ = "0.1.0"

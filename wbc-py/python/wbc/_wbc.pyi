@@ -29,3 +29,15 @@ class NativeChain:
     def evaluate(self, q: np.ndarray, qd: np.ndarray) -> Dict[str, np.ndarray]: ...
 
 def sim_run(scenario: str, algo: str, steps: Optional[int] = None) -> Tuple[Dict[str, Any], str]: ...
+
+def formulation_solve(
+    nx: int,
+    hard: List[Tuple[List[float], float, float]],
+    lb: List[float],
+    ub: List[float],
+    rows: List[Tuple[int, bool, List[float], float, float, float]],
+    levels: int,
+    algo: str,
+    psi: Optional[List[List[float]]] = None,
+    np: Optional[int] = None,
+) -> Dict[str, Any]: ...
