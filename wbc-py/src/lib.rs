@@ -198,22 +198,115 @@ impl NativeSolver {
     }
 }
 
+/// The kernel's `Settings<f64>` with the entries of `overrides` (field name -> value)
+/// replacing the defaults, checked by `Settings::validate`; an unknown name, a value of the
+/// wrong kind or out of range is a `ValueError` naming the field.
+fn settings_from(overrides: Option<Vec<(String, f64)>>) -> PyResult<Settings<f64>> {
+    let mut s = Settings::default();
+    for (name, v) in overrides.unwrap_or_default() {
+        let count = |v: f64| -> PyResult<u32> {
+            if v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v) {
+                Ok(v as u32)
+            } else {
+                Err(value_error(format!(
+                    "settings[{name:?}]: a whole number >= 0, got {v}"
+                )))
+            }
+        };
+        macro_rules! fields {
+            (reals: $($r:ident)*; counts: $($c:ident)*) => {
+                match name.as_str() {
+                    $(stringify!($r) => s.$r = v,)*
+                    $(stringify!($c) => s.$c = count(v)?,)*
+                    _ => {
+                        return Err(value_error(format!(
+                            "settings: {name:?} is not a setting of the QP solver (one of: {})",
+                            [$(stringify!($r),)* $(stringify!($c),)*].join(", ")
+                        )))
+                    }
+                }
+            };
+        }
+        fields!(
+            reals: primal_tol dependency_tol install_tol redundancy_tol symmetry_tol
+                singular_tol prox_rho prox_tol divergence_limit max_abs_input ray_step_tol
+                ray_slope_tol ray_extrapolation kkt_tol;
+            counts: max_iterations max_prox_rounds cycling_guard refine_passes
+        );
+    }
+    s.validate()
+        .map_err(|e| value_error(format!("settings: {e}")))?;
+    Ok(s)
+}
+
+/// The outcome of one solve (`wbc.qp.Result`; built here, so that a call costs no
+/// Python-level object construction).
+///
+/// `status` is the exchange format's name, as `wbc qp solve` prints it: `"optimal"` (checked
+/// against the KKT conditions on the problem's data), `"iteration_limit"`, `"infeasible"`
+/// (also for an unbounded problem), `"invalid_input"` or `"unsupported"`; `kernel_status` is
+/// the kernel's own (`"optimal"`, `"unbounded"`, `"inaccurate"`, ...) and `message` says
+/// more. `x` is the solution (for `"optimal"`; the last iterate otherwise). At an optimum
+/// `H x + f + A' row_multipliers + bound_multipliers = 0`, a multiplier positive at an active
+/// upper side and negative at an active lower side. `working_set` lists the active
+/// constraints as `(index, upper)`: index `0..n` a bound on `x[index]`, `n..n+m` the row
+/// `index - n`; it is the warm start a later solve can take. `solve_time_us`: filling the
+/// kernel's container and solving, measured inside Rust.
+#[pyclass(module = "wbc._wbc", name = "Result", frozen, get_all)]
+pub struct QpResult {
+    /// The exchange format's status name.
+    status: &'static str,
+    /// The kernel's own status.
+    kernel_status: String,
+    /// More on the status.
+    message: String,
+    /// The solution (or last iterate).
+    x: Py<PyArray1<f64>>,
+    /// Multipliers of the bounds.
+    bound_multipliers: Py<PyArray1<f64>>,
+    /// Multipliers of the rows.
+    row_multipliers: Py<PyArray1<f64>>,
+    /// Working-set changes.
+    iterations: u32,
+    /// Objective at `x`.
+    objective: f64,
+    /// Largest violation at `x`.
+    max_violation: f64,
+    /// Fill + solve, measured inside Rust.
+    solve_time_us: f64,
+    /// The final working set as `(index, upper)`.
+    working_set: Vec<(u32, bool)>,
+}
+
+#[pymethods]
+impl QpResult {
+    /// `True` when the status is `"optimal"`.
+    #[getter]
+    fn optimal(&self) -> bool {
+        self.status == "optimal"
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Result(status={:?}, iterations={}, objective={}, message={:?})",
+            self.status, self.iterations, self.objective, self.message
+        )
+    }
+}
+
 #[pymethods]
 impl NativeSolver {
-    /// A solver with the kernel's default settings (`max_iter` replaces the iteration limit).
+    /// A solver with the kernel's default settings, `settings` (pairs of a field name of
+    /// `wbc_kernel::qp::Settings` and its value) replacing some of them.
     #[new]
-    #[pyo3(signature = (max_iter=None))]
-    fn new(max_iter: Option<u32>) -> Self {
-        let mut settings = Settings::default();
-        if let Some(k) = max_iter {
-            settings.max_iterations = k;
-        }
-        Self {
+    #[pyo3(signature = (settings=None))]
+    fn new(settings: Option<Vec<(String, f64)>>) -> PyResult<Self> {
+        Ok(Self {
             problem: Box::new(CliProblem::empty()),
             solver: Box::new(CliSolver::new()),
-            settings,
+            settings: settings_from(settings)?,
             solved: false,
-        }
+        })
     }
 
     /// Solves one QP (see `wbc.qp.solve`). `warm`: `None` for a cold solve, `"previous"` to
@@ -233,7 +326,7 @@ impl NativeSolver {
         lb: Option<PyReadonlyArray1<'py, f64>>,
         ub: Option<PyReadonlyArray1<'py, f64>>,
         warm: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<QpResult> {
         let d = qp_data(h, f, a, bl, bu, lb, ub)?;
         let start = Instant::now();
         let same = self.fill(&d)?;
@@ -270,30 +363,25 @@ impl NativeSolver {
         self.solved = true;
         let us = start.elapsed().as_secs_f64() * 1e6;
         let (status, message, _) = map_kernel_status(&info.status);
-        let out = PyDict::new(py);
-        out.set_item("status", status)?;
-        out.set_item("message", message)?;
-        out.set_item("x", PyArray1::from_slice(py, self.solver.solution()))?;
-        out.set_item(
-            "bound_multipliers",
-            PyArray1::from_slice(py, self.solver.bound_multipliers()),
-        )?;
-        out.set_item(
-            "row_multipliers",
-            PyArray1::from_slice(py, self.solver.row_multipliers()),
-        )?;
-        out.set_item("iterations", info.iterations)?;
-        out.set_item("objective", info.objective)?;
-        out.set_item("max_violation", info.max_violation)?;
-        out.set_item("solve_time_us", us)?;
         let ws: Vec<(u32, bool)> = self
             .solver
             .working_set()
             .iter()
             .map(|c| (c.id, c.upper))
             .collect();
-        out.set_item("working_set", ws)?;
-        Ok(out)
+        Ok(QpResult {
+            status,
+            kernel_status: info.status.to_string(),
+            message,
+            x: PyArray1::from_slice(py, self.solver.solution()).unbind(),
+            bound_multipliers: PyArray1::from_slice(py, self.solver.bound_multipliers()).unbind(),
+            row_multipliers: PyArray1::from_slice(py, self.solver.row_multipliers()).unbind(),
+            iterations: info.iterations,
+            objective: info.objective,
+            max_violation: info.max_violation,
+            solve_time_us: us,
+            working_set: ws,
+        })
     }
 }
 
@@ -749,6 +837,7 @@ fn formulation_solve<'py>(
 #[pymodule]
 fn _wbc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeSolver>()?;
+    m.add_class::<QpResult>()?;
     m.add_class::<NativeChain>()?;
     m.add_function(wrap_pyfunction!(sim_run, m)?)?;
     m.add_function(wrap_pyfunction!(formulation_solve, m)?)?;

@@ -139,6 +139,24 @@ def test_bad_input_raises_naming_the_argument(change, needle):
     assert needle in str(e.value)
 
 
+def test_settings_by_name():
+    d = small_sequence(3)
+    # An iteration limit of 1 stops a solve that needs more, and says so.
+    full = wbc.qp.solve(**d)
+    assert full.optimal and full.iterations > 1
+    capped = wbc.qp.solve(**d, settings={"max_iterations": 1})
+    assert capped.status == "iteration_limit" and capped.iterations == 1
+    assert wbc.qp.solve(**d, max_iter=1).status == "iteration_limit"
+    # A tighter certificate still certifies this well-conditioned problem.
+    assert wbc.qp.solve(**d, settings={"kkt_tol": 1e-12}).optimal
+    with pytest.raises(ValueError, match="no_such_setting"):
+        wbc.qp.solve(**d, settings={"no_such_setting": 1.0})
+    with pytest.raises(ValueError, match="primal_tol"):
+        wbc.qp.solve(**d, settings={"primal_tol": -1.0})
+    with pytest.raises(ValueError, match="max_iterations"):
+        wbc.qp.Solver(settings={"max_iterations": 1.5})
+
+
 def test_an_infeasible_problem_is_reported_not_raised():
     r = wbc.qp.solve(np.eye(1), [0.0], A=[[1.0]], bl=[2.0], bu=[3.0], lb=[0.0], ub=[1.0])
     assert r.status == "infeasible" and not r.optimal

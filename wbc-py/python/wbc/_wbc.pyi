@@ -4,8 +4,23 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+class Result:
+    status: str
+    kernel_status: str
+    message: str
+    x: np.ndarray
+    bound_multipliers: np.ndarray
+    row_multipliers: np.ndarray
+    iterations: int
+    objective: float
+    max_violation: float
+    solve_time_us: float
+    working_set: List[Tuple[int, bool]]
+    @property
+    def optimal(self) -> bool: ...
+
 class NativeSolver:
-    def __init__(self, max_iter: Optional[int] = None) -> None: ...
+    def __init__(self, settings: Optional[List[Tuple[str, float]]] = None) -> None: ...
     def solve(
         self,
         h: np.ndarray,
@@ -16,7 +31,7 @@ class NativeSolver:
         lb: Optional[np.ndarray] = None,
         ub: Optional[np.ndarray] = None,
         warm: Union[None, str, List[Tuple[int, bool]]] = None,
-    ) -> Dict[str, Any]: ...
+    ) -> Result: ...
 
 class NativeChain:
     def __init__(self, path: str, tip: str) -> None: ...

@@ -12,8 +12,7 @@ variables and 512 rows.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -25,35 +24,11 @@ ArrayLike = Union[np.ndarray, Sequence[float], Sequence[Sequence[float]]]
 Warm = Union[None, str, Sequence[Tuple[int, bool]]]
 
 
-@dataclass(frozen=True)
-class Result:
-    """The outcome of one solve.
-
-    ``status`` is the ``wbc qp solve`` status name: ``"optimal"`` (checked against the KKT
-    conditions on the problem's data), ``"infeasible"``, ``"unbounded"``, ``"iteration_limit"``,
-    ``"inaccurate"``, ``"invalid_input"``, ...; ``message`` says more. ``x`` is the solution
-    (for ``"optimal"``; the last iterate otherwise). At an optimum
-    ``H x + f + A' row_multipliers + bound_multipliers = 0``, a multiplier positive at an
-    active upper side and negative at an active lower side. ``working_set`` lists the active
-    constraints as ``(index, upper)``: index ``0..n`` a bound on ``x[index]``, ``n..n+m`` the
-    row ``index - n``; it is the warm start a later solve can take.
-    """
-
-    status: str
-    message: str
-    x: np.ndarray
-    bound_multipliers: np.ndarray
-    row_multipliers: np.ndarray
-    iterations: int
-    objective: float
-    max_violation: float
-    solve_time_us: float
-    working_set: List[Tuple[int, bool]] = field(default_factory=list)
-
-    @property
-    def optimal(self) -> bool:
-        """``True`` when the status is ``"optimal"``."""
-        return self.status == "optimal"
+#: The outcome of one solve (a native class, built in Rust: no Python-level construction
+#: per call). Its fields: ``status``, ``kernel_status``, ``message``, ``x``,
+#: ``bound_multipliers``, ``row_multipliers``, ``iterations``, ``objective``,
+#: ``max_violation``, ``solve_time_us``, ``working_set``, and the property ``optimal``.
+Result = _wbc.Result
 
 
 def _vec(name: str, v: Optional[ArrayLike]) -> Optional[np.ndarray]:
@@ -74,15 +49,32 @@ def _mat(name: str, m: Optional[ArrayLike]) -> Optional[np.ndarray]:
     return a
 
 
+def _settings(settings: Optional[Dict[str, float]], max_iter: Optional[int]):
+    s = dict(settings or {})
+    if max_iter is not None:
+        s["max_iterations"] = max_iter
+    return sorted((str(k), float(v)) for k, v in s.items()) or None
+
+
 class Solver:
     """A reusable solver: keeps its workspace, and with ``warm=True`` (the default) every
     solve starts from the previous solve's working set (keeping the factorisation too when
     ``H`` and ``A`` are unchanged), as a controller's QP sequence wants.
+
+    ``settings`` replaces some of the kernel's defaults by name (the fields of
+    ``wbc_kernel::qp::Settings``: ``max_iterations``, ``primal_tol``, ``kkt_tol``,
+    ``singular_tol``, ...); ``max_iter`` is short for ``max_iterations``. An unknown name or
+    a value out of range raises ``ValueError`` naming it.
     """
 
-    def __init__(self, warm: bool = True, max_iter: Optional[int] = None) -> None:
+    def __init__(
+        self,
+        warm: bool = True,
+        max_iter: Optional[int] = None,
+        settings: Optional[Dict[str, float]] = None,
+    ) -> None:
         self.warm = warm
-        self._native = _wbc.NativeSolver(max_iter)
+        self._native = _wbc.NativeSolver(_settings(settings, max_iter))
 
     def solve(
         self,
@@ -111,7 +103,7 @@ class Solver:
             _vec("ub", ub),
             native_warm,
         )
-        return Result(**r)
+        return r
 
 
 def solve(
@@ -124,17 +116,21 @@ def solve(
     ub: Optional[ArrayLike] = None,
     warm: Optional[Sequence[Tuple[int, bool]]] = None,
     max_iter: Optional[int] = None,
+    settings: Optional[Dict[str, float]] = None,
 ) -> Result:
     """Solves ``min 1/2 x'Hx + f'x  s.t.  bl <= A x <= bu, lb <= x <= ub`` cold, or from the
     working set ``warm`` (a list of ``(index, upper)`` pairs, e.g. a previous
-    :attr:`Result.working_set`). Raises ``ValueError`` naming the argument for a wrong shape,
-    a NaN or non-finite matrix entry, ``bl > bu`` or ``lb > ub``."""
-    # One cold solver per thread and iteration limit, reused: the workspace is allocated
-    # once, not per call, and a thread's solve (the GIL released) never shares it.
+    :attr:`Result.working_set`); ``settings`` as for :class:`Solver`. Raises ``ValueError``
+    naming the argument for a wrong shape, a NaN or non-finite matrix entry, ``bl > bu``,
+    ``lb > ub`` or a bad setting."""
+    # One cold solver per thread and settings, reused: the workspace is allocated once, not
+    # per call, and a thread's solve (the GIL released) never shares it.
+    key = _settings(settings, max_iter)
+    key = None if key is None else tuple(key)
     solvers = _local.__dict__.setdefault("solvers", {})
-    s = solvers.get(max_iter)
+    s = solvers.get(key)
     if s is None:
-        s = solvers[max_iter] = Solver(warm=False, max_iter=max_iter)
+        s = solvers[key] = Solver(warm=False, max_iter=max_iter, settings=settings)
     return s.solve(H, f, A, bl, bu, lb, ub, warm="cold" if warm is None else list(warm))
 
 
