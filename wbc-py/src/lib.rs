@@ -833,6 +833,83 @@ fn formulation_solve<'py>(
     Ok(d)
 }
 
+/// Runs the reaching scenario (`wbc sim --scenario reach`) on the chain of `urdf` to `tip`
+/// with `algo` (`"wqp"` or `"hqp-nullspace"`) and returns `(columns, summary_json)`: `t`,
+/// `q`, `qd`, `tau` (rows, dof), `tip` (rows, 3), `position_error`, `orientation_error`,
+/// `iterations`, `status`, and the summary as JSON text.
+#[pyfunction]
+#[pyo3(signature = (urdf, tip, algo, steps=None))]
+fn reach_run<'py>(
+    py: Python<'py>,
+    urdf: &str,
+    tip: &str,
+    algo: &str,
+    steps: Option<usize>,
+) -> PyResult<(Bound<'py, PyDict>, String)> {
+    use wbc_host::sim::reach::{run_reach, ReachAlgo};
+    let al = match algo {
+        "wqp" => ReachAlgo::Wqp,
+        "hqp-nullspace" => ReachAlgo::HqpNullspace,
+        _ => {
+            return Err(value_error(format!(
+                "algo: {algo:?} is none of \"wqp\", \"hqp-nullspace\" (the reaching scenario's)"
+            )))
+        }
+    };
+    let steps = steps.unwrap_or(10_000);
+    if steps == 0 {
+        return Err(value_error("steps: at least 1"));
+    }
+    let chain = urdf::load_file(std::path::Path::new(urdf), tip)
+        .map_err(|e| value_error(format!("{urdf}: {e}")))?;
+    let tip = tip.to_string();
+    let r = py
+        .detach(move || {
+            std::thread::Builder::new()
+                .stack_size(64 << 20)
+                .spawn(move || run_reach(&chain, &tip, al, steps))
+                .map_err(|e| e.to_string())?
+                .join()
+                .map_err(|_| "the simulation panicked".to_string())?
+        })
+        .map_err(value_error)?;
+    let n = r.joints.len();
+    let sm = &r.samples;
+    let block = |k: usize, f: &dyn Fn(&wbc_host::sim::reach::ReachSample, usize) -> f64| {
+        let rows: Vec<Vec<f64>> = sm
+            .iter()
+            .map(|s| (0..k).map(|i| f(s, i)).collect())
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    };
+    let cols = PyDict::new(py);
+    cols.set_item(
+        "t",
+        PyArray1::from_vec(py, sm.iter().map(|s| s.t).collect()),
+    )?;
+    cols.set_item("q", block(n, &|s, i| s.q[i])?)?;
+    cols.set_item("qd", block(n, &|s, i| s.qd[i])?)?;
+    cols.set_item("tau", block(n, &|s, i| s.tau[i])?)?;
+    cols.set_item("tip", block(3, &|s, i| s.tip[i])?)?;
+    cols.set_item(
+        "position_error",
+        PyArray1::from_vec(py, sm.iter().map(|s| s.position_error).collect()),
+    )?;
+    cols.set_item(
+        "orientation_error",
+        PyArray1::from_vec(py, sm.iter().map(|s| s.orientation_error).collect()),
+    )?;
+    cols.set_item(
+        "iterations",
+        PyArray1::from_vec(py, sm.iter().map(|s| f64::from(s.iterations)).collect()),
+    )?;
+    let status: Vec<&str> = sm.iter().map(|s| map_kernel_status(&s.status).0).collect();
+    cols.set_item("status", status)?;
+    let summary =
+        serde_json::to_string(&r.summary()).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok((cols, summary))
+}
+
 /// The native module `wbc._wbc`.
 #[pymodule]
 fn _wbc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -840,6 +917,7 @@ fn _wbc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<QpResult>()?;
     m.add_class::<NativeChain>()?;
     m.add_function(wrap_pyfunction!(sim_run, m)?)?;
+    m.add_function(wrap_pyfunction!(reach_run, m)?)?;
     m.add_function(wrap_pyfunction!(formulation_solve, m)?)?;
     Ok(())
 }

@@ -46,6 +46,24 @@ def test_unknown_names_raise(args, needle):
         wbc.sim.run(*args)
 
 
+def test_the_reach_equals_the_cli(root, wbc_bin, tmp_path):
+    urdf = root / "examples" / "robots" / "panda.urdf"
+    subprocess.run(
+        [wbc_bin, "sim", "--scenario", "reach", "--robot", str(urdf), "--tip", "panda_hand_tcp",
+         "--algo", "hqp-nullspace", "--steps", "300", "--out", str(tmp_path)],
+        check=True, capture_output=True,
+    )
+    cli = json.loads(next(tmp_path.rglob("summary.json")).read_text())
+    py = wbc.sim.run("reach", "hqp-nullspace", steps=300, robot=urdf, tip="panda_hand_tcp")
+    strip = lambda s: {k: v for k, v in s.items() if k != "mean_step_us"}
+    assert strip(py.summary) == strip(cli)
+    assert py["q"].shape == (301, 7) and py["tip"].shape == (301, 3)
+    with pytest.raises(ValueError, match="robot/tip"):
+        wbc.sim.run("reach", "wqp")
+    with pytest.raises(ValueError, match="algo"):
+        wbc.sim.run("reach", "ghc", robot=urdf, tip="panda_hand_tcp")
+
+
 def test_a_simulation_releases_the_gil():
     # While one thread is inside the native simulation, the main thread keeps running Python.
     # Were the GIL held for the call (~0.1 s or more), the main thread could not run a single

@@ -1,5 +1,6 @@
-"""The paper's arm simulations (bindings of ``wbc_host::sim``): scenario ``"fixed"`` (A,
-Table 2) and ``"transition"`` (B), with the algorithm names of ``wbc sim``."""
+"""The simulations of ``wbc sim`` (bindings of ``wbc_host::sim``): the paper's arm in
+scenario ``"fixed"`` (A, Table 2) and ``"transition"`` (B), and ``"reach"`` for any URDF
+robot, with the command's scenario and algorithm names."""
 
 from __future__ import annotations
 
@@ -28,11 +29,26 @@ class Run:
         return self.columns[name]
 
 
-def run(scenario: str, algo: str, steps: Optional[int] = None) -> Run:
+def run(
+    scenario: str,
+    algo: str,
+    steps: Optional[int] = None,
+    robot: Optional[str] = None,
+    tip: Optional[str] = None,
+) -> Run:
     """Runs ``algo`` (``"wqp1"``, ``"wqp2"``, ``"hqp-original"``, ``"hqp-nullspace"``,
     ``"ghc"``, ``"rhp"``, ``"no-priority"`` in ``"fixed"``; ``"wqp1"``, ``"ghc"``, ``"rhp1"``,
-    ``"rhp2"`` in ``"transition"``) for ``steps`` cycles of 1 ms (default 10 000), in f64.
-    Raises ``ValueError`` for an unknown name."""
+    ``"rhp2"`` in ``"transition"``; ``"wqp"``, ``"hqp-nullspace"`` in ``"reach"``, which needs
+    ``robot``, a URDF file, and its ``tip`` link) for ``steps`` cycles of 1 ms (default
+    10 000), in f64. The reach's columns are ``t``, ``q``, ``qd``, ``tau`` (cycles + 1, dof),
+    ``tip``, ``position_error``, ``orientation_error``, ``iterations``, ``status``. Raises
+    ``ValueError`` for an unknown name or a missing robot."""
+    if scenario == "reach":
+        if robot is None or tip is None:
+            raise ValueError("robot/tip: the reaching scenario needs a URDF file and its tip link")
+        cols, summary = _wbc.reach_run(str(robot), tip, algo, steps)
+        cols["status"] = np.array(cols["status"])
+        return Run(columns=cols, summary=json.loads(summary))
     cols, summary = _wbc.sim_run(scenario, algo, steps)
     cols["status"] = np.array(cols["status"])
     return Run(columns=cols, summary=json.loads(summary))
