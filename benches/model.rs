@@ -74,15 +74,14 @@ fn bench_chain<T: Real, const N: usize>(
     });
 }
 
-fn models(c: &mut Criterion) {
-    let s64 = ModelSettings::<f64>::default();
-    let s32 = ModelSettings::<f32>::default();
+/// The Panda's chain in `f64` and `f32`, from the generated `const` items.
+fn panda_chains() -> (Chain<f64, 7>, Chain<f32, 7>) {
     let p64 = Chain::new(
         &panda::in_f64::JOINTS,
         &panda::in_f64::BODIES,
         &panda::in_f64::TIP,
         panda::in_f64::GRAVITY,
-        &s64,
+        &ModelSettings::default(),
     )
     .unwrap();
     let p32 = Chain::new(
@@ -90,9 +89,16 @@ fn models(c: &mut Criterion) {
         &panda::in_f32::BODIES,
         &panda::in_f32::TIP,
         panda::in_f32::GRAVITY,
-        &s32,
+        &ModelSettings::default(),
     )
     .unwrap();
+    (p64, p32)
+}
+
+fn models(c: &mut Criterion) {
+    let s64 = ModelSettings::<f64>::default();
+    let s32 = ModelSettings::<f32>::default();
+    let (p64, p32) = panda_chains();
     let u64c = Chain::new(
         &ur5::in_f64::JOINTS,
         &ur5::in_f64::BODIES,
@@ -153,7 +159,9 @@ fn models(c: &mut Criterion) {
 /// The Panda's controller at the firmware's capacities (7 joints, 16 task rows, 4 levels).
 type PandaController<T> = Controller<T, 7, 14, 16, 4, 14, 32>;
 
-/// The firmware's reach (`panda_setup.rs`), in `T`: tasks, effort limits, reference.
+/// The firmware's reach (`panda_setup.rs`), in `T`: tasks, effort limits, reference. (Written
+/// again rather than included: the firmware's is `f32` only, with its own `sin_cos_f32`
+/// rotation for bit-identical torques; this one is generic over the scalar.)
 fn reach<T: Real>(
     chain: &Chain<T, 7>,
     lower: &[T; 7],
@@ -245,22 +253,7 @@ fn bench_step<T: Real>(c: &mut Criterion, chain: &Chain<T, 7>, lower: &[T; 7], u
 }
 
 fn steps(c: &mut Criterion) {
-    let p64 = Chain::new(
-        &panda::in_f64::JOINTS,
-        &panda::in_f64::BODIES,
-        &panda::in_f64::TIP,
-        panda::in_f64::GRAVITY,
-        &ModelSettings::default(),
-    )
-    .unwrap();
-    let p32 = Chain::new(
-        &panda::in_f32::JOINTS,
-        &panda::in_f32::BODIES,
-        &panda::in_f32::TIP,
-        panda::in_f32::GRAVITY,
-        &ModelSettings::default(),
-    )
-    .unwrap();
+    let (p64, p32) = panda_chains();
     bench_step(c, &p64, &panda::in_f64::LOWER, &panda::in_f64::UPPER);
     bench_step(c, &p32, &panda::in_f32::LOWER, &panda::in_f32::UPPER);
 }
