@@ -766,6 +766,16 @@ fn formulation_solve<'py>(
             std::thread::Builder::new()
                 .stack_size(64 << 20)
                 .spawn(move || -> FormOut {
+                    // (Not reached: the priorities were built above for "ghc" and "rhp".)
+                    let no_psi = || FormOut {
+                        status: wbc_kernel::qp::Status::from(wbc_kernel::qp::InputError::new(
+                            "psi",
+                            0,
+                            wbc_kernel::qp::InputErrorKind::Length,
+                        )),
+                        x: vec![],
+                        levels: vec![],
+                    };
                     let of = |r: &wbc_kernel::report::WbcReport<f64, PL>, x: &[f64]| FormOut {
                         status: r.status,
                         x: x.to_vec(),
@@ -805,18 +815,22 @@ fn formulation_solve<'py>(
                                 .collect();
                             FormOut { status, x, levels }
                         }
-                        "ghc" => {
-                            let mut g = Box::new(ghc::Ghc::<f64, PX, PH, GQ, PM, PL>::new(np));
-                            let psi = ghc_psi.expect("checked above");
-                            let r = g.solve(&ts, &psi, &s, false);
-                            of(&r, g.solution())
-                        }
-                        _ => {
-                            let mut h = Box::new(rhp::Rhp::<f64, PX, PQ, PM, PL, PL>::new());
-                            let psi = rhp_psi.expect("checked above");
-                            let r = h.solve(&ts, &psi, &s, false);
-                            of(&r, h.solution())
-                        }
+                        "ghc" => match ghc_psi {
+                            Some(psi) => {
+                                let mut g = Box::new(ghc::Ghc::<f64, PX, PH, GQ, PM, PL>::new(np));
+                                let r = g.solve(&ts, &psi, &s, false);
+                                of(&r, g.solution())
+                            }
+                            None => no_psi(),
+                        },
+                        _ => match rhp_psi {
+                            Some(psi) => {
+                                let mut h = Box::new(rhp::Rhp::<f64, PX, PQ, PM, PL, PL>::new());
+                                let r = h.solve(&ts, &psi, &s, false);
+                                of(&r, h.solution())
+                            }
+                            None => no_psi(),
+                        },
                     }
                 })
                 .map_err(|e| e.to_string())?
