@@ -26,6 +26,7 @@ class Run:
     summary: Dict[str, Any]
 
     def __getitem__(self, name: str) -> Any:
+        """The column ``name`` (``run["q"]`` is ``run.columns["q"]``)."""
         return self.columns[name]
 
 
