@@ -22,6 +22,36 @@ fn value_error(msg: impl Into<String>) -> PyErr {
     PyValueError::new_err(msg.into())
 }
 
+/// Runs `f` on a thread with a 64 MiB stack (the formulations' and simulations' workspaces
+/// are large), the GIL released meanwhile; a failed spawn or a panic is a `RuntimeError`.
+fn on_large_stack<R: Send + 'static>(
+    py: Python<'_>,
+    f: impl FnOnce() -> R + Send + 'static,
+) -> PyResult<R> {
+    py.detach(move || {
+        std::thread::Builder::new()
+            .stack_size(64 << 20)
+            .spawn(f)
+            .map_err(|e| e.to_string())?
+            .join()
+            .map_err(|_| "the computation panicked".to_string())
+    })
+    .map_err(PyRuntimeError::new_err)
+}
+
+/// A `rows x cols` array with entry `(i, j)` equal to `at(i, j)`.
+fn array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    at: impl Fn(usize, usize) -> f64,
+) -> Bound<'py, PyArray2<f64>> {
+    PyArray2::from_owned_array(
+        py,
+        numpy::ndarray::Array2::from_shape_fn((rows, cols), |(i, j)| at(i, j)),
+    )
+}
+
 /// A vector argument of length `n` (or its default when absent), checked: the name, the
 /// expected length, and no NaN.
 fn vector(
@@ -45,6 +75,15 @@ fn vector(
         return Err(value_error(format!("{name}[{i}] is NaN")));
     }
     Ok(out)
+}
+
+/// [`vector`] with every entry finite (a model state, a gradient), for required arguments.
+fn finite_vector(name: &str, v: PyReadonlyArray1<'_, f64>, n: usize) -> PyResult<Vec<f64>> {
+    let out = vector(name, Some(v), n, 0.0)?;
+    match out.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(value_error(format!("{name}[{i}] is not finite"))),
+        None => Ok(out),
+    }
 }
 
 /// A matrix argument of shape `(rows, cols)`, row-major, checked as [`vector`]; every entry
@@ -115,10 +154,7 @@ fn qp_data(
         return Err(value_error("f: a QP has at least one variable"));
     }
     let hv = matrix("H", &h, n, n)?;
-    let f = vector("f", Some(f), n, 0.0)?;
-    if let Some(i) = f.iter().position(|x| !x.is_finite()) {
-        return Err(value_error(format!("f[{i}] is not finite")));
-    }
+    let f = finite_vector("f", f, n)?;
     let (m, av) = match &a {
         Some(a) => {
             let rows = a.shape()[0];
@@ -385,12 +421,6 @@ impl NativeSolver {
     }
 }
 
-/// A rigid-body chain loaded from a URDF file, from its root link to `tip`.
-#[pyclass(module = "wbc._wbc")]
-pub struct NativeChain {
-    chain: urdf::UrdfChain,
-}
-
 /// What one evaluation gives, row-major.
 struct ModelOut {
     mass: Vec<f64>,
@@ -401,25 +431,37 @@ struct ModelOut {
     jdot_qd: Vec<f64>,
 }
 
-fn evaluate_n<const N: usize>(c: &urdf::UrdfChain, q: &[f64], qd: &[f64]) -> Option<ModelOut> {
+/// One evaluation at `(q, qd)` (each of the chain's length).
+type Evaluator = Box<dyn Fn(&[f64], &[f64]) -> ModelOut + Send + Sync>;
+
+/// A rigid-body chain loaded from a URDF file, from its root link to `tip`.
+#[pyclass(module = "wbc._wbc")]
+pub struct NativeChain {
+    chain: urdf::UrdfChain,
+    /// The kernel chain at its compile-time length, built once.
+    eval: Evaluator,
+}
+
+/// The evaluator of the kernel chain of `c` with `N` joints (`None` when `N` is not its
+/// length).
+fn evaluator<const N: usize>(c: &urdf::UrdfChain) -> Option<Evaluator> {
     let chain = c.chain::<N>()?;
-    let q = nalgebra::SVector::<f64, N>::from_column_slice(q);
-    let qd = nalgebra::SVector::<f64, N>::from_column_slice(qd);
-    let m = chain.evaluate(&q, &qd);
-    let rows = |r: usize, c: usize, at: &dyn Fn(usize, usize) -> f64| {
-        (0..r)
-            .flat_map(|i| (0..c).map(move |j| (i, j)))
-            .map(|(i, j)| at(i, j))
-            .collect::<Vec<f64>>()
-    };
-    Some(ModelOut {
-        mass: rows(N, N, &|i, j| m.mass[(i, j)]),
-        bias: m.bias.iter().copied().collect(),
-        tip_position: m.tip_position.iter().copied().collect(),
-        tip_rotation: rows(3, 3, &|i, j| m.tip_rotation[(i, j)]),
-        jacobian: rows(6, N, &|i, j| m.jacobian[(i, j)]),
-        jdot_qd: m.jdot_qd.iter().copied().collect(),
-    })
+    Some(Box::new(move |q: &[f64], qd: &[f64]| {
+        let q = nalgebra::SVector::<f64, N>::from_column_slice(q);
+        let qd = nalgebra::SVector::<f64, N>::from_column_slice(qd);
+        let m = chain.evaluate(&q, &qd);
+        let flat = |r: usize, c: usize, at: &dyn Fn(usize, usize) -> f64| {
+            (0..r * c).map(|k| at(k / c, k % c)).collect::<Vec<f64>>()
+        };
+        ModelOut {
+            mass: flat(N, N, &|i, j| m.mass[(i, j)]),
+            bias: m.bias.iter().copied().collect(),
+            tip_position: m.tip_position.iter().copied().collect(),
+            tip_rotation: flat(3, 3, &|i, j| m.tip_rotation[(i, j)]),
+            jacobian: flat(6, N, &|i, j| m.jacobian[(i, j)]),
+            jdot_qd: m.jdot_qd.iter().copied().collect(),
+        }
+    }))
 }
 
 #[pymethods]
@@ -429,13 +471,21 @@ impl NativeChain {
     fn new(path: &str, tip: &str) -> PyResult<Self> {
         let chain = urdf::load_file(std::path::Path::new(path), tip)
             .map_err(|e| value_error(format!("{path}: {e}")))?;
-        if !(1..=12).contains(&chain.dof()) {
-            return Err(value_error(format!(
+        macro_rules! dispatch {
+            ($($k:literal)*) => {
+                match chain.dof() {
+                    $($k => evaluator::<$k>(&chain),)*
+                    _ => None,
+                }
+            };
+        }
+        let eval = dispatch!(1 2 3 4 5 6 7 8 9 10 11 12).ok_or_else(|| {
+            value_error(format!(
                 "{path}: the chain has {} movable joints; the bindings evaluate 1 to 12",
                 chain.dof()
-            )));
-        }
-        Ok(Self { chain })
+            ))
+        })?;
+        Ok(Self { chain, eval })
     }
 
     /// Number of movable joints.
@@ -468,34 +518,16 @@ impl NativeChain {
         qd: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.chain.dof();
-        let q = vector("q", Some(q), n, 0.0)?;
-        let qd = vector("qd", Some(qd), n, 0.0)?;
-        for (name, v) in [("q", &q), ("qd", &qd)] {
-            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                return Err(value_error(format!("{name}[{i}] is not finite")));
-            }
-        }
-        macro_rules! dispatch {
-            ($($k:literal)*) => {
-                match n {
-                    $($k => evaluate_n::<$k>(&self.chain, &q, &qd),)*
-                    _ => None,
-                }
-            };
-        }
-        let m = dispatch!(1 2 3 4 5 6 7 8 9 10 11 12)
-            .ok_or_else(|| PyRuntimeError::new_err("the chain could not be built"))?;
-        let mat = |v: &[f64], r: usize, c: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let rows: Vec<Vec<f64>> = v.chunks(c).map(|s| s.to_vec()).collect();
-            debug_assert_eq!(rows.len(), r);
-            PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
-        };
+        let q = finite_vector("q", q, n)?;
+        let qd = finite_vector("qd", qd, n)?;
+        let m = (self.eval)(&q, &qd);
+        let mat = |v: &[f64], r: usize, c: usize| array2(py, r, c, |i, j| v[i * c + j]);
         let out = PyDict::new(py);
-        out.set_item("M", mat(&m.mass, n, n)?)?;
+        out.set_item("M", mat(&m.mass, n, n))?;
         out.set_item("bias", PyArray1::from_slice(py, &m.bias))?;
         out.set_item("tip_position", PyArray1::from_slice(py, &m.tip_position))?;
-        out.set_item("tip_rotation", mat(&m.tip_rotation, 3, 3)?)?;
-        out.set_item("jacobian", mat(&m.jacobian, 6, n)?)?;
+        out.set_item("tip_rotation", mat(&m.tip_rotation, 3, 3))?;
+        out.set_item("jacobian", mat(&m.jacobian, 6, n))?;
         out.set_item("jdot_qd", PyArray1::from_slice(py, &m.jdot_qd))?;
         Ok(out)
     }
@@ -537,36 +569,22 @@ fn sim_run<'py>(
         }
         opts.steps = s;
     }
-    // On a thread with a large stack (the controllers' workspaces are large), the GIL released.
-    let r = py
-        .detach(|| {
-            std::thread::Builder::new()
-                .stack_size(64 << 20)
-                .spawn(move || run(sc, al, &opts))
-                .map_err(|e| e.to_string())?
-                .join()
-                .map_err(|_| "the simulation panicked".to_string())?
-                .map_err(|e| e.to_string())
-        })
-        .map_err(PyRuntimeError::new_err)?;
+    let r = on_large_stack(py, move || run(sc, al, &opts))?
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let cols = PyDict::new(py);
     let tr = &r.trajectory;
     let scalar =
         |f: &dyn Fn(&wbc_host::sim::arm::Sample) -> f64| -> Vec<f64> { tr.iter().map(f).collect() };
     let block = |k: usize, f: &dyn Fn(&wbc_host::sim::arm::Sample, usize) -> f64| {
-        let rows: Vec<Vec<f64>> = tr
-            .iter()
-            .map(|s| (0..k).map(|i| f(s, i)).collect())
-            .collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        array2(py, tr.len(), k, |row, i| f(&tr[row], i))
     };
     cols.set_item("t", PyArray1::from_vec(py, scalar(&|s| s.t)))?;
-    cols.set_item("q", block(4, &|s, i| s.q[i])?)?;
-    cols.set_item("qd", block(4, &|s, i| s.qd[i])?)?;
-    cols.set_item("qdd", block(4, &|s, i| s.qdd[i])?)?;
-    cols.set_item("tau", block(4, &|s, i| s.tau[i])?)?;
-    cols.set_item("tcp", block(3, &|s, i| s.tcp[i])?)?;
-    cols.set_item("tcp_ref", block(3, &|s, i| s.tcp_ref[i])?)?;
+    cols.set_item("q", block(4, &|s, i| s.q[i]))?;
+    cols.set_item("qd", block(4, &|s, i| s.qd[i]))?;
+    cols.set_item("qdd", block(4, &|s, i| s.qdd[i]))?;
+    cols.set_item("tau", block(4, &|s, i| s.tau[i]))?;
+    cols.set_item("tcp", block(3, &|s, i| s.tcp[i]))?;
+    cols.set_item("tcp_ref", block(3, &|s, i| s.tcp_ref[i]))?;
     cols.set_item("alpha", PyArray1::from_vec(py, scalar(&|s| s.alpha)))?;
     cols.set_item(
         "limit_target",
@@ -759,85 +777,71 @@ fn formulation_solve<'py>(
             "algo: {algo:?} is none of \"wqp\", \"hqp-nullspace\", \"hqp-original\", \"ghc\", \"rhp\""
         )));
     }
-    // The workspaces are large: built and solved on a thread with a large stack, the GIL
-    // released.
-    let out: FormOut = py
-        .detach(move || {
-            std::thread::Builder::new()
-                .stack_size(64 << 20)
-                .spawn(move || -> FormOut {
-                    // (Not reached: the priorities were built above for "ghc" and "rhp".)
-                    let no_psi = || FormOut {
-                        status: wbc_kernel::qp::Status::from(wbc_kernel::qp::InputError::new(
-                            "psi",
-                            0,
-                            wbc_kernel::qp::InputErrorKind::Length,
-                        )),
-                        x: vec![],
-                        levels: vec![],
-                    };
-                    let of = |r: &wbc_kernel::report::WbcReport<f64, PL>, x: &[f64]| FormOut {
-                        status: r.status,
-                        x: x.to_vec(),
-                        levels: r.level[..r.levels.min(PL)].to_vec(),
-                    };
-                    match algo_owned.as_str() {
-                        "wqp" => {
-                            let mut w = Box::new(wbc_kernel::wqp::Wqp::<f64, PX, PQ, PM>::new());
-                            let r = w.solve(&ts, &s, false);
-                            of(&r, w.solution())
-                        }
-                        "hqp-nullspace" => {
-                            let mut h =
-                                Box::new(
-                                    wbc_kernel::hqp::HqpNullspace::<f64, PX, PQ, PM, PL>::new(),
-                                );
-                            let r = h.solve(&ts, &s, false);
-                            of(&r, h.solution())
-                        }
-                        "hqp-original" => {
-                            let mut h =
-                                hqp_original::HqpOriginal::new(hqp_original::Backend::Kernel);
-                            let (x, lv) = h.solve(&ts, &s, |_, _| {});
-                            let status = lv
-                                .iter()
-                                .map(|l| l.status)
-                                .find(|st| *st != wbc_kernel::qp::Status::Optimal)
-                                .unwrap_or(wbc_kernel::qp::Status::Optimal);
-                            let levels = lv
-                                .iter()
-                                .map(|l| wbc_kernel::report::LevelReport {
-                                    status: l.status,
-                                    iterations: l.iterations,
-                                    fallback: l.fallback,
-                                    ..Default::default()
-                                })
-                                .collect();
-                            FormOut { status, x, levels }
-                        }
-                        "ghc" => match ghc_psi {
-                            Some(psi) => {
-                                let mut g = Box::new(ghc::Ghc::<f64, PX, PH, GQ, PM, PL>::new(np));
-                                let r = g.solve(&ts, &psi, &s, false);
-                                of(&r, g.solution())
-                            }
-                            None => no_psi(),
-                        },
-                        _ => match rhp_psi {
-                            Some(psi) => {
-                                let mut h = Box::new(rhp::Rhp::<f64, PX, PQ, PM, PL, PL>::new());
-                                let r = h.solve(&ts, &psi, &s, false);
-                                of(&r, h.solution())
-                            }
-                            None => no_psi(),
-                        },
-                    }
-                })
-                .map_err(|e| e.to_string())?
-                .join()
-                .map_err(|_| "the solve panicked".to_string())
-        })
-        .map_err(PyRuntimeError::new_err)?;
+    // The workspaces are large: built and solved on a large stack, the GIL released.
+    let out: FormOut = on_large_stack(py, move || -> FormOut {
+        // (Not reached: the priorities were built above for "ghc" and "rhp".)
+        let no_psi = || FormOut {
+            status: wbc_kernel::qp::Status::from(wbc_kernel::qp::InputError::new(
+                "psi",
+                0,
+                wbc_kernel::qp::InputErrorKind::Length,
+            )),
+            x: vec![],
+            levels: vec![],
+        };
+        let of = |r: &wbc_kernel::report::WbcReport<f64, PL>, x: &[f64]| FormOut {
+            status: r.status,
+            x: x.to_vec(),
+            levels: r.level[..r.levels.min(PL)].to_vec(),
+        };
+        match algo_owned.as_str() {
+            "wqp" => {
+                let mut w = Box::new(wbc_kernel::wqp::Wqp::<f64, PX, PQ, PM>::new());
+                let r = w.solve(&ts, &s, false);
+                of(&r, w.solution())
+            }
+            "hqp-nullspace" => {
+                let mut h = Box::new(wbc_kernel::hqp::HqpNullspace::<f64, PX, PQ, PM, PL>::new());
+                let r = h.solve(&ts, &s, false);
+                of(&r, h.solution())
+            }
+            "hqp-original" => {
+                let mut h = hqp_original::HqpOriginal::new(hqp_original::Backend::Kernel);
+                let (x, lv) = h.solve(&ts, &s, |_, _| {});
+                let status = lv
+                    .iter()
+                    .map(|l| l.status)
+                    .find(|st| *st != wbc_kernel::qp::Status::Optimal)
+                    .unwrap_or(wbc_kernel::qp::Status::Optimal);
+                let levels = lv
+                    .iter()
+                    .map(|l| wbc_kernel::report::LevelReport {
+                        status: l.status,
+                        iterations: l.iterations,
+                        fallback: l.fallback,
+                        ..Default::default()
+                    })
+                    .collect();
+                FormOut { status, x, levels }
+            }
+            "ghc" => match ghc_psi {
+                Some(psi) => {
+                    let mut g = Box::new(ghc::Ghc::<f64, PX, PH, GQ, PM, PL>::new(np));
+                    let r = g.solve(&ts, &psi, &s, false);
+                    of(&r, g.solution())
+                }
+                None => no_psi(),
+            },
+            _ => match rhp_psi {
+                Some(psi) => {
+                    let mut h = Box::new(rhp::Rhp::<f64, PX, PQ, PM, PL, PL>::new());
+                    let r = h.solve(&ts, &psi, &s, false);
+                    of(&r, h.solution())
+                }
+                None => no_psi(),
+            },
+        }
+    })?;
     let d = PyDict::new(py);
     let (status, message, _) = map_kernel_status(&out.status);
     d.set_item("status", status)?;
@@ -877,34 +881,21 @@ fn reach_run<'py>(
     let chain = urdf::load_file(std::path::Path::new(urdf), tip)
         .map_err(|e| value_error(format!("{urdf}: {e}")))?;
     let tip = tip.to_string();
-    let r = py
-        .detach(move || {
-            std::thread::Builder::new()
-                .stack_size(64 << 20)
-                .spawn(move || run_reach(&chain, &tip, al, steps))
-                .map_err(|e| e.to_string())?
-                .join()
-                .map_err(|_| "the simulation panicked".to_string())?
-        })
-        .map_err(value_error)?;
+    let r = on_large_stack(py, move || run_reach(&chain, &tip, al, steps))?.map_err(value_error)?;
     let n = r.joints.len();
     let sm = &r.samples;
     let block = |k: usize, f: &dyn Fn(&wbc_host::sim::reach::ReachSample, usize) -> f64| {
-        let rows: Vec<Vec<f64>> = sm
-            .iter()
-            .map(|s| (0..k).map(|i| f(s, i)).collect())
-            .collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        array2(py, sm.len(), k, |row, i| f(&sm[row], i))
     };
     let cols = PyDict::new(py);
     cols.set_item(
         "t",
         PyArray1::from_vec(py, sm.iter().map(|s| s.t).collect()),
     )?;
-    cols.set_item("q", block(n, &|s, i| s.q[i])?)?;
-    cols.set_item("qd", block(n, &|s, i| s.qd[i])?)?;
-    cols.set_item("tau", block(n, &|s, i| s.tau[i])?)?;
-    cols.set_item("tip", block(3, &|s, i| s.tip[i])?)?;
+    cols.set_item("q", block(n, &|s, i| s.q[i]))?;
+    cols.set_item("qd", block(n, &|s, i| s.qd[i]))?;
+    cols.set_item("tau", block(n, &|s, i| s.tau[i]))?;
+    cols.set_item("tip", block(3, &|s, i| s.tip[i]))?;
     cols.set_item(
         "position_error",
         PyArray1::from_vec(py, sm.iter().map(|s| s.position_error).collect()),
