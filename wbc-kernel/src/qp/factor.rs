@@ -19,21 +19,21 @@ pub(crate) enum Factor {
     Indefinite,
 }
 
-/// Factorises the leading `n x n` block of `h + shift I` (lower triangle read) as `L L'` into
-/// `work` and writes `J = L^{-T}` (upper triangular) into `j`.
+/// Factorises the leading `n x n` block of `h + shift I` (lower triangle read) as `L L'` and
+/// writes `U = L'` (upper triangular) into `work`; [`invert_factor`] turns it into
+/// `J = L^{-T}`, [`solve_factored`] solves with it.
 ///
 /// Each pivot `d_i` is judged against its own diagonal entry `g_i = h_ii + shift` (the part of
 /// column `i` left after eliminating the columns before it, a scale-free measure of
 /// dependence): `g_i < 0` or `d_i < -neg * g_i` gives [`Factor::Indefinite`],
 /// `d_i <= tiny * g_i` gives [`Factor::Singular`].
-pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
+pub(crate) fn cholesky<T: Real, const N: usize>(
     h: &SMatrix<T, N, N>,
     shift: T,
     n: usize,
     tiny: T,
     neg: T,
     work: &mut SMatrix<T, N, N>,
-    j: &mut SMatrix<T, N, N>,
 ) -> Factor {
     // Only the leading block of the compile-time storage exists: `n <= N` (clamped once, so
     // that every index below is provably in range).
@@ -63,6 +63,17 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
         }
         *at_mut(work, i, i) = d.root();
     }
+    Factor::Ok
+}
+
+/// Writes `J = L^{-T}` (upper triangular, leading `n x n` block) into `j` from the factor
+/// `U = L'` that [`cholesky`] left in `work`.
+pub(crate) fn invert_factor<T: Real, const N: usize>(
+    work: &SMatrix<T, N, N>,
+    n: usize,
+    j: &mut SMatrix<T, N, N>,
+) {
+    let n = n.min(N);
     // X = L^{-1}, column by column: column c solves L v = e_c (v is zero above c), built in
     // `j`'s column c so that the inner products are contiguous; transposed to J = X' below.
     // Nothing is cleared first: the products read only entries written before them (rows
@@ -85,7 +96,29 @@ pub(crate) fn cholesky_inverse<T: Real, const N: usize>(
             *at_mut(j, i, c) = T::zero();
         }
     }
-    Factor::Ok
+}
+
+/// `x -= (L L')^{-1} g` with the factor `U = L'` that [`cholesky`] left in `work` (leading
+/// `n` entries): two triangular solves, `n^2` multiply-adds, where forming `J` first costs
+/// `n^3 / 3` more. `g` is used as scratch.
+pub(crate) fn solve_factored<T: Real, const N: usize>(
+    work: &SMatrix<T, N, N>,
+    n: usize,
+    g: &mut [T],
+    x: &mut [T],
+) {
+    let n = n.min(N).min(g.len()).min(x.len());
+    // L y = g: row i of L is column i of U (contiguous).
+    for i in 0..n {
+        let s = dot(col(work, i, i), &g[..i]);
+        g[i] = (g[i] - s) / at(work, i, i);
+    }
+    // U w = y, column by column: w_k, then its column removed from the entries above it.
+    for k in (0..n).rev() {
+        let w = g[k] / at(work, k, k);
+        x[k] -= w;
+        axpy(&mut g[..k], -w, col(work, k, k));
+    }
 }
 
 /// A Givens rotation `(c, s)` with `c a + s b = h >= 0` and `-s a + c b = 0`; returns `h`.

@@ -20,7 +20,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::factor::{at, at_mut, axpy, cholesky_inverse, col, dot, givens, rotate_columns, Factor};
+use super::factor::{
+    at, at_mut, axpy, cholesky, col, dot, givens, invert_factor, rotate_columns, solve_factored,
+    Factor,
+};
 use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
 use crate::scalar::zero_matrix;
@@ -91,10 +94,16 @@ pub struct QpSolver<T: Real, const N: usize, const M: usize> {
     /// At most one entry per working-set member, so `N` of them.
     y_set: [u32; N],
     y_len: usize,
-    /// `J = L^{-T} Q`.
+    /// `J = L^{-T} Q` (formed only once a constraint needs it: `j_pending`).
     j: SMatrix<T, N, N>,
-    /// Upper-triangular `R` of the working set (leading `q x q`); also scratch for `L`.
+    /// Upper-triangular `R` of the working set (leading `q x q`); while `j_pending`, the
+    /// Cholesky factor `U = L'` of the last factorisation.
     r: SMatrix<T, N, N>,
+    /// `J` is not formed yet from the factor `U` in `r` (the working set is empty): the
+    /// unconstrained minimiser is two triangular solves with `U`, and most control-loop QPs
+    /// end there, with no constraint ever entering. [`QpSolver::ensure_j`] forms `J` before
+    /// the first use.
+    j_pending: bool,
     /// Multipliers of the working set, in working-set order.
     u: SVector<T, N>,
     d: SVector<T, N>,
@@ -160,6 +169,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             y_len: 0,
             j: zero_matrix(),
             r: zero_matrix(),
+            j_pending: false,
             u: zero_matrix(),
             d: zero_matrix(),
             z: zero_matrix(),
@@ -754,7 +764,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // J = L^{-T} Q of the last solve, for this H.
             Factor::Ok
         } else {
-            cholesky_inverse(&p.h, rho, n, s.singular_tol, neg, &mut self.r, &mut self.j)
+            self.factor(p, rho, s.singular_tol, neg)
         };
         match first {
             Factor::Ok => {}
@@ -792,7 +802,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                     s.singular_tol
                 };
                 self.rho_min = (floor * curv).smaller(rho);
-                match cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j) {
+                match self.factor(p, rho, T::zero(), neg) {
                     Factor::Ok => {}
                     _ => {
                         self.q = 0;
@@ -956,10 +966,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     fn refactor(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>, rho: T) -> bool {
         let (n, m, q) = self.sizes();
         let neg = s.singular_tol.root();
-        if !matches!(
-            cholesky_inverse(&p.h, rho, n, T::zero(), neg, &mut self.r, &mut self.j),
-            Factor::Ok
-        ) {
+        if !matches!(self.factor(p, rho, T::zero(), neg), Factor::Ok) {
             self.q = 0;
             self.clear_members(n, m);
             return false;
@@ -1091,6 +1098,13 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// no round-off in `x` (it would leave `eps |x0| = 1e27` in a solution of size `1e2`).
     fn equality_point(&mut self, p: &QpProblem<T, N, M>) {
         let (n, _, q) = self.sizes();
+        if self.j_pending {
+            // No member (a member's `d` formed `J`): `x = base - H^{-1} feff` from the factor.
+            self.x.copy_from(&self.base);
+            let mut g = self.feff;
+            solve_factored(&self.r, n, g.as_mut_slice(), self.x.as_mut_slice());
+            return;
+        }
         for k in 0..q {
             let c = self.act[k];
             let (_, b) = side(p, n, c);
@@ -1185,8 +1199,27 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
     }
 
+    /// Factorises `H + rho I` into `U = L'` in `r` (`J` pending); see [`cholesky`].
+    fn factor(&mut self, p: &QpProblem<T, N, M>, rho: T, tiny: T, neg: T) -> Factor {
+        let (n, _, _) = self.sizes();
+        let f = cholesky(&p.h, rho, n, tiny, neg, &mut self.r);
+        self.j_pending = matches!(f, Factor::Ok);
+        f
+    }
+
+    /// Forms `J = L^{-T}` from the factor in `r` if it is still pending (the working set is
+    /// then empty, so `r` holds nothing else).
+    fn ensure_j(&mut self) {
+        if self.j_pending {
+            let (n, _, _) = self.sizes();
+            invert_factor(&self.r, n, &mut self.j);
+            self.j_pending = false;
+        }
+    }
+
     /// `d = J' n_c`.
     fn compute_d(&mut self, p: &QpProblem<T, N, M>, c: ActiveConstraint) {
+        self.ensure_j();
         let (n, _, _) = self.sizes();
         let id = c.id as usize;
         let sg = if c.upper { -T::one() } else { T::one() };
