@@ -120,6 +120,21 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         Ok(())
     }
 
+    /// `dst[..r] = N[i][..r]` (row `i` of the basis), the rest of `dst` zero, and its squared
+    /// norm; for `i >= nx` (no such row) `dst` is all zero.
+    pub(crate) fn row_into<const K: usize>(&self, i: usize, dst: &mut [T; K]) -> T {
+        let mut s = T::zero();
+        let mut cols = self.columns().iter().filter(|_| i < self.nx);
+        for d in dst.iter_mut() {
+            *d = match cols.next() {
+                Some(c) => c.get(i).copied().unwrap_or(T::zero()),
+                None => T::zero(),
+            };
+            s += *d * *d;
+        }
+        s
+    }
+
     /// `out[..r] = N' a` for a row `a` of length `nx`.
     /// Entries `r..` of `out` are set to zero.
     pub fn project(&self, a: &[T], out: &mut SVector<T, NX>) {

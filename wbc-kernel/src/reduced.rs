@@ -31,6 +31,11 @@ pub(crate) struct Reduced<T: Real, const NX: usize, const NQ: usize, const MQ: u
     /// Frozen slacks `v*` of the soft rows solved so far, in row order.
     pub vstar: SVector<T, MQ>,
     ahat: SVector<T, NX>,
+    /// A block of the level's projected equality rows, transposed (`eq_cols[p][k]` is entry
+    /// `p` of the block's row `k`), and their weights, for the Gram update of `H`
+    /// ([`add_gram`]): kept here, not on the stack, so that nothing is cleared per build.
+    eq_cols: [[T; EQ_BLOCK]; NX],
+    eq_w: [T; EQ_BLOCK],
     /// The QP of the last build.
     pub qp: QpProblem<T, NQ, MQ>,
 }
@@ -56,6 +61,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             x: zero_matrix(),
             vstar: zero_matrix(),
             ahat: zero_matrix(),
+            eq_cols: [[T::ZERO; EQ_BLOCK]; NX],
+            eq_w: [T::ZERO; EQ_BLOCK],
             qp: QpProblem::empty(),
         }
     }
@@ -190,7 +197,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 InputErrorKind::Capacity,
             ));
         }
-        self.qp.reset(nz, m)?;
+        // Every row below is written over its whole length and, with tasks' coordinates and
+        // no slack, H's leading block by `add_gram` and the mirror: nothing to clear first.
+        // Slack columns (and the dummy variable) take the clearing reset.
+        let writes_all = soft_here == 0 && r > 0;
+        self.qp.resize(nz, m, !writes_all)?;
         let xs = self.x;
         let xsl = &xs.as_slice()[..nx];
         let clamp = carry.clamp;
@@ -205,38 +216,56 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         };
         let mut row = 0;
         let mut col = r;
+        // Equality rows waiting in `eq_rows` for the Gram update of H, and whether one
+        // update has written H's block yet (the first assigns, later ones add).
+        let mut pending = 0;
+        let mut gram_started = false;
         for i in carry.rows.clone() {
             let a = ts.task_row(i);
             let (kind, w, lo, hi) = ts.task_row_info(i)?;
-            self.basis.project(a, &mut self.ahat);
             let ax = dot(a, xsl);
             match kind {
                 RowKind::Equality => {
-                    let e = ax - lo;
-                    // H += w â â', f += w e â. `project` zeroes â beyond `r`, so whole columns
-                    // of the compile-time length are updated (unrolled; the extra entries add
-                    // zero, and the upper triangle is rewritten from the lower one below).
+                    self.basis.project(a, &mut self.ahat);
+                    // f += w e â (`project` zeroes â beyond `r`: whole columns of the
+                    // compile-time length, unrolled; the extra entries add zero).
+                    let we = w * (ax - lo);
                     let ahat = &self.ahat.data.0[0];
-                    let h = &mut self.qp.hessian_mut().data.0;
-                    for (hc, &aq) in h.iter_mut().zip(ahat.iter()).take(r) {
-                        let wa = w * aq;
-                        for (hp, &ap) in hc.iter_mut().zip(ahat.iter()) {
-                            *hp += wa * ap;
+                    for (fp, &ap) in self.qp.f.data.0[0].iter_mut().zip(ahat.iter()) {
+                        *fp += we * ap;
+                    }
+                    // Into slot `pending` of the block (`pending < EQ_BLOCK`: a full block
+                    // is added to H at once below).
+                    for (c, &ap) in self.eq_cols.iter_mut().zip(ahat.iter()) {
+                        if let Some(e) = c.get_mut(pending) {
+                            *e = ap;
                         }
                     }
-                    let we = w * e;
-                    let f = &mut self.qp.linear_mut().data.0[0];
-                    for (fp, &ap) in f.iter_mut().zip(ahat.iter()) {
-                        *fp += we * ap;
+                    if let Some(wk) = self.eq_w.get_mut(pending) {
+                        *wk = w;
+                    }
+                    pending += 1;
+                    if pending == EQ_BLOCK {
+                        let h = &mut self.qp.h.data.0;
+                        add_gram::<T, NX, NQ, EQ_BLOCK>(
+                            h,
+                            &self.eq_cols,
+                            &self.eq_w,
+                            r,
+                            !gram_started,
+                        );
+                        gram_started = true;
+                        pending = 0;
                     }
                 }
                 RowKind::SoftInequality => {
+                    self.basis.project(a, &mut self.ahat);
                     // `col < r + soft_here <= NQ` (checked above); set_a refuses it otherwise.
                     let h = &mut self.qp.hessian_mut().data.0;
                     if let Some(d) = h.get_mut(col).and_then(|c| c.get_mut(col)) {
                         *d += w;
                     }
-                    self.set_projected_row(row, r)?;
+                    self.set_projected_row(row)?;
                     self.qp.set_a(row, col, T::one())?;
                     // The carried soft rows are not clamped: their slack absorbs violation.
                     self.qp
@@ -244,6 +273,34 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     row += 1;
                     col += 1;
                 }
+            }
+        }
+        // The last, partial block, as a block of 2, 4 or 8 slots (the fewest that hold it):
+        // the unused slots are zero (weight and entries, so that no stale entry meets a zero
+        // weight) and add nothing.
+        if pending > 0 || !gram_started {
+            let slots = if pending <= 2 {
+                2
+            } else if pending <= 4 {
+                4
+            } else {
+                EQ_BLOCK
+            };
+            for k in pending..slots {
+                for c in self.eq_cols.iter_mut() {
+                    if let Some(e) = c.get_mut(k) {
+                        *e = T::zero();
+                    }
+                }
+                if let Some(wk) = self.eq_w.get_mut(k) {
+                    *wk = T::zero();
+                }
+            }
+            let (h, cols, w) = (&mut self.qp.h.data.0, &self.eq_cols, &self.eq_w);
+            match slots {
+                2 => add_gram::<T, NX, NQ, 2>(h, cols, w, r, !gram_started),
+                4 => add_gram::<T, NX, NQ, 4>(h, cols, w, r, !gram_started),
+                _ => add_gram::<T, NX, NQ, EQ_BLOCK>(h, cols, w, r, !gram_started),
             }
         }
         // Soft rows of higher levels, with their slacks frozen (16d).
@@ -265,7 +322,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             };
             let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
             self.prune_projected(dot(a, a), s.rank_tol);
-            self.set_projected_row(row, r)?;
+            self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
             ordinal += 1;
@@ -276,7 +333,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.basis.project(c, &mut self.ahat);
             let (l, h) = interval(lo, hi, dot(c, xsl));
             self.prune_projected(dot(c, c), s.rank_tol);
-            self.set_projected_row(row, r)?;
+            self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
@@ -286,24 +343,28 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 continue;
             }
             let (l, h) = interval(lo, hi, xj);
-            self.basis.row(j, &mut self.ahat)?;
-            self.prune_projected(T::one(), s.rank_tol);
-            self.set_projected_row(row, r)?;
+            // Row j of N straight into the QP's row (`row < m`, counted above), pruned as
+            // `prune_projected` prunes (a bound's normal has norm 1).
+            let Some(dst) = self.qp.at.data.0.get_mut(row) else {
+                return Err(InputError::new("A", row * nz, InputErrorKind::Length));
+            };
+            if self.basis.row_into(j, dst) <= s.rank_tol * s.rank_tol {
+                dst.fill(T::zero());
+            }
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        // Regularise the diagonal and mirror the lower triangle into the upper one.
-        let h = &mut self.qp.hessian_mut().data.0;
-        for p in 0..nz.min(NQ) {
-            for q in 0..p {
-                let low = h.get(q).and_then(|c| c.get(p)).copied();
-                if let (Some(low), Some(up)) = (low, h.get_mut(p).and_then(|c| c.get_mut(q))) {
-                    *up = low;
-                }
+        // Mirror the lower triangle of the tasks' block into the upper one (the slacks'
+        // columns are diagonal) and regularise the diagonal.
+        let h = &mut self.qp.h.data.0;
+        let rr = r.min(NQ);
+        for q in 0..rr {
+            for p in q + 1..rr {
+                h[p][q] = h[q][p];
             }
-            if let Some(d) = h.get_mut(p).and_then(|c| c.get_mut(p)) {
-                *d += s.regularization;
-            }
+        }
+        for (p, c) in h.iter_mut().enumerate().take(nz) {
+            c[p] += s.regularization;
         }
         Ok(())
     }
@@ -322,22 +383,19 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         }
     }
 
-    /// Row `row` of the QP's `A`, columns `0..r`, from `ahat`.
-    fn set_projected_row(&mut self, row: usize, r: usize) -> Result<(), InputError> {
-        let n = self.qp.n();
-        let dst = self.qp.row_mut(row);
-        if dst.len() < r {
+    /// Row `row` of the QP's `A` over its whole storage: `ahat` (zero beyond `r`), then
+    /// zeros (the slack columns; `set_a` marks a row's own slack after this).
+    fn set_projected_row(&mut self, row: usize) -> Result<(), InputError> {
+        let (n, m) = (self.qp.n(), self.qp.m());
+        let Some(dst) = self.qp.at.data.0.get_mut(row).filter(|_| row < m) else {
             // The flat index of the row's first entry.
             return Err(InputError::new("A", row * n, InputErrorKind::Length));
-        }
-        // A loop of the compile-time length of `ahat` (unrolled), not a copy of the runtime
-        // length `r` (a call to the target's `memcpy`, dearer than the copy at these sizes).
-        for (i, &v) in self.ahat.data.0[0].iter().enumerate() {
-            if i < r {
-                if let Some(d) = dst.get_mut(i) {
-                    *d = v;
-                }
-            }
+        };
+        // Loops of the compile-time lengths (unrolled), not a copy of the runtime length `r`
+        // (a call to the target's `memcpy`, dearer than the copy at these sizes).
+        let ahat = &self.ahat.data.0[0];
+        for (i, d) in dst.iter_mut().enumerate() {
+            *d = ahat.get(i).copied().unwrap_or(T::zero());
         }
         Ok(())
     }
@@ -366,5 +424,44 @@ pub(crate) fn soft_distance<
         hi - ax
     } else {
         T::zero()
+    }
+}
+
+/// Equality rows per Gram update of `H` (the arm's and the Panda's levels have at most 7).
+const EQ_BLOCK: usize = 8;
+
+/// `H += sum_k w_k â_k â_k'` (`assign`: `H =`) over the first `K` rows of a block of
+/// projected rows given by columns (`cols[p][k]` is entry `p` of row `k`; weights `w`), lower
+/// triangle of the leading `r x r` block (column `q`, rows `q..r`). Each entry is summed in row
+/// order with the products formed as `(w a_q) a_p`: the same terms, added in the same order,
+/// as one rank-one update per row (zero slots add zero), with one load and store of an entry
+/// per block instead of per row, and only the `r (r + 1) / 2` entries that exist.
+fn add_gram<T: Real, const NX: usize, const NQ: usize, const K: usize>(
+    h: &mut [[T; NQ]; NQ],
+    cols: &[[T; EQ_BLOCK]; NX],
+    w: &[T; EQ_BLOCK],
+    r: usize,
+    assign: bool,
+) {
+    // (One instance per block size `K`: with `K` a runtime count the optimiser unrolled the
+    // whole triangle for every count, 14 KB of flash for the arm's 8 x 8 block.)
+    for (q, hc) in h.iter_mut().enumerate() {
+        let (Some(hq), Some(cq)) = (hc.get_mut(q..r), cols.get(q..r)) else {
+            break;
+        };
+        // `w_k a_k[q]`, once per column (the first entry of `cq` is row `q`).
+        let mut wa = [T::zero(); K];
+        if let Some(c0) = cq.first() {
+            for ((x, &wk), &a) in wa.iter_mut().zip(w).zip(c0) {
+                *x = wk * a;
+            }
+        }
+        for (hp, cp) in hq.iter_mut().zip(cq) {
+            let mut acc = if assign { T::zero() } else { *hp };
+            for (&x, &a) in wa.iter().zip(cp) {
+                acc += x * a;
+            }
+            *hp = acc;
+        }
     }
 }

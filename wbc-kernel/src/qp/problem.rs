@@ -63,6 +63,13 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     /// (only the leading blocks are touched, so a large-capacity problem resets cheaply).
     /// On error the problem is left unchanged.
     pub fn reset(&mut self, n: usize, m: usize) -> Result<(), InputError> {
+        self.resize(n, m, true)
+    }
+
+    /// [`QpProblem::reset`] without clearing `H` and `A` (`clear = false`): for a caller that
+    /// then writes the leading `n x n` block of `H` and the leading `n` entries of each of
+    /// the `m` rows itself (the formulations' reduced QPs), so that nothing is written twice.
+    pub(crate) fn resize(&mut self, n: usize, m: usize, clear: bool) -> Result<(), InputError> {
         if n == 0 {
             return Err(InputError::new("n", 0, InputErrorKind::Length));
         }
@@ -74,7 +81,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         }
         self.n = n;
         self.m = m;
-        if N <= 16 {
+        if clear && N <= 16 {
             // Small capacity (a controller's QP): clear whole columns of the compile-time
             // length, unrolled, instead of runtime-length fills (a memset call each).
             for c in self.h.data.0.iter_mut().take(n) {
@@ -83,7 +90,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
             for c in self.at.data.0.iter_mut().take(m) {
                 *c = [T::zero(); N];
             }
-        } else {
+        } else if clear {
             for j in 0..n {
                 self.h.as_mut_slice()[j * N..j * N + n].fill(T::zero());
             }
