@@ -124,11 +124,13 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// norm; for `i >= nx` (no such row) `dst` is all zero.
     pub(crate) fn row_into<const K: usize>(&self, i: usize, dst: &mut [T; K]) -> T {
         let mut s = T::zero();
-        let mut cols = self.columns().iter().filter(|_| i < self.nx);
-        for d in dst.iter_mut() {
-            *d = match cols.next() {
-                Some(c) => c.get(i).copied().unwrap_or(T::zero()),
-                None => T::zero(),
+        // (Column `k` of the basis gives entry `k`; fixed-length loops, no iterator chain.)
+        let cols = self.columns();
+        let i = if i < self.nx { i } else { NX };
+        for (k, d) in dst.iter_mut().enumerate() {
+            *d = match cols.get(k) {
+                Some(c) if i < NX => c[i],
+                _ => T::zero(),
             };
             s += *d * *d;
         }
@@ -146,9 +148,14 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
                 &padded
             }
         };
+        // A row that is zero over entries `NX / 2..` (a task's row over `[qdd; tau]` is zero
+        // over the torques) leaves those products out: they add exact zeros, so the sums are
+        // the same.
+        let half = upper_half_zero(a);
         let mut cols = self.columns().iter();
         for o in out.iter_mut() {
             *o = match cols.next() {
+                Some(c) if half => dot_lower_half(c, a),
                 Some(c) => dot_fixed(c, a),
                 None => T::zero(),
             };
@@ -193,8 +200,13 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         if identity {
             v = self.pad(a);
         } else {
+            let half = upper_half_zero(&ap);
             for (vj, c) in v.iter_mut().zip(self.columns()) {
-                *vj = dot_fixed(c, &ap);
+                *vj = if half {
+                    dot_lower_half(c, &ap)
+                } else {
+                    dot_fixed(c, &ap)
+                };
             }
         }
         let norm = dot_fixed(&v, &v).root();
@@ -254,6 +266,44 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// Otherwise it returns `false` with the basis reset to `N = I_nx` and `x` untouched, and
     /// the caller eliminates the rows one at a time.
     pub fn eliminate_pivoted<'a>(
+        &mut self,
+        m: usize,
+        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
+        tol: T,
+        x: &mut SVector<T, NX>,
+    ) -> bool
+    where
+        T: 'a,
+    {
+        self.pivoted(m, row, tol, x)
+    }
+
+    /// [`NullspaceBasis::eliminate_pivoted`] from the full space of `nx` variables whatever
+    /// the basis held, without writing `N = I_nx` first: the pivoted elimination writes every
+    /// column it keeps, and only a refusal resets the basis to the identity (for the caller's
+    /// row-by-row elimination). The formulations start every cycle this way.
+    pub(crate) fn eliminate_pivoted_fresh<'a>(
+        &mut self,
+        nx: usize,
+        m: usize,
+        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
+        tol: T,
+        x: &mut SVector<T, NX>,
+    ) -> bool
+    where
+        T: 'a,
+    {
+        self.nx = nx.min(NX);
+        self.first = 0;
+        let done = self.pivoted(m, row, tol, x);
+        if !done {
+            self.reset_within(nx);
+        }
+        done
+    }
+
+    /// The pivoted elimination; reads no column of the basis, writes columns `m..nx`.
+    fn pivoted<'a>(
         &mut self,
         m: usize,
         row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
@@ -384,6 +434,27 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
 fn dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
     let mut s = T::zero();
     for i in 0..K {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// `true` when entries `K / 2..K` of `a` are all zero.
+#[inline(always)]
+fn upper_half_zero<T: Real, const K: usize>(a: &[T; K]) -> bool {
+    let mut zero = true;
+    for v in a.iter().skip(K / 2) {
+        zero &= *v == T::zero();
+    }
+    zero
+}
+
+/// `a . b` over entries `0..K / 2` (a compile-time length: unrolled), for a `b` whose other
+/// entries are zero ([`upper_half_zero`]).
+#[inline(always)]
+fn dot_lower_half<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
+    let mut s = T::zero();
+    for i in 0..K / 2 {
         s += a[i] * b[i];
     }
     s

@@ -31,10 +31,10 @@ pub(crate) struct Reduced<T: Real, const NX: usize, const NQ: usize, const MQ: u
     /// Frozen slacks `v*` of the soft rows solved so far, in row order.
     pub vstar: SVector<T, MQ>,
     ahat: SVector<T, NX>,
-    /// A block of the level's projected equality rows, transposed (`eq_cols[p][k]` is entry
-    /// `p` of the block's row `k`), and their weights, for the Gram update of `H`
-    /// ([`add_gram`]): kept here, not on the stack, so that nothing is cleared per build.
-    eq_cols: [[T; EQ_BLOCK]; NX],
+    /// A block of the level's projected equality rows and their weights, for the Gram
+    /// update of `H` ([`add_gram`]): kept here, not on the stack, so that nothing is cleared
+    /// per build.
+    eq_rows: [SVector<T, NX>; EQ_BLOCK],
     eq_w: [T; EQ_BLOCK],
     /// The QP of the last build.
     pub qp: QpProblem<T, NQ, MQ>,
@@ -61,7 +61,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             x: zero_matrix(),
             vstar: zero_matrix(),
             ahat: zero_matrix(),
-            eq_cols: [[T::ZERO; EQ_BLOCK]; NX],
+            eq_rows: [zero_matrix(); EQ_BLOCK],
             eq_w: [T::ZERO; EQ_BLOCK],
             qp: QpProblem::empty(),
         }
@@ -79,8 +79,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     ) -> bool {
         let nx = ts.nx();
         self.x.fill(T::zero());
-        // `nx <= NX` (TaskStack): nothing is clamped.
-        self.basis.reset_within(nx);
         // All at once when every equality row owns a pivot column (the dynamics do).
         let mut eq = [0usize; NX];
         let mut m = 0;
@@ -93,9 +91,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
         }
         let row = |k: usize| ts.hard_row_full(eq.get(k).copied().unwrap_or(usize::MAX));
+        // `nx <= NX` (TaskStack): nothing is clamped. On refusal the basis is `I_nx`.
         if self
             .basis
-            .eliminate_pivoted(m, row, s.rank_tol, &mut self.x)
+            .eliminate_pivoted_fresh(nx, m, row, s.rank_tol, &mut self.x)
         {
             return true;
         }
@@ -226,30 +225,28 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let ax = dot(a, xsl);
             match kind {
                 RowKind::Equality => {
-                    self.basis.project(a, &mut self.ahat);
+                    // Slot `pending` of the block (`pending < EQ_BLOCK`: a full block is
+                    // added to H at once below).
+                    let (Some(ahat), Some(wk)) =
+                        (self.eq_rows.get_mut(pending), self.eq_w.get_mut(pending))
+                    else {
+                        break;
+                    };
+                    self.basis.project(a, ahat);
+                    *wk = w;
                     // f += w e â (`project` zeroes â beyond `r`: whole columns of the
                     // compile-time length, unrolled; the extra entries add zero).
                     let we = w * (ax - lo);
-                    let ahat = &self.ahat.data.0[0];
-                    for (fp, &ap) in self.qp.f.data.0[0].iter_mut().zip(ahat.iter()) {
+                    let f = &mut self.qp.f.data.0[0];
+                    for (fp, &ap) in f.iter_mut().zip(ahat.data.0[0].iter()) {
                         *fp += we * ap;
-                    }
-                    // Into slot `pending` of the block (`pending < EQ_BLOCK`: a full block
-                    // is added to H at once below).
-                    for (c, &ap) in self.eq_cols.iter_mut().zip(ahat.iter()) {
-                        if let Some(e) = c.get_mut(pending) {
-                            *e = ap;
-                        }
-                    }
-                    if let Some(wk) = self.eq_w.get_mut(pending) {
-                        *wk = w;
                     }
                     pending += 1;
                     if pending == EQ_BLOCK {
                         let h = &mut self.qp.h.data.0;
                         add_gram::<T, NX, NQ, EQ_BLOCK>(
                             h,
-                            &self.eq_cols,
+                            &self.eq_rows,
                             &self.eq_w,
                             r,
                             !gram_started,
@@ -286,21 +283,23 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             } else {
                 EQ_BLOCK
             };
-            for k in pending..slots {
-                for c in self.eq_cols.iter_mut() {
-                    if let Some(e) = c.get_mut(k) {
-                        *e = T::zero();
-                    }
-                }
-                if let Some(wk) = self.eq_w.get_mut(k) {
+            // (Fixed-length loops with a test: no runtime-length iterator adapters.)
+            for (k, (row, wk)) in self
+                .eq_rows
+                .iter_mut()
+                .zip(self.eq_w.iter_mut())
+                .enumerate()
+            {
+                if k >= pending && k < slots {
+                    *row = zero_matrix();
                     *wk = T::zero();
                 }
             }
-            let (h, cols, w) = (&mut self.qp.h.data.0, &self.eq_cols, &self.eq_w);
+            let (h, rows, w) = (&mut self.qp.h.data.0, &self.eq_rows, &self.eq_w);
             match slots {
-                2 => add_gram::<T, NX, NQ, 2>(h, cols, w, r, !gram_started),
-                4 => add_gram::<T, NX, NQ, 4>(h, cols, w, r, !gram_started),
-                _ => add_gram::<T, NX, NQ, EQ_BLOCK>(h, cols, w, r, !gram_started),
+                2 => add_gram::<T, NX, NQ, 2>(h, rows, w, r, !gram_started),
+                4 => add_gram::<T, NX, NQ, 4>(h, rows, w, r, !gram_started),
+                _ => add_gram::<T, NX, NQ, EQ_BLOCK>(h, rows, w, r, !gram_started),
             }
         }
         // Soft rows of higher levels, with their slacks frozen (16d).
@@ -431,37 +430,40 @@ pub(crate) fn soft_distance<
 const EQ_BLOCK: usize = 8;
 
 /// `H += sum_k w_k â_k â_k'` (`assign`: `H =`) over the first `K` rows of a block of
-/// projected rows given by columns (`cols[p][k]` is entry `p` of row `k`; weights `w`), lower
-/// triangle of the leading `r x r` block (column `q`, rows `q..r`). Each entry is summed in row
-/// order with the products formed as `(w a_q) a_p`: the same terms, added in the same order,
-/// as one rank-one update per row (zero slots add zero), with one load and store of an entry
-/// per block instead of per row, and only the `r (r + 1) / 2` entries that exist.
+/// projected rows (weights `w`), lower triangle of the leading `r x r` block (column `q`, rows
+/// `q..r`). Each entry is summed in row order with the products formed as `(w a_q) a_p`: the
+/// same terms, added in the same order, as one rank-one update per row (zero slots add zero),
+/// with one load and store of an entry per block instead of per row, and only the
+/// `r (r + 1) / 2` entries that exist. (One instance per block size `K`: with the count a
+/// runtime value the optimiser unrolled the whole triangle for every count, 14 KB of flash
+/// for the arm's 8 x 8 block.)
 fn add_gram<T: Real, const NX: usize, const NQ: usize, const K: usize>(
     h: &mut [[T; NQ]; NQ],
-    cols: &[[T; EQ_BLOCK]; NX],
+    rows: &[SVector<T, NX>; EQ_BLOCK],
     w: &[T; EQ_BLOCK],
     r: usize,
     assign: bool,
 ) {
-    // (One instance per block size `K`: with `K` a runtime count the optimiser unrolled the
-    // whole triangle for every count, 14 KB of flash for the arm's 8 x 8 block.)
-    for (q, hc) in h.iter_mut().enumerate() {
-        let (Some(hq), Some(cq)) = (hc.get_mut(q..r), cols.get(q..r)) else {
-            break;
-        };
-        // `w_k a_k[q]`, once per column (the first entry of `cq` is row `q`).
+    let r = r.min(NQ).min(NX);
+    // The block's first `K` rows (`K <= EQ_BLOCK` at every call).
+    let rows = rows.first_chunk::<K>();
+    let w = w.first_chunk::<K>();
+    let (Some(rows), Some(w)) = (rows, w) else {
+        return;
+    };
+    for q in 0..r {
+        // `w_k a_k[q]`, once per column.
         let mut wa = [T::zero(); K];
-        if let Some(c0) = cq.first() {
-            for ((x, &wk), &a) in wa.iter_mut().zip(w).zip(c0) {
-                *x = wk * a;
-            }
+        for ((x, &wk), a) in wa.iter_mut().zip(w).zip(rows) {
+            *x = wk * a.data.0[0][q];
         }
-        for (hp, cp) in hq.iter_mut().zip(cq) {
-            let mut acc = if assign { T::zero() } else { *hp };
-            for (&x, &a) in wa.iter().zip(cp) {
-                acc += x * a;
+        let hc = &mut h[q];
+        for p in q..r {
+            let mut acc = if assign { T::zero() } else { hc[p] };
+            for (&x, a) in wa.iter().zip(rows) {
+                acc += x * a.data.0[0][p];
             }
-            *hp = acc;
+            hc[p] = acc;
         }
     }
 }
