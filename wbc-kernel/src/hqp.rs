@@ -78,6 +78,15 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         self.built.then_some(&self.red.qp)
     }
 
+    /// The bound on the magnitude of every entry of `H`, `f` and `A` of [`HqpNullspace::qp`] that its
+    /// build summed from the terms it formed anyway (`None` with `qp`). Within half of
+    /// [`Settings::max_abs_input`](crate::qp::Settings::max_abs_input) it stands in for the
+    /// solver's pass over the entries (they are then finite and in range); above that the
+    /// entries are checked one by one, as for any QP.
+    pub fn qp_entry_bound(&self) -> Option<T> {
+        self.built.then_some(self.red.entry_bound)
+    }
+
     /// Solves the hierarchy of `ts`; `warm` starts each level from that level's working set
     /// of the previous call.
     pub fn solve<const NR: usize, const NH: usize>(
@@ -281,7 +290,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         };
         let t0 = clock();
         // `solve_clocked` validated the settings.
-        let info = solver.solve_prevalidated(&self.red.qp, &s.qp, warm);
+        let info = solver.solve_prevalidated(&self.red.qp, &s.qp, warm, self.red.entry_bound);
         rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
         info.status
     }

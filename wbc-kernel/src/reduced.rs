@@ -38,6 +38,12 @@ pub(crate) struct Reduced<T: Real, const NX: usize, const NQ: usize, const MQ: u
     eq_w: [T; EQ_BLOCK],
     /// The QP of the last build.
     pub qp: QpProblem<T, NQ, MQ>,
+    /// A bound on the magnitude of every entry of `qp`'s `H`, `f` and `A`, summed from the
+    /// quantities the last build formed anyway (infinite after a failed build; zero before
+    /// the first, for the all-zero QP of `new`, which keeps the initial image all zero and
+    /// out of flash): the solver then skips the entries' own validation pass
+    /// ([`QpProblem::validate_bounded`]).
+    pub entry_bound: T,
 }
 
 /// Which rows a reduced QP carries and how its intervals are formed.
@@ -64,6 +70,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             eq_rows: [zero_matrix(); EQ_BLOCK],
             eq_w: [T::ZERO; EQ_BLOCK],
             qp: QpProblem::empty(),
+            entry_bound: T::ZERO,
         }
     }
 
@@ -178,6 +185,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // `nx <= NX` (TaskStack); clamped so that the compiler sees it.
         let nx = ts.nx().min(NX);
         let r = self.basis.dim();
+        self.entry_bound = T::INFINITY;
         let soft = |i: &usize| ts.row_kind(*i) == Some(RowKind::SoftInequality);
         let soft_here = carry.rows.clone().filter(soft).count();
         let soft_frozen = carry.frozen.clone().filter(soft).count();
@@ -219,6 +227,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // update has written H's block yet (the first assigns, later ones add).
         let mut pending = 0;
         let mut gram_started = false;
+        // The entry bound's terms ([`Reduced::entry_bound`]), each a sum of magnitudes: `H`'s
+        // entries are at most `sum |w| |â|^2` over the equality rows plus the diagonal's
+        // additions, `f`'s at most `sum |w e| |â|`, `A`'s at most the root of the sum of its
+        // rows' squared norms, or 1 (a slack). A NaN or infinity anywhere carries through.
+        let (mut hsum, mut fsum, mut a2sum) = (s.regularization, T::zero(), T::zero());
         for i in carry.rows.clone() {
             let a = ts.task_row(i);
             let (kind, w, lo, hi) = ts.task_row_info(i)?;
@@ -238,9 +251,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     // compile-time length, unrolled; the extra entries add zero).
                     let we = w * (ax - lo);
                     let f = &mut self.qp.f.data.0[0];
+                    let mut n2 = T::zero();
                     for (fp, &ap) in f.iter_mut().zip(ahat.data.0[0].iter()) {
                         *fp += we * ap;
+                        n2 += ap * ap;
                     }
+                    hsum += w.abs() * n2;
+                    fsum += we.abs() * n2.root();
                     pending += 1;
                     if pending == EQ_BLOCK {
                         let h = &mut self.qp.h.data.0;
@@ -262,7 +279,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     if let Some(d) = h.get_mut(col).and_then(|c| c.get_mut(col)) {
                         *d += w;
                     }
-                    self.set_projected_row(row)?;
+                    hsum += w.abs();
+                    a2sum += self.set_projected_row(row)?;
                     self.qp.set_a(row, col, T::one())?;
                     // The carried soft rows are not clamped: their slack absorbs violation.
                     self.qp
@@ -321,7 +339,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             };
             let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
             self.prune_projected(dot(a, a), s.rank_tol);
-            self.set_projected_row(row)?;
+            a2sum += self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
             ordinal += 1;
@@ -332,7 +350,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.basis.project(c, &mut self.ahat);
             let (l, h) = interval(lo, hi, dot(c, xsl));
             self.prune_projected(dot(c, c), s.rank_tol);
-            self.set_projected_row(row)?;
+            a2sum += self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
@@ -347,9 +365,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let Some(dst) = self.qp.at.data.0.get_mut(row) else {
                 return Err(InputError::new("A", row * nz, InputErrorKind::Length));
             };
-            if self.basis.row_into(j, dst) <= s.rank_tol * s.rank_tol {
+            let n2 = self.basis.row_into(j, dst);
+            if n2 <= s.rank_tol * s.rank_tol {
                 dst.fill(T::zero());
             }
+            a2sum += n2;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
@@ -365,6 +385,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         for (p, c) in h.iter_mut().enumerate().take(nz) {
             c[p] += s.regularization;
         }
+        self.entry_bound = hsum + fsum + a2sum.root() + T::one();
         Ok(())
     }
 
@@ -383,8 +404,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     }
 
     /// Row `row` of the QP's `A` over its whole storage: `ahat` (zero beyond `r`), then
-    /// zeros (the slack columns; `set_a` marks a row's own slack after this).
-    fn set_projected_row(&mut self, row: usize) -> Result<(), InputError> {
+    /// zeros (the slack columns; `set_a` marks a row's own slack after this); returns the
+    /// row's squared norm.
+    fn set_projected_row(&mut self, row: usize) -> Result<T, InputError> {
         let (n, m) = (self.qp.n(), self.qp.m());
         let Some(dst) = self.qp.at.data.0.get_mut(row).filter(|_| row < m) else {
             // The flat index of the row's first entry.
@@ -393,10 +415,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // Loops of the compile-time lengths (unrolled), not a copy of the runtime length `r`
         // (a call to the target's `memcpy`, dearer than the copy at these sizes).
         let ahat = &self.ahat.data.0[0];
+        let mut n2 = T::zero();
         for (i, d) in dst.iter_mut().enumerate() {
             *d = ahat.get(i).copied().unwrap_or(T::zero());
+            n2 += *d * *d;
         }
-        Ok(())
+        Ok(n2)
     }
 }
 

@@ -146,7 +146,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             // Nothing left to choose: x = x*, feasible or not (checked as HQP-nullspace
             // checks it). The dummy QP is solved all the same (by z = 0), so that
             // `qp_solution` is the solution of this cycle's `qp`.
-            self.solver.solve_prevalidated(&self.red.qp, &s.qp, false);
+            let bound = self.red.entry_bound;
+            self.solver
+                .solve_prevalidated(&self.red.qp, &s.qp, false, bound);
             let st = if self.red.hard_feasible(ts, s) {
                 Status::Optimal
             } else {
@@ -156,7 +158,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         } else {
             let t0 = clock();
             // `build` validated the settings.
-            let info = self.solver.solve_prevalidated(&self.red.qp, &s.qp, warm);
+            let bound = self.red.entry_bound;
+            let info = self
+                .solver
+                .solve_prevalidated(&self.red.qp, &s.qp, warm, bound);
             rep.solve_ticks = clock().wrapping_sub(t0);
             // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();
@@ -222,5 +227,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
     /// one is never handed out for it.
     pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
         self.built.then_some(&self.red.qp)
+    }
+
+    /// The bound on the magnitude of every entry of `H`, `f` and `A` of [`Wqp::qp`] that its
+    /// build summed from the terms it formed anyway (`None` with `qp`). Within half of
+    /// [`Settings::max_abs_input`](crate::qp::Settings::max_abs_input) it stands in for the
+    /// solver's pass over the entries (they are then finite and in range); above that the
+    /// entries are checked one by one, as for any QP.
+    pub fn qp_entry_bound(&self) -> Option<T> {
+        self.built.then_some(self.red.entry_bound)
     }
 }

@@ -339,6 +339,14 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
                 }
             }
         }
+        ok && self.intervals_ok(settings)
+    }
+
+    /// The interval conditions of [`QpProblem::validate`] on `lb, ub` and `bl, bu`, in one
+    /// pass, without naming an offender.
+    fn intervals_ok(&self, settings: &Settings<T>) -> bool {
+        let (n, m) = (self.n.min(N), self.m.min(M));
+        let big = settings.max_abs_input;
         let interval = |lo: T, hi: T| {
             lo <= hi
                 && lo != T::INFINITY
@@ -346,6 +354,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
                 && !(lo.finite() && lo.abs() > big)
                 && !(hi.finite() && hi.abs() > big)
         };
+        let mut ok = true;
         let lb = self.lb.data.0[0].iter().take(n);
         for (&lo, &hi) in lb.zip(self.ub.data.0[0].iter()) {
             ok &= interval(lo, hi);
@@ -355,6 +364,25 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
             ok &= interval(lo, hi);
         }
         ok
+    }
+
+    /// [`QpProblem::validate_mirrored`] for a QP whose writer bounded the magnitude of every
+    /// entry of `H`, `f` and `A` (their leading blocks) by `entry_bound` as it wrote them
+    /// (NaN or infinite when it could not). Within `max_abs_input / 2` (the half absorbs the
+    /// round-off of computing the bound) every entry is finite and in range without a pass
+    /// of its own, and only the intervals are checked; otherwise, or when an interval fails,
+    /// this is `validate_mirrored`. So it accepts exactly what `validate_mirrored` accepts
+    /// and names the same offender.
+    pub(crate) fn validate_bounded(
+        &self,
+        settings: &Settings<T>,
+        entry_bound: T,
+    ) -> Result<(), InputError> {
+        if entry_bound <= settings.max_abs_input * T::c(0.5) && self.intervals_ok(settings) {
+            Ok(())
+        } else {
+            self.validate_mirrored(settings)
+        }
     }
 
     /// The entry-by-entry checks of [`QpProblem::validate`], naming the first offender.

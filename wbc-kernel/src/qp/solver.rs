@@ -68,6 +68,30 @@ enum Inner {
     Infeasible,
 }
 
+/// How much of a solve's input is validated before it starts.
+#[derive(Clone, Copy)]
+enum Check<T> {
+    /// The settings and the whole problem ([`QpProblem::validate`]): the public solves.
+    Full,
+    /// The problem without the symmetry pass ([`QpProblem::validate_mirrored`]): settings
+    /// validated and `H` written symmetric by the caller, or a repeat of a validated solve.
+    Mirrored,
+    /// As `Mirrored`, with the caller's bound on every entry's magnitude
+    /// ([`QpProblem::validate_bounded`]): the formulations' reduced QPs.
+    Bounded(T),
+}
+
+impl<T> Check<T> {
+    /// The check for a second solve of the same problem: the settings and the symmetry of
+    /// `H` held the first time.
+    fn repeat(self) -> Self {
+        match self {
+            Check::Full => Check::Mirrored,
+            other => other,
+        }
+    }
+}
+
 /// Dual active-set QP solver with capacity `N` variables and `M` general rows.
 ///
 /// Holds only workspace and the last working set (for warm starts); the problem is passed to
@@ -209,7 +233,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// Cold solve: starts from the unconstrained minimiser with an empty working set.
     pub fn solve(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
         self.q = 0;
-        self.run(p, s, true, false)
+        self.run(p, s, Check::Full, false)
     }
 
     /// Warm solve: starts from the working set the previous solve ended with, or the one
@@ -220,7 +244,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// `H` the proximal rounds start from the last solution when the last solve was optimal
     /// (from zero otherwise: the last point of an unbounded or failed solve is no centre).
     pub fn solve_warm(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        self.run(p, s, true, false)
+        self.run(p, s, Check::Full, false)
     }
 
     /// Warm solve for a problem whose `H` and `A` (and sizes) are those of the last solve,
@@ -242,7 +266,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// establishes: an `H` changed into an indefinite one is not refactored, and a KKT point
     /// of it could be returned as optimal. A caller that may change `H` calls `solve_warm`.
     pub fn solve_update(&mut self, p: &QpProblem<T, N, M>, s: &Settings<T>) -> SolveInfo<T> {
-        self.run(p, s, true, true)
+        self.run(p, s, Check::Full, true)
     }
 
     /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
@@ -250,16 +274,21 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// formulations check their `WbcSettings` once per control step instead of once per level
     /// QP, and mirror `H`'s lower triangle): the problem's other checks all run
     /// ([`QpProblem::validate_mirrored`]).
+    ///
+    /// `entry_bound`: a bound the caller computed while writing the problem on the magnitude
+    /// of every entry of `H`, `f` and `A` (NaN or infinite: none); within half of
+    /// `max_abs_input` the entries' own pass is skipped ([`QpProblem::validate_bounded`]).
     pub(crate) fn solve_prevalidated(
         &mut self,
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
         warm: bool,
+        entry_bound: T,
     ) -> SolveInfo<T> {
         if !warm {
             self.q = 0;
         }
-        self.run(p, s, false, false)
+        self.run(p, s, Check::Bounded(entry_bound), false)
     }
 
     /// The solution of the last solve (length `n`); see [`Status`] for its guarantees.
@@ -352,7 +381,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         &mut self,
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
-        check: bool,
+        check: Check<T>,
         keep: bool,
     ) -> SolveInfo<T> {
         let kept = keep && self.factor_kept;
@@ -381,7 +410,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 max_iterations: s.max_iterations - spent,
                 ..*s
             };
-            let (status, more, rounds) = self.run_inner(p, &rest, false, true, false);
+            let (status, more, rounds) = self.run_inner(p, &rest, check.repeat(), true, false);
             self.certify(p, s, status, before.saturating_add(spent + more), rounds);
         }
         // What solve_update may reuse: the factors of H and of the final working set, from a
@@ -631,9 +660,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         };
     }
 
-    /// The solve; `check` validates the settings and the whole problem first; off (the caller
-    /// validated the settings and wrote `H` symmetric, or this solve repeats a validated one)
-    /// the problem's checks run without the symmetry pass. `kept`: `J`, `R` and the working
+    /// The solve; `check` says how much of the input is validated first ([`Check`]). `kept`: `J`, `R` and the working
     /// set are the last solve's and `H`, `A` are said to be unchanged
     /// ([`QpSolver::solve_update`]): no factorisation, no re-installation, when every member
     /// still fits.
@@ -641,7 +668,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         &mut self,
         p: &QpProblem<T, N, M>,
         s: &Settings<T>,
-        check: bool,
+        check: Check<T>,
         proximal: bool,
         kept: bool,
     ) -> (Status, u32, u32) {
@@ -658,10 +685,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let prev_optimal = matches!(self.info.status, Status::Optimal);
         self.n = n;
         self.m = m;
-        let valid = if check {
-            s.validate().and_then(|()| p.validate(s))
-        } else {
-            p.validate_mirrored(s)
+        let valid = match check {
+            Check::Full => s.validate().and_then(|()| p.validate(s)),
+            Check::Mirrored => p.validate_mirrored(s),
+            Check::Bounded(bound) => p.validate_bounded(s, bound),
         };
         if let Err(e) = valid {
             self.q = 0;
