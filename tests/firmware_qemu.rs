@@ -46,10 +46,12 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 10 628 B static, the controller in `.bss`, + 2 276 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (61 732 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (115 624 B; the ceiling
-/// was set about 10 % above the 114 104 B reached before the generic task objects).
-const FLASH_CEILING: u64 = 122 * 1024;
+/// is the ceiling. Flash meets its aim at `release-size` (58 756 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (125 476 B since the
+/// short inner products became one sequential sum, which `opt-level 3` unrolls at each of
+/// its inlined sites: +6.4 KB of flash for 5-8 % fewer instructions per step; the ceiling is
+/// about 10 % above that, for another compiler's code generation).
+const FLASH_CEILING: u64 = 136 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
 const DATA_CEILING: u64 = 256;

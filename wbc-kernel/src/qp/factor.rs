@@ -153,12 +153,21 @@ pub(crate) fn rotate_columns<T: Real, const N: usize>(
     }
 }
 
-/// `a . b` over the shorter length, with four independent accumulators (no bounds checks in
-/// the loop, no chain of dependent additions).
+/// `a . b` over the shorter length. Short products (a controller's QPs: `n <= 16`) are one
+/// sequential sum, the fewest instructions per term on a single-issue core; longer ones use
+/// four independent accumulators (no chain of dependent additions for a superscalar host).
+/// Which of the two a length takes is fixed, so every target computes the same bits.
 #[inline]
 pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
+    if n <= 16 {
+        let mut s = T::zero();
+        for (x, y) in a.iter().zip(b) {
+            s += *x * *y;
+        }
+        return s;
+    }
     let mut acc = [T::zero(); 4];
     let mut ca = a.chunks_exact(4);
     let mut cb = b.chunks_exact(4);
