@@ -25,27 +25,25 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached: the maxima with rustc 1.95 after the hard
-/// equalities were taken out at once (`NullspaceBasis::eliminate_pivoted`) and the build's
-/// Hessian mirror lost its panic path (WQP-1 step 15 991, HQP-nullspace step 32 202, both
-/// the first, cold cycle) and at `0b1aaa4` for the
-/// QPs (WQP-1's 6 207, HQP-nullspace's four level QPs 16 139), plus about 10 %. The arm's
-/// rows built by the generic task objects since cost 669 more per step (16 660 and 32 871;
-/// the ceilings were kept, so the margin on the steps is now about 5 %). For one
-/// compiler the counts are exact and repeat on every run; the toolchain is not pinned, and the
-/// margin is for another compiler's code generation. A change to the kernel that costs more
-/// than that fails here. (Before the values were reached the ceilings were 25 000 and
-/// 53 000: the first measurement plus 40 %.)
-const WQP_STEP_CEILING: u64 = 17_500;
-const HQP_STEP_CEILING: u64 = 35_300;
-const WQP_QP_CEILING: u64 = 6_900;
-const HQP_QP_CEILING: u64 = 17_800;
+/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `8a20370`
+/// (`J = L^-T` formed only when a constraint enters, the level QPs' Hessian from Gram blocks,
+/// the entry validation replaced by the build's bound, short inner products as one sum)
+/// WQP-1's step 14 664 and its QP 5 164, HQP-nullspace's step 29 009 and its four level QPs
+/// 13 281, all on the first, cold cycle. (Before: 17 500 / 6 900 and 35 300 / 17 800, set
+/// over 16 660 / 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and
+/// 53 000.) For one compiler the counts are exact and repeat on every run; the toolchain is
+/// not pinned, and the margin is for another compiler's code generation. A change to the
+/// kernel that costs more than that fails here.
+const WQP_STEP_CEILING: u64 = 16_100;
+const HQP_STEP_CEILING: u64 = 31_900;
+const WQP_QP_CEILING: u64 = 5_700;
+const HQP_QP_CEILING: u64 = 14_600;
 /// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
 /// `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 10 628 B static, the controller in `.bss`, + 2 276 B peak stack), so the aim
+/// (measured 11 212 B static, the controller in `.bss`, + 2 468 B peak stack), so the aim
 /// is the ceiling. Flash meets its aim at `release-size` (58 756 B, asserted by
 /// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (125 476 B since the
 /// short inner products became one sequential sum, which `opt-level 3` unrolls at each of
@@ -670,10 +668,11 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 }
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
-/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 (85 895
-/// instructions over the 200 cycles, with the model in root coordinates) plus about 10 %.
-/// Issue 12's aim is 60 000, not met.
-const PANDA_HQP_CEILING: u64 = 94_500;
+/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 at
+/// `8a20370` (65 747 instructions over the 200 cycles; 85 895 before issue 11's work on the
+/// level QPs, when the ceiling was 94 500) plus about 10 %. Issue 12's aim is 60 000, not
+/// met.
+const PANDA_HQP_CEILING: u64 = 72_300;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
 /// chain, tasks and reference (`setup`, the firmware's own code): the same torque bits on
