@@ -18,7 +18,7 @@ use crate::nullspace::NullspaceBasis;
 use crate::qp::{InputError, InputErrorKind, QpProblem};
 use crate::report::WbcSettings;
 use crate::scalar::zero_matrix;
-use crate::tasks::{dot, RowKind, TaskStack};
+use crate::tasks::{dot_cap, RowKind, TaskStack};
 use crate::Real;
 
 /// The hard equalities' solution and nullspace, and the QP built over it.
@@ -112,7 +112,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             };
             if lo == hi {
                 let c = ts.hard_row(r);
-                let e = lo - dot(c, self.x.as_slice());
+                let e = lo - dot_cap::<T, NX>(c, self.x.as_slice());
                 dependent |= !self.basis.eliminate(c, s.rank_tol, Some((e, &mut self.x)));
             }
         }
@@ -125,9 +125,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 return true;
             };
             let c = ts.hard_row(r);
-            let norm = dot(c, c).root();
+            let norm = dot_cap::<T, NX>(c, c).root();
             lo != hi
-                || (dot(c, self.x.as_slice()) - lo).abs()
+                || (dot_cap::<T, NX>(c, self.x.as_slice()) - lo).abs()
                     <= s.qp.primal_tol * (lo.abs() + norm * (T::one() + xmax))
         })
     }
@@ -149,7 +149,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 return true;
             };
             let c = ts.hard_row(r);
-            lo == hi || inside(dot(c, self.x.as_slice()), lo, hi, dot(c, c).root())
+            lo == hi
+                || inside(
+                    dot_cap::<T, NX>(c, self.x.as_slice()),
+                    lo,
+                    hi,
+                    dot_cap::<T, NX>(c, c).root(),
+                )
         });
         rows_ok
             && (0..ts.nx().min(NX)).all(|j| {
@@ -235,7 +241,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         for i in carry.rows.clone() {
             let a = ts.task_row(i);
             let (kind, w, lo, hi) = ts.task_row_info(i)?;
-            let ax = dot(a, xsl);
+            let ax = dot_cap::<T, NX>(a, xsl);
             match kind {
                 RowKind::Equality => {
                     // Slot `pending` of the block (`pending < EQ_BLOCK`: a full block is
@@ -337,8 +343,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     InputErrorKind::Capacity,
                 ));
             };
-            let (l, h) = interval(lo - v, hi - v, dot(a, xsl));
-            self.prune_projected(dot(a, a), s.rank_tol);
+            let (l, h) = interval(lo - v, hi - v, dot_cap::<T, NX>(a, xsl));
+            self.prune_projected(dot_cap::<T, NX>(a, a), s.rank_tol);
             a2sum += self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
@@ -348,8 +354,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let c = ts.hard_row(i);
             let (lo, hi) = ts.hard_bounds(i)?;
             self.basis.project(c, &mut self.ahat);
-            let (l, h) = interval(lo, hi, dot(c, xsl));
-            self.prune_projected(dot(c, c), s.rank_tol);
+            let (l, h) = interval(lo, hi, dot_cap::<T, NX>(c, xsl));
+            self.prune_projected(dot_cap::<T, NX>(c, c), s.rank_tol);
             a2sum += self.set_projected_row(row)?;
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
@@ -440,7 +446,7 @@ pub(crate) fn soft_distance<
     let Ok((_, _, lo, hi)) = ts.task_row_info(r) else {
         return T::zero();
     };
-    let ax = dot(ts.task_row(r), x);
+    let ax = dot_cap::<T, NX>(ts.task_row(r), x);
     if ax < lo {
         lo - ax
     } else if ax > hi {

@@ -11,7 +11,7 @@
 
 use nalgebra::{Dim, Matrix, SMatrix, SVector, Storage, U1};
 
-pub(crate) use crate::qp::factor::dot;
+pub(crate) use crate::qp::factor::dot_cap;
 use crate::qp::{InputError, InputErrorKind};
 use crate::scalar::zero_matrix;
 use crate::Real;
@@ -447,7 +447,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             let Some(&kind) = self.kind.get(r) else {
                 break;
             };
-            let ax = dot(self.task_row(r), x);
+            let ax = dot_cap::<T, NX>(self.task_row(r), x);
             let e = match kind {
                 RowKind::Equality => ax - self.lo[r],
                 RowKind::SoftInequality => {

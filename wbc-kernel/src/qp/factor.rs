@@ -45,7 +45,7 @@ pub(crate) fn cholesky<T: Real, const N: usize>(
             let s = {
                 let ui = col(work, i, k);
                 let uk = col(work, k, k);
-                at(h, i, k) - dot(ui, uk)
+                at(h, i, k) - dot_cap::<T, N>(ui, uk)
             };
             let lkk = at(work, k, k);
             *at_mut(work, k, i) = s / lkk;
@@ -53,7 +53,7 @@ pub(crate) fn cholesky<T: Real, const N: usize>(
         let g = at(h, i, i) + shift;
         let d = g - {
             let ui = col(work, i, i);
-            dot(ui, ui)
+            dot_cap::<T, N>(ui, ui)
         };
         if g < T::zero() || d < -neg * g {
             return Factor::Indefinite;
@@ -84,7 +84,7 @@ pub(crate) fn invert_factor<T: Real, const N: usize>(
                 let ui = col(work, i, i).get(c..).unwrap_or(&[]);
                 let v = col(j, c, i).get(c..).unwrap_or(&[]);
                 let rhs = if i == c { T::one() } else { T::zero() };
-                rhs - dot(ui, v)
+                rhs - dot_cap::<T, N>(ui, v)
             };
             *at_mut(j, i, c) = s / at(work, i, i);
         }
@@ -110,7 +110,7 @@ pub(crate) fn solve_factored<T: Real, const N: usize>(
     let n = n.min(N).min(g.len()).min(x.len());
     // L y = g: row i of L is column i of U (contiguous).
     for i in 0..n {
-        let s = dot(col(work, i, i), &g[..i]);
+        let s = dot_cap::<T, N>(col(work, i, i), &g[..i]);
         g[i] = (g[i] - s) / at(work, i, i);
     }
     // U w = y, column by column: w_k, then its column removed from the entries above it.
@@ -153,21 +153,12 @@ pub(crate) fn rotate_columns<T: Real, const N: usize>(
     }
 }
 
-/// `a . b` over the shorter length. Short products (a controller's QPs: `n <= 16`) are one
-/// sequential sum, the fewest instructions per term on a single-issue core; longer ones use
-/// four independent accumulators (no chain of dependent additions for a superscalar host).
-/// Which of the two a length takes is fixed, so every target computes the same bits.
+/// `a . b` over the shorter length, with four independent accumulators (no bounds checks in
+/// the loop, no chain of dependent additions).
 #[inline]
 pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    if n <= 16 {
-        let mut s = T::zero();
-        for (x, y) in a.iter().zip(b) {
-            s += *x * *y;
-        }
-        return s;
-    }
     let mut acc = [T::zero(); 4];
     let mut ca = a.chunks_exact(4);
     let mut cb = b.chunks_exact(4);
@@ -181,6 +172,25 @@ pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
         acc[0] += *x * *y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `a . b` over the shorter length, for vectors of a container whose compile-time capacity
+/// is `CAP`: up to 16 (a controller's QPs, task rows and states) one sequential sum, the
+/// fewest instructions per term on a single-issue core (the M4F's steps 5-8 % shorter); in
+/// larger containers the four-accumulator [`dot`] (7 % fewer instructions than the sequential
+/// sum on x86-64 at n = 40, measured with callgrind). The choice is the capacity's, not the
+/// target's, so a controller computes the same bits on the chip and on the host.
+#[inline(always)]
+pub(crate) fn dot_cap<T: Real, const CAP: usize>(a: &[T], b: &[T]) -> T {
+    if CAP <= 16 {
+        let mut s = T::zero();
+        for (x, y) in a.iter().zip(b) {
+            s += *x * *y;
+        }
+        s
+    } else {
+        dot(a, b)
+    }
 }
 
 /// `y += alpha x` over the shorter length.

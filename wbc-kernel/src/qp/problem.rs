@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::factor::{at, at_mut, col, dot};
+use super::factor::{at, at_mut, col, dot_cap};
 use super::status::{InputError, InputErrorKind};
 use super::Settings;
 use crate::scalar::zero_matrix;
@@ -258,7 +258,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         let x = &x[..n];
         let mut v = T::zero();
         for ((c, &xj), &fj) in self.h.data.0.iter().zip(x).zip(self.f.iter()) {
-            v += xj * (T::c(0.5) * dot(&c[..n], x) + fj);
+            v += xj * (T::c(0.5) * dot_cap::<T, N>(&c[..n], x) + fj);
         }
         v
     }
@@ -274,7 +274,7 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
         let x = &x[..n.min(N)];
         let rows = self.at.data.0.iter().take(self.m.min(M));
         for ((c, &lo), &hi) in rows.zip(self.bl.iter()).zip(self.bu.iter()) {
-            let ax = dot(c, x);
+            let ax = dot_cap::<T, N>(c, x);
             worst = worst.larger(lo - ax).larger(ax - hi);
         }
         worst

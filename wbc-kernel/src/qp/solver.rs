@@ -21,8 +21,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::factor::{
-    at, at_mut, axpy, cholesky, col, dot, givens, invert_factor, rotate_columns, solve_factored,
-    Factor,
+    at, at_mut, axpy, cholesky, col, dot_cap, givens, invert_factor, rotate_columns,
+    solve_factored, Factor,
 };
 use super::status::{InputError, InputErrorKind};
 use super::{QpProblem, Settings, Status};
@@ -529,7 +529,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             }
             let a = col(&p.at, i, n);
-            let v = dot(a, x);
+            let v = dot_cap::<T, N>(a, x);
             // (`state` is MEMBER or ASIDE here.) A member's floor at the others' scale first;
             // its own side and terms, looked up only if that fails, may raise it (every test
             // is monotone in the floor).
@@ -906,7 +906,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             // Round k minimises 1/2 x'(H + rho I)x + (f - rho x_k)'x; its unconstrained
             // minimiser is x_k - (H + rho I)^-1 (H x_k + f).
             for i in 0..n {
-                self.feff[i] = p.f[i] + dot(col(&p.h, i, n), &xk.as_slice()[..n]);
+                self.feff[i] = p.f[i] + dot_cap::<T, N>(col(&p.h, i, n), &xk.as_slice()[..n]);
             }
             self.base.copy_from(&xk);
             self.base_zero = false;
@@ -1064,8 +1064,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         // against H's own diagonal along d (scale-free; exactly zero for an LP).
         let (mut dhd, mut diag, mut gd) = (T::zero(), T::zero(), T::zero());
         for i in 0..n {
-            let hd = dot(col(&p.h, i, n), &d.as_slice()[..n]);
-            let hx = dot(col(&p.h, i, n), &self.x.as_slice()[..n]);
+            let hd = dot_cap::<T, N>(col(&p.h, i, n), &d.as_slice()[..n]);
+            let hx = dot_cap::<T, N>(col(&p.h, i, n), &self.x.as_slice()[..n]);
             dhd += d[i] * hd;
             diag += at(&p.h, i, i) * d[i] * d[i];
             gd += (hx + p.f[i]) * d[i];
@@ -1140,14 +1140,14 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
             } else {
                 b - ndot(p, n, c, &self.base)
             };
-            let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
+            let v = e - dot_cap::<T, N>(col(&self.r, k, k), &self.z.as_slice()[..k]);
             self.z[k] = v / at(&self.r, k, k);
         }
         self.x.copy_from(&self.base);
         let f = &self.feff.as_slice()[..n];
         for k in 0..n {
             let jk = col(&self.j, k, n);
-            let t = dot(jk, f);
+            let t = dot_cap::<T, N>(jk, f);
             let w = if k < q {
                 // `z` becomes `v + t_1`, the right side of `R u = w`.
                 let v = self.z[k];
@@ -1199,7 +1199,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 // common case, one comparison); otherwise the exact terms decide.
                 let base = s.primal_tol * b.abs() + floor * l1;
                 holds &= e.abs() <= base || e.abs() <= base + s.primal_tol * nabs(p, n, c, &self.x);
-                let v = e - dot(col(&self.r, k, k), &self.z.as_slice()[..k]);
+                let v = e - dot_cap::<T, N>(col(&self.r, k, k), &self.z.as_slice()[..k]);
                 self.z[k] = v / at(&self.r, k, k);
             }
             if holds && pass > 0 {
@@ -1257,7 +1257,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         } else {
             let a = col(&p.at, id - n, n);
             for k in 0..n {
-                self.d[k] = sg * dot(col(&self.j, k, n), a);
+                self.d[k] = sg * dot_cap::<T, N>(col(&self.j, k, n), a);
             }
             // A row that may enter the working set: its 1-norm, for the members' tests.
             if let Some(l1) = self.row_abs.get_mut(id - n) {
@@ -1301,7 +1301,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         for k in 0..q {
             let rk = col(&self.r, k, k + 1);
             let diag = rk.get(k).copied().unwrap_or(T::zero()).abs();
-            let nrm = dot(rk, rk).root();
+            let nrm = dot_cap::<T, N>(rk, rk).root();
             if diag > T::zero() {
                 amp = amp.larger(nrm / diag);
             }
@@ -1366,8 +1366,8 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let d = self.d.as_slice();
         let d1 = &d[..q];
         let d2 = d.get(q..n).unwrap_or(&[]);
-        let s2 = dot(d2, d2);
-        (s2, dot(d1, d1) + s2)
+        let s2 = dot_cap::<T, N>(d2, d2);
+        (s2, dot_cap::<T, N>(d1, d1) + s2)
     }
 
     /// Appends constraint `c` (with `d = J'n_c` computed) to the working set: rotates
@@ -1482,10 +1482,10 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         let x = &self.x.as_slice()[..n];
         let mut g: SVector<T, N> = SVector::zeros();
         for i in 0..n {
-            g[i] = dot(col(&p.h, i, n), x) + p.f[i];
+            g[i] = dot_cap::<T, N>(col(&p.h, i, n), x) + p.f[i];
         }
         for k in 0..q {
-            self.z[k] = dot(col(&self.j, k, n), &g.as_slice()[..n]);
+            self.z[k] = dot_cap::<T, N>(col(&self.j, k, n), &g.as_slice()[..n]);
         }
         for k in (0..q).rev() {
             let mut v = self.z[k];
@@ -1571,7 +1571,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         }
         let (mut res, mut objective, mut lower) = (T::zero(), T::zero(), T::zero());
         for i in 0..n {
-            let (v, f) = (dot(col(&p.h, i, n), x), p.f[i]);
+            let (v, f) = (dot_cap::<T, N>(col(&p.h, i, n), x), p.f[i]);
             res = res.larger((v + f - ny[i]).abs());
             lower = lower.larger(v.abs()).larger(f.abs()).larger(ny[i].abs());
             objective += x[i] * (T::c(0.5) * v + f);
@@ -1717,7 +1717,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
                 continue;
             }
             let a = col(&p.at, i, n);
-            let ax = dot(a, x);
+            let ax = dot_cap::<T, N>(a, x);
             let (lo, hi) = (p.bl[i], p.bu[i]);
             let (viol, b, upper) = worse_side(lo, hi, ax);
             if !(viol > T::zero()) {
@@ -2088,7 +2088,7 @@ fn ndot<T: Real, const N: usize, const M: usize>(
     if id < n {
         sg * v[id]
     } else {
-        sg * dot(col(&p.at, id - n, n), &v.as_slice()[..n])
+        sg * dot_cap::<T, N>(col(&p.at, id - n, n), &v.as_slice()[..n])
     }
 }
 
