@@ -29,7 +29,8 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// (`J = L^-T` formed only when a constraint enters, the level QPs' Hessian from Gram blocks,
 /// the entry validation replaced by the build's bound, short inner products as one sum)
 /// WQP-1's step 14 664 and its QP 5 164, HQP-nullspace's step 29 009 and its four level QPs
-/// 13 281, all on the first, cold cycle. (Before: 17 500 / 6 900 and 35 300 / 17 800, set
+/// 13 281, all on the first, cold cycle; at `0ceb632` (the sum chosen by capacity) 14 525,
+/// 5 172, 29 012 and 13 197, within the same ceilings. (Before: 17 500 / 6 900 and 35 300 / 17 800, set
 /// over 16 660 / 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and
 /// 53 000.) For one compiler the counts are exact and repeat on every run; the toolchain is
 /// not pinned, and the margin is for another compiler's code generation. A change to the
@@ -43,13 +44,13 @@ const HQP_QP_CEILING: u64 = 14_600;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 212 B static, the controller in `.bss`, + 2 468 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (58 756 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (125 476 B since the
-/// short inner products became one sequential sum, which `opt-level 3` unrolls at each of
-/// its inlined sites: +6.4 KB of flash for 5-8 % fewer instructions per step; the ceiling is
-/// about 10 % above that, for another compiler's code generation).
-const FLASH_CEILING: u64 = 136 * 1024;
+/// (measured 11 212 B static, the controller in `.bss`, + 2 480 B peak stack), so the aim
+/// is the ceiling. Flash meets its aim at `release-size` (58 708 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (122 636 B at `0ceb632`
+/// since the controllers' short inner products are one sequential sum, which `opt-level 3`
+/// unrolls at each of its inlined sites: +3.3 KB of flash for 5-8 % fewer instructions per
+/// step; the ceiling is about 10 % above that, for another compiler's code generation).
+const FLASH_CEILING: u64 = 132 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
 const DATA_CEILING: u64 = 256;
@@ -669,8 +670,8 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 
 /// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
 /// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 at
-/// `8a20370` (65 747 instructions over the 200 cycles; 85 895 before issue 11's work on the
-/// level QPs, when the ceiling was 94 500) plus about 10 %. Issue 12's aim is 60 000, not
+/// `8a20370` (65 747 instructions over the 200 cycles, 66 004 at `0ceb632`; 85 895 before
+/// issue 11's work on the level QPs, when the ceiling was 94 500) plus about 10 %. Issue 12's aim is 60 000, not
 /// met.
 const PANDA_HQP_CEILING: u64 = 72_300;
 const PANDA_HQP_AIM: u64 = 60_000;
