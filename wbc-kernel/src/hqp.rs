@@ -78,8 +78,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         self.built.then_some(&self.red.qp)
     }
 
-    /// The bound on the magnitude of every entry of `H`, `f` and `A` of [`HqpNullspace::qp`] that its
-    /// build summed from the terms it formed anyway (`None` with `qp`). Within half of
+    /// The bound on the magnitude of every entry of `H`, `f` and `A` of
+    /// [`HqpNullspace::qp`] that its build summed from the terms it formed anyway (`None`
+    /// with `qp`). Within half of
     /// [`Settings::max_abs_input`](crate::qp::Settings::max_abs_input) it stands in for the
     /// solver's pass over the entries (they are then finite and in range); above that the
     /// entries are checked one by one, as for any QP.
