@@ -48,8 +48,8 @@ const HQP_STEP_AIM: u64 = 20_000;
 /// is the ceiling. Flash meets its aim at `release-size` (58 708 B, asserted by
 /// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (122 636 B at `0ceb632`
 /// since the controllers' short inner products are one sequential sum, which `opt-level 3`
-/// unrolls at each of its inlined sites: +3.3 KB of flash for 5-8 % fewer instructions per
-/// step; the ceiling is about 10 % above that, for another compiler's code generation).
+/// unrolls at each of its inlined sites: +3.3 KB of flash for 5-6 % fewer instructions per
+/// arm step; the ceiling is about 10 % above that, for another compiler's code generation).
 const FLASH_CEILING: u64 = 132 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).

@@ -176,10 +176,11 @@ pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
 
 /// `a . b` over the shorter length, for vectors of a container whose compile-time capacity
 /// is `CAP`: up to 16 (a controller's QPs, task rows and states) one sequential sum, the
-/// fewest instructions per term on a single-issue core (the M4F's steps 5-8 % shorter); in
-/// larger containers the four-accumulator [`dot`] (7 % fewer instructions than the sequential
-/// sum on x86-64 at n = 40, measured with callgrind). The choice is the capacity's, not the
-/// target's, so a controller computes the same bits on the chip and on the host.
+/// fewest instructions per term on a single-issue core (the arm's steps 5-6 % shorter on the
+/// M4F); in larger containers the four-accumulator [`dot`] (7 % fewer instructions than the
+/// sequential sum on x86-64 at n = 40, measured with callgrind). The choice is the
+/// capacity's, not the target's, so a controller computes the same bits on the chip and on
+/// the host.
 #[inline(always)]
 pub(crate) fn dot_cap<T: Real, const CAP: usize>(a: &[T], b: &[T]) -> T {
     if CAP <= 16 {
