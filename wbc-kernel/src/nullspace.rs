@@ -110,13 +110,7 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
         if i >= self.nx {
             return Err(InputError::new("row", i, InputErrorKind::Length));
         }
-        let mut cols = self.columns().iter();
-        for o in out.iter_mut() {
-            *o = match cols.next() {
-                Some(c) => c.get(i).copied().unwrap_or(T::zero()),
-                None => T::zero(),
-            };
-        }
+        self.row_into(i, &mut out.data.0[0]);
         Ok(())
     }
 
@@ -244,6 +238,30 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
 }
 
 impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
+    /// [`NullspaceBasis::eliminate_pivoted`] from the full space of `nx` variables whatever
+    /// the basis held, without writing `N = I_nx` first: the pivoted elimination writes every
+    /// column it keeps, and only a refusal resets the basis to the identity (for the caller's
+    /// row-by-row elimination). The formulations start every cycle this way.
+    pub(crate) fn eliminate_pivoted_fresh<'a>(
+        &mut self,
+        nx: usize,
+        m: usize,
+        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
+        tol: T,
+        x: &mut SVector<T, NX>,
+    ) -> bool
+    where
+        T: 'a,
+    {
+        self.nx = nx.min(NX);
+        self.first = 0;
+        let done = self.eliminate_pivoted(m, row, tol, x);
+        if !done {
+            self.reset_within(nx);
+        }
+        done
+    }
+
     /// Eliminates `m` equality rows at once when each owns a *pivot column*: row `k`
     /// (`row(k)` gives its coefficients, zero beyond `nx`, and right side `b_k`; `None`
     /// declines) has `d_k = c_k[p_k] != 0`
@@ -265,45 +283,9 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
     /// `cond(Z) <= sqrt(1 + |D^-1 E_F|_F^2)`, so that bound times `u` must stay below `tol`.
     /// Otherwise it returns `false` with the basis reset to `N = I_nx` and `x` untouched, and
     /// the caller eliminates the rows one at a time.
+    ///
+    /// (It reads no column of the basis and writes columns `m..nx`.)
     pub fn eliminate_pivoted<'a>(
-        &mut self,
-        m: usize,
-        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
-        tol: T,
-        x: &mut SVector<T, NX>,
-    ) -> bool
-    where
-        T: 'a,
-    {
-        self.pivoted(m, row, tol, x)
-    }
-
-    /// [`NullspaceBasis::eliminate_pivoted`] from the full space of `nx` variables whatever
-    /// the basis held, without writing `N = I_nx` first: the pivoted elimination writes every
-    /// column it keeps, and only a refusal resets the basis to the identity (for the caller's
-    /// row-by-row elimination). The formulations start every cycle this way.
-    pub(crate) fn eliminate_pivoted_fresh<'a>(
-        &mut self,
-        nx: usize,
-        m: usize,
-        row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,
-        tol: T,
-        x: &mut SVector<T, NX>,
-    ) -> bool
-    where
-        T: 'a,
-    {
-        self.nx = nx.min(NX);
-        self.first = 0;
-        let done = self.pivoted(m, row, tol, x);
-        if !done {
-            self.reset_within(nx);
-        }
-        done
-    }
-
-    /// The pivoted elimination; reads no column of the basis, writes columns `m..nx`.
-    fn pivoted<'a>(
         &mut self,
         m: usize,
         row: impl Fn(usize) -> Option<(&'a [T; NX], T)>,

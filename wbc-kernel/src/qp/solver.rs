@@ -272,8 +272,9 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     /// [`QpSolver::solve_warm`] (`warm`) or [`QpSolver::solve`] with settings the caller has
     /// validated already ([`Settings::validate`]) and an `H` it wrote symmetric (the
     /// formulations check their `WbcSettings` once per control step instead of once per level
-    /// QP, and mirror `H`'s lower triangle): the problem's other checks all run
-    /// ([`QpProblem::validate_mirrored`]).
+    /// QP, and mirror `H`'s lower triangle): the problem's other checks run as
+    /// [`QpProblem::validate_mirrored`]'s, its pass over the entries replaced by the caller's
+    /// bound when that bound is within range.
     ///
     /// `entry_bound`: a bound the caller computed while writing the problem on the magnitude
     /// of every entry of `H`, `f` and `A` (NaN or infinite: none); within half of
