@@ -18,7 +18,11 @@
 //! `WbcSettings::infeasible_relax`, and otherwise keeps `x*` (flagged `fallback`). A level
 //! that ends at the iteration limit keeps `x*` too from the second level on (its dual iterate
 //! may violate the hard bounds), while the first task level takes the iterate. When the
-//! nullspace is empty the remaining levels are skipped.
+//! nullspace is empty the remaining levels are skipped. A level without rows (a buffer-zone
+//! joint limit outside its buffer) is skipped too, as its QP would be solved by `u = 0`: from
+//! the second level on always (its intervals are clamped to contain `u = 0`), the first level
+//! when `x*` lies inside every hard interval exactly; it is reported `Optimal` with no
+//! iterations and the nullspace it was given.
 
 use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
@@ -100,7 +104,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     }
 
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
-    /// solved (for export and replay of the exact QPs).
+    /// solved (for export and replay of the exact QPs; a level skipped for having no rows or
+    /// no freedom left builds none).
     ///
     /// Settings outside their range ([`WbcSettings::validate`]) are refused before anything
     /// is solved: `InvalidInput` naming the field, solution zero. A level whose QP is refused
@@ -184,6 +189,17 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                     *vs = soft_distance(ts, r, &self.red.x.as_slice()[..nx]);
                 }
                 soft_before += soft_here;
+                continue;
+            }
+            if rows.is_empty() && (k > 0 || self.red.hard_inside(ts)) {
+                // A level without rows (a buffer-zone limit whose activation is zero): its QP
+                // is `min eps |u|^2` over intervals that contain `u = 0` (clamped to, from the
+                // second level on; the first level's when `x*` is inside every hard interval),
+                // solved by `u = 0`, which changes neither `x*` nor `N`: not built, not
+                // solved. (An empty first level with `x*` outside a hard interval is solved:
+                // its QP is what brings `x*` inside.)
+                rep.level[k].nullspace_dim = r_dim as u8;
+                rep.level[k].status = Status::Optimal;
                 continue;
             }
             let carry = Carry {

@@ -132,6 +132,32 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         })
     }
 
+    /// `true` when `x*` lies inside every hard inequality row's interval and every bound
+    /// exactly (no tolerance): then every interval of a QP that [`Reduced::build`] would form
+    /// (`[lo - v, hi - v]`, `v` the row's value at `x*`, computed as `build` computes it)
+    /// contains `u = 0`. (`lo - v <= 0` exactly when `lo <= v`: a floating-point difference
+    /// is zero only for equal operands and has the sign of the exact one.)
+    pub fn hard_inside<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+    ) -> bool {
+        let nx = ts.nx().min(NX);
+        let xsl = &self.x.as_slice()[..nx];
+        let rows_in = (0..ts.hard_rows()).all(|r| {
+            let Ok((lo, hi)) = ts.hard_bounds(r) else {
+                return true;
+            };
+            lo == hi || {
+                let v = dot_cap::<T, NX>(ts.hard_row(r), xsl);
+                lo <= v && v <= hi
+            }
+        });
+        rows_in
+            && xsl.iter().enumerate().all(|(j, &v)| {
+                ts.bounds(j).is_ok_and(|(lo, hi)| lo <= v && v <= hi)
+            })
+    }
+
     /// `true` when `x*` satisfies every hard inequality row and bound of `ts` within the QP's
     /// `primal_tol` (relative to the row norm and the bound); used when no freedom is left
     /// to build a QP over.
