@@ -668,41 +668,52 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
     assert!(worst <= PANDA_MODEL_AIM);
 }
 
-/// Ceiling on one whole control step of the Panda's reach on the M4F (model, tasks, the four
-/// level QPs of HQP-nullspace; f32, `release`): the maximum measured with rustc 1.95 at
-/// `8a20370` (65 747 instructions over the 200 cycles, 66 004 at `0ceb632`; 85 895 before
-/// issue 11's work on the level QPs, when the ceiling was 94 500) plus about 10 %. Issue 12's aim is 60 000, not
-/// met.
-const PANDA_HQP_CEILING: u64 = 72_300;
+/// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
+/// level QPs of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95 plus
+/// about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and
+/// neither is built or solved: 48 251 at the commit that stopped solving empty levels (66 004
+/// before it, when every level was solved, 85 895 before issue 11's work on the level QPs).
+/// From inside both buffer zones (`panda_hqp_limits`) both limit levels are active on every
+/// cycle (their PD law approaches the buffer's edge without crossing it) and solved: 73 425 on
+/// the first cycle (a cold start, 3 working-set changes), then 60 960 and, after the working
+/// set changed on cycles 20 and 44, 56 693 (median 56 695). Issue 12's aim, 60 000, holds for
+/// the first reach and for the second one's median, not for its first cycles.
+const PANDA_HQP_CEILING: u64 = 53_100;
+const PANDA_HQP_LIMITS_CEILING: u64 = 80_800;
 const PANDA_HQP_AIM: u64 = 60_000;
-/// The firmware's reach (`src/bin/panda_model.rs`), repeated on the host in f32 with the same
-/// chain, tasks and reference (`setup`, the firmware's own code): the same torque bits on
-/// every cycle (as the arm's: every operation on the path is IEEE basic arithmetic or the
-/// kernel's own `sin_cos_f32`, `atan2_f32` and correctly rounded square root, so chip and host
-/// compute the same numbers; the orientation error's `atan2` was libm's before, and differed
-/// in the last bit), every cycle optimal, and the step's count within its ceiling.
-fn check_panda_reach(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summary: &str) {
+/// One of the firmware's reaches (`src/bin/panda_model.rs`, lines `model NAME ...`, from `q0`
+/// at rest), repeated on the host in f32 with the same chain, tasks and reference (`setup`,
+/// the firmware's own code): the same torque bits on every cycle (as the arm's: every
+/// operation on the path is IEEE basic arithmetic or the kernel's own `sin_cos_f32`,
+/// `atan2_f32` and correctly rounded square root, so chip and host compute the same numbers;
+/// the orientation error's `atan2` was libm's before, and differed in the last bit), every
+/// cycle optimal, and the step's count within `ceiling`. Returns how many cycles had both
+/// limit levels (0 and 1) active (rank 1) on the host, and how many neither.
+fn check_panda_reach(
+    chain: &wbc_kernel::chain::Chain<f32, 7>,
+    log: &str,
+    summary: &str,
+    (name, q0, ceiling): (&str, [f32; 7], u64),
+) -> (usize, usize) {
     use nalgebra::SVector;
     use wbc_kernel::controller::Formulation;
     use wbc_kernel::model::RobotModel;
     let (tasks, effort, reference) = setup::reach_setup(chain);
     let mut ctrl = setup::PandaController::new(&tasks, effort).expect("controller");
-    let q_ready = SVector::<f32, 7>::from(setup::Q_READY);
-    let (mut q, mut qd) = (q_ready, SVector::<f32, 7>::zeros());
+    let (mut q, mut qd) = (SVector::<f32, 7>::from(q0), SVector::<f32, 7>::zeros());
     let mut n = 0;
     let mut identical = 0;
+    let (mut both, mut neither) = (0, 0);
     let mut worst_diff = (0.0f32, 0, 0);
-    for line in log
-        .lines()
-        .filter(|l| l.starts_with("model panda_hqp_step "))
-    {
+    let prefix = format!("model {name} ");
+    for line in log.lines().filter(|l| l.starts_with(&prefix)) {
         let t: Vec<&str> = line.split_whitespace().collect();
         let i = t.iter().position(|w| *w == "tau").expect("tau");
         let fw: Vec<f32> = t[i + 1..i + 8]
             .iter()
             .map(|s| s.parse().expect("tau"))
             .collect();
-        assert_eq!(t[i + 9], "optimal", "cycle {n}: {line}");
+        assert_eq!(t[i + 9], "optimal", "{name} cycle {n}: {line}");
         let cmd = ctrl.step(chain, &q, &qd, &reference, Formulation::HqpNullspace);
         for (j, (a, b)) in fw.iter().zip(cmd.tau.iter()).enumerate() {
             let d = (a - b).abs() / panda::in_f32::EFFORT[j];
@@ -711,42 +722,40 @@ fn check_panda_reach(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
             }
         }
         identical += usize::from(fw.as_slice() == cmd.tau.as_slice());
+        let ranks = (cmd.report.level[0].rank, cmd.report.level[1].rank);
+        both += usize::from(ranks == (1, 1));
+        neither += usize::from(ranks == (0, 0));
         let m = chain.evaluate(&q, &qd);
         let qdd = m.forward_dynamics(&cmd.tau).expect("plant");
         qd += qdd * 1e-3;
         q += qd * 1e-3;
         n += 1;
     }
-    assert_eq!(n, 200, "step lines in the log");
+    assert_eq!(n, 200, "{name}: step lines in the log");
     eprintln!(
-        "firmware_qemu: panda hqp: {identical}/200 cycles bit-identical, largest |dtau| / effort {:e} (cycle {}, joint {})",
+        "firmware_qemu: {name}: {identical}/200 cycles bit-identical, largest |dtau| / effort {:e} (cycle {}, joint {}); both limit levels active in {both}, neither in {neither}",
         worst_diff.0, worst_diff.1, worst_diff.2
     );
     assert_eq!(
         identical, 200,
-        "firmware and host torques must be bit-identical (largest |dtau| / effort {worst_diff:?})"
+        "{name}: firmware and host torques must be bit-identical (largest |dtau| / effort {worst_diff:?})"
     );
+    let key = format!("instructions {name} ");
     let worst: u64 = summary
         .lines()
-        .find_map(|l| {
-            l.strip_prefix("instructions panda_hqp_step ")?
-                .trim()
-                .parse()
-                .ok()
-        })
-        .expect("panda_hqp_step in the summary");
+        .find_map(|l| l.strip_prefix(&key)?.trim().parse().ok())
+        .unwrap_or_else(|| panic!("{key}in the summary"));
     eprintln!(
-        "firmware_qemu: panda hqp step: {worst} instructions (ceiling {PANDA_HQP_CEILING}, aim {PANDA_HQP_AIM}{})",
+        "firmware_qemu: {name}: {worst} instructions (ceiling {ceiling}, aim {PANDA_HQP_AIM}{})",
         if worst <= PANDA_HQP_AIM { ", met" } else { ", NOT met" }
     );
-    assert!(
-        worst <= PANDA_HQP_CEILING,
-        "panda hqp step {worst} > {PANDA_HQP_CEILING}"
-    );
+    assert!(worst <= ceiling, "{name} {worst} > {ceiling}");
+    (both, neither)
 }
 
-/// The Panda firmware (`panda-model`, one run): its model evaluations and its reach against
-/// the host ([`check_panda_model`], [`check_panda_reach`]).
+/// The Panda firmware (`panda-model`, one run): its model evaluations and its two reaches
+/// against the host ([`check_panda_model`], [`check_panda_reach`]). The reach from "ready"
+/// never enters a buffer zone; the one from `Q_LIMITS` stays inside both.
 #[test]
 fn panda_firmware_matches_host_under_qemu() {
     let Some((log, summary, _)) =
@@ -756,5 +765,10 @@ fn panda_firmware_matches_host_under_qemu() {
     };
     let chain = panda_chain();
     check_panda_model(&chain, &log, &summary);
-    check_panda_reach(&chain, &log, &summary);
+    let ready = ("panda_hqp_step", setup::Q_READY, PANDA_HQP_CEILING);
+    let (both, neither) = check_panda_reach(&chain, &log, &summary, ready);
+    assert_eq!((both, neither), (0, 200), "from ready: no limit level active");
+    let limits = ("panda_hqp_limits", setup::Q_LIMITS, PANDA_HQP_LIMITS_CEILING);
+    let (both, _) = check_panda_reach(&chain, &log, &summary, limits);
+    assert_eq!(both, 200, "from Q_LIMITS: both limit levels active");
 }

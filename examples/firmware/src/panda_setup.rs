@@ -19,6 +19,12 @@ pub type PandaController = Controller<f32, 7, 14, 16, 4, 14, 32>;
 /// The Franka "ready" posture.
 pub const Q_READY: [f32; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
+/// "Ready" with joints 4 and 6 (indices 3 and 5) 0.05 rad above their lower limits, inside
+/// the 0.1 rad buffer zones of the reach's limit tasks: the start of the second reach, on
+/// whose every cycle both limit levels are active (their PD law approaches the buffer's edge
+/// without crossing it).
+pub const Q_LIMITS: [f32; 7] = [0.0, -0.785, 0.0, -3.0218, 0.0, 0.0325, 0.785];
+
 /// Rotation by `angle` about the unit `axis` (Rodrigues, with the kernel's sine and cosine,
 /// so that the host computes the same bits).
 pub fn axis_angle(axis: Vector3<f32>, angle: f32) -> Matrix3<f32> {

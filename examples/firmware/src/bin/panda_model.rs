@@ -34,7 +34,7 @@ mod panda {
 /// The states, tasks and reference, shared with the host test.
 #[path = "../panda_setup.rs"]
 mod setup;
-use setup::{reach_setup, state, PandaController, Q_READY};
+use setup::{reach_setup, state, PandaController, Q_LIMITS, Q_READY};
 
 #[path = "../clock.rs"]
 mod clock;
@@ -132,17 +132,40 @@ fn main() -> ! {
         "size_of PandaController {=usize}",
         core::mem::size_of::<PandaController>()
     );
-    let mut q = nalgebra::SVector::<f32, 7>::from(Q_READY);
-    let mut qd = nalgebra::SVector::<f32, 7>::zeros();
+    // From "ready", then (a controller of its own) from inside both limits' buffer zones.
+    reach(&mut ctrl, &chain, &reference, Q_READY, "panda_hqp_step", &mut code);
+    let mut ctrl = match PandaController::new(&tasks, effort) {
+        Ok(c) => c,
+        Err(_) => exit(EXIT_BAD_MODEL),
+    };
+    reach(&mut ctrl, &chain, &reference, Q_LIMITS, "panda_hqp_limits", &mut code);
+    defmt::println!("exit {=i32}", code);
+    exit(code)
+}
+
+/// `CYCLES` steps of the reach from `q0` at rest, each timed and printed as the line
+/// `model NAME cycle K ticks T tau ... status S iters I`; a step that is not optimal raises
+/// `code` to `EXIT_NOT_OPTIMAL`.
+fn reach(
+    ctrl: &mut PandaController,
+    chain: &Chain<f32, 7>,
+    reference: &TipReference<f32>,
+    q0: [f32; 7],
+    name: &str,
+    code: &mut i32,
+) {
+    let mut q = SVector::<f32, 7>::from(q0);
+    let mut qd = SVector::<f32, 7>::zeros();
     for k in 0..CYCLES {
         let t0 = now();
         compiler_fence(Ordering::SeqCst);
-        let cmd = step(&mut ctrl, &chain, &q, &qd, &reference);
+        let cmd = step(ctrl, chain, &q, &qd, reference);
         compiler_fence(Ordering::SeqCst);
         let t1 = now();
         let t = &cmd.tau;
         defmt::println!(
-            "model panda_hqp_step cycle {=u32} ticks {=u32} tau {=f32} {=f32} {=f32} {=f32} {=f32} {=f32} {=f32} status {=str} iters {=u32}",
+            "model {=str} cycle {=u32} ticks {=u32} tau {=f32} {=f32} {=f32} {=f32} {=f32} {=f32} {=f32} status {=str} iters {=u32}",
+            name,
             k,
             elapsed(t0, t1),
             t[0], t[1], t[2], t[3], t[4], t[5], t[6],
@@ -150,7 +173,7 @@ fn main() -> ! {
             cmd.report.iterations
         );
         if cmd.report.status != Status::Optimal {
-            code = code.max(EXIT_NOT_OPTIMAL);
+            *code = (*code).max(EXIT_NOT_OPTIMAL);
         }
         let m = chain.evaluate(&q, &qd);
         let Some(qdd) = m.forward_dynamics(&cmd.tau) else {
@@ -160,8 +183,6 @@ fn main() -> ! {
         qd += qdd * 1e-3;
         q += qd * 1e-3;
     }
-    defmt::println!("exit {=i32}", code);
-    exit(code)
 }
 
 /// One whole control step (the model's evaluation included), the measured region.
