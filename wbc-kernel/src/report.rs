@@ -167,15 +167,30 @@ impl<T: Real, const NL: usize> WbcReport<T, NL> {
     }
 }
 
+impl<T: Real, const NL: usize> WbcReport<T, NL> {
+    /// The report of nothing solved (`Unsolved`, no level), the `Default`, as a constant: a
+    /// report built from it is one block copy (all zero bits: one clear), not a store per
+    /// field and level.
+    pub const BLANK: Self = Self {
+        status: Status::Unsolved,
+        iterations: 0,
+        max_level_iterations: 0,
+        solve_ticks: 0,
+        level: [LevelReport {
+            status: Status::Unsolved,
+            rank: 0,
+            nullspace_dim: 0,
+            residual: T::ZERO,
+            slack_norm: T::ZERO,
+            iterations: 0,
+            fallback: false,
+        }; NL],
+        levels: 0,
+    };
+}
+
 impl<T: Real, const NL: usize> Default for WbcReport<T, NL> {
     fn default() -> Self {
-        Self {
-            status: Status::Unsolved,
-            iterations: 0,
-            max_level_iterations: 0,
-            solve_ticks: 0,
-            level: [LevelReport::default(); NL],
-            levels: 0,
-        }
+        Self::BLANK
     }
 }
