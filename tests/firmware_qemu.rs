@@ -747,7 +747,11 @@ fn check_panda_reach(
         .unwrap_or_else(|| panic!("{key}in the summary"));
     eprintln!(
         "firmware_qemu: {name}: {worst} instructions (ceiling {ceiling}, aim {PANDA_HQP_AIM}{})",
-        if worst <= PANDA_HQP_AIM { ", met" } else { ", NOT met" }
+        if worst <= PANDA_HQP_AIM {
+            ", met"
+        } else {
+            ", NOT met"
+        }
     );
     assert!(worst <= ceiling, "{name} {worst} > {ceiling}");
     (both, neither)
@@ -767,8 +771,16 @@ fn panda_firmware_matches_host_under_qemu() {
     check_panda_model(&chain, &log, &summary);
     let ready = ("panda_hqp_step", setup::Q_READY, PANDA_HQP_CEILING);
     let (both, neither) = check_panda_reach(&chain, &log, &summary, ready);
-    assert_eq!((both, neither), (0, 200), "from ready: no limit level active");
-    let limits = ("panda_hqp_limits", setup::Q_LIMITS, PANDA_HQP_LIMITS_CEILING);
+    assert_eq!(
+        (both, neither),
+        (0, 200),
+        "from ready: no limit level active"
+    );
+    let limits = (
+        "panda_hqp_limits",
+        setup::Q_LIMITS,
+        PANDA_HQP_LIMITS_CEILING,
+    );
     let (both, _) = check_panda_reach(&chain, &log, &summary, limits);
     assert_eq!(both, 200, "from Q_LIMITS: both limit levels active");
 }

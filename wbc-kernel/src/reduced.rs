@@ -153,9 +153,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
         });
         rows_in
-            && xsl.iter().enumerate().all(|(j, &v)| {
-                ts.bounds(j).is_ok_and(|(lo, hi)| lo <= v && v <= hi)
-            })
+            && xsl
+                .iter()
+                .enumerate()
+                .all(|(j, &v)| ts.bounds(j).is_ok_and(|(lo, hi)| lo <= v && v <= hi))
     }
 
     /// `true` when `x*` satisfies every hard inequality row and bound of `ts` within the QP's

@@ -24,10 +24,18 @@ type Hqp = HqpNullspace<f64, 5, 6, 12, 5>;
 fn stack(empty: [usize; 3], s: f64) -> Ts {
     let mut ts = Ts::new(5).unwrap();
     let one = |v: f64| Vector1::new(v);
-    ts.add_hard(&Matrix1x5::new(1.0, -0.5, 0.25, 0.1, 0.0), &one(0.3), &one(0.3))
-        .unwrap();
-    ts.add_hard(&Matrix1x5::new(0.2, 1.0, 1.0, -0.3, 0.4), &one(-1.0), &one(0.8 + s))
-        .unwrap();
+    ts.add_hard(
+        &Matrix1x5::new(1.0, -0.5, 0.25, 0.1, 0.0),
+        &one(0.3),
+        &one(0.3),
+    )
+    .unwrap();
+    ts.add_hard(
+        &Matrix1x5::new(0.2, 1.0, 1.0, -0.3, 0.4),
+        &one(-1.0),
+        &one(0.8 + s),
+    )
+    .unwrap();
     for j in 0..5 {
         ts.set_bounds(j, -1.2, 1.1).unwrap();
     }
@@ -46,8 +54,13 @@ fn stack(empty: [usize; 3], s: f64) -> Ts {
     .unwrap();
     open(&mut ts, empty[1]);
     ts.begin_level().unwrap();
-    ts.add_soft_inequality(&Matrix1x5::new(0.0, 1.0, 0.5, 0.0, 0.0), &one(-0.1), &one(0.1), 1.0)
-        .unwrap();
+    ts.add_soft_inequality(
+        &Matrix1x5::new(0.0, 1.0, 0.5, 0.0, 0.0),
+        &one(-0.1),
+        &one(0.1),
+        1.0,
+    )
+    .unwrap();
     ts.add_task(&Matrix1x5::new(1.0, 1.0, 1.0, 1.0, 0.0), &one(0.4 - s), 1.0)
         .unwrap();
     open(&mut ts, empty[2]);
@@ -84,7 +97,14 @@ fn empty_levels_change_nothing_and_are_not_solved() {
     // Empty levels between, after, and before A (where `x*`, the hard equality's minimum-norm
     // solution, lies inside the hard inequality and the bounds, so an empty first level is
     // skipped as well and A's QP is the same, its intervals containing `u = 0` anyway).
-    for empty in [[0, 1, 0], [0, 0, 2], [0, 2, 1], [1, 0, 0], [2, 1, 0], [1, 0, 1]] {
+    for empty in [
+        [0, 1, 0],
+        [0, 0, 2],
+        [0, 2, 1],
+        [1, 0, 0],
+        [2, 1, 0],
+        [1, 0, 1],
+    ] {
         let (x, rep, seen) = run(empty, steps);
         // The same QPs are solved for A and B, with the same warm starts: the same bits.
         assert_eq!(
@@ -139,9 +159,7 @@ fn an_empty_first_level_still_enforces_the_bounds() {
         .unwrap();
     let mut h = HqpNullspace::<f64, 3, 6, 12, 5>::new();
     let mut seen = Vec::new();
-    let rep = h.solve_with(&ts, &WbcSettings::default(), false, |lev, _| {
-        seen.push(lev)
-    });
+    let rep = h.solve_with(&ts, &WbcSettings::default(), false, |lev, _| seen.push(lev));
     assert_eq!(rep.status, Status::Optimal);
     assert_eq!(seen, [0, 1]);
     let x = h.solution();
