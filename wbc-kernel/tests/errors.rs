@@ -207,3 +207,57 @@ fn negative_weights_have_their_own_kind() {
     );
     assert_eq!(cmd.tau, Vector4::zeros());
 }
+
+/// `QpProblem::validate` accepts an interval (of a bound and of a row alike) exactly when
+/// `lo <= hi`, neither side is NaN, `lo` is not `+inf`, `hi` is not `-inf`, and each finite
+/// side is within `max_abs_input`: the documented rule, stated here independently of the
+/// solver's one-pass test, over every pair of a grid of special values.
+#[test]
+fn intervals_are_accepted_exactly_by_the_documented_rule() {
+    use wbc_kernel::qp::{QpProblem, Settings};
+    let s = Settings::<f64>::default();
+    let big = s.max_abs_input;
+    let inf = f64::INFINITY;
+    let grid = [
+        -inf,
+        -2.0 * big,
+        -big,
+        -1.0,
+        0.0,
+        1.0,
+        big,
+        2.0 * big,
+        inf,
+        f64::NAN,
+    ];
+    let rule = |lo: f64, hi: f64| {
+        lo <= hi
+            && lo != inf
+            && hi != -inf
+            && !(lo.is_finite() && lo.abs() > big)
+            && !(hi.is_finite() && hi.abs() > big)
+    };
+    for &lo in &grid {
+        for &hi in &grid {
+            for on_row in [false, true] {
+                let mut p = QpProblem::<f64, 2, 1>::new(2, 1).unwrap();
+                for i in 0..2 {
+                    p.set_hessian_sym(i, i, 1.0).unwrap();
+                }
+                p.set_row(0, &[1.0, 1.0], -1.0, 1.0).unwrap();
+                // The setters store any pair: the check is validate's.
+                if on_row {
+                    p.set_row_bounds(0, lo, hi).unwrap();
+                } else {
+                    p.set_var_bounds(1, lo, hi).unwrap();
+                }
+                assert_eq!(
+                    p.validate(&s).is_ok(),
+                    rule(lo, hi),
+                    "[{lo}, {hi}] on a {}",
+                    if on_row { "row" } else { "bound" }
+                );
+            }
+        }
+    }
+}

@@ -347,12 +347,13 @@ impl<T: Real, const N: usize, const M: usize> QpProblem<T, N, M> {
     fn intervals_ok(&self, settings: &Settings<T>) -> bool {
         let (n, m) = (self.n.min(N), self.m.min(M));
         let big = settings.max_abs_input;
+        // `lo <= hi`, neither NaN, `lo != +inf`, `hi != -inf`, the finite sides within `big`:
+        // with `big` finite (a validated setting), a side within `big` is finite, and of the
+        // infinite ones only `lo = -inf` and `hi = +inf` pass.
         let interval = |lo: T, hi: T| {
             lo <= hi
-                && lo != T::INFINITY
-                && hi != -T::INFINITY
-                && !(lo.finite() && lo.abs() > big)
-                && !(hi.finite() && hi.abs() > big)
+                && (lo.abs() <= big || lo == -T::INFINITY)
+                && (hi.abs() <= big || hi == T::INFINITY)
         };
         let mut ok = true;
         let lb = self.lb.data.0[0].iter().take(n);
