@@ -36,6 +36,12 @@ pub(crate) struct Reduced<T: Real, const NX: usize, const NQ: usize, const MQ: u
     /// per build.
     eq_rows: [SVector<T, NX>; EQ_BLOCK],
     eq_w: [T; EQ_BLOCK],
+    /// The variables with a finite bound, in order (the first `n_bounded`): listed once per
+    /// solve by [`Reduced::start`], for every level's build.
+    bounded: [usize; NX],
+    n_bounded: usize,
+    /// How many hard rows are inequalities (also counted by `start`).
+    n_hard_ineq: usize,
     /// The QP of the last build.
     pub qp: QpProblem<T, NQ, MQ>,
     /// A bound on the magnitude of every entry of `qp`'s `H`, `f` and `A`, summed from the
@@ -69,6 +75,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             ahat: zero_matrix(),
             eq_rows: [zero_matrix(); EQ_BLOCK],
             eq_w: [T::ZERO; EQ_BLOCK],
+            bounded: [0; NX],
+            n_bounded: 0,
+            n_hard_ineq: 0,
             qp: QpProblem::empty(),
             entry_bound: T::ZERO,
         }
@@ -79,12 +88,24 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// (within `rank_tol`) whose value at `x*` misses its right side by more than the QP's
     /// `primal_tol * (|b| + ||c|| (1 + |x*|_inf))`. Rows that each own a pivot column are
     /// taken out at once ([`NullspaceBasis::eliminate_pivoted`]), others one at a time.
+    /// Also lists the variables with a finite bound, for the builds of this solve.
     pub fn start<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
     ) -> bool {
         let nx = ts.nx();
+        let mut nb = 0;
+        for j in 0..nx.min(NX) {
+            let finite = ts
+                .bounds(j)
+                .is_ok_and(|(lo, hi)| lo.finite() || hi.finite());
+            if let Some(b) = self.bounded.get_mut(nb).filter(|_| finite) {
+                *b = j;
+                nb += 1;
+            }
+        }
+        self.n_bounded = nb;
         self.x.fill(T::zero());
         // All at once when every equality row owns a pivot column (the dynamics do).
         let mut eq = [0usize; NX];
@@ -97,6 +118,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 m += 1;
             }
         }
+        self.n_hard_ineq = ts.hard_rows() - m;
         let row = |k: usize| ts.hard_row_full(eq.get(k).copied().unwrap_or(usize::MAX));
         // `nx <= NX` (TaskStack): nothing is clamped. On refusal the basis is `I_nx`.
         if self
@@ -208,6 +230,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// variable with curvature `eps` that no row touches: every constraint is a zero row
     /// whose interval says whether `x*` satisfies it, so the QP still records the cycle (it
     /// is solved by `z = 0`).
+    ///
+    /// `ts` is the task stack of the last [`Reduced::start`], whose list of bounded variables
+    /// and count of hard inequality rows this uses.
     pub fn build<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -222,12 +247,17 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         let soft = |i: &usize| ts.row_kind(*i) == Some(RowKind::SoftInequality);
         let soft_here = carry.rows.clone().filter(soft).count();
         let soft_frozen = carry.frozen.clone().filter(soft).count();
-        let hard_ineq = (0..ts.hard_rows()).filter(|&i| !ts.hard_is_equality(i));
-        let finite_bounds = (0..nx).filter(|&j| {
-            ts.bounds(j)
-                .is_ok_and(|(lo, hi)| lo.finite() || hi.finite())
-        });
-        let m = soft_here + soft_frozen + hard_ineq.clone().count() + finite_bounds.count();
+        // The hard inequality rows (none to look for when `start` counted none) and the
+        // variables with a finite bound (listed by `start`), of this solve's task stack.
+        let hard_rows = if self.n_hard_ineq > 0 {
+            ts.hard_rows()
+        } else {
+            0
+        };
+        let hard_ineq = (0..hard_rows).filter(|&i| !ts.hard_is_equality(i));
+        let bounded = self.bounded;
+        let bounded = &bounded[..self.n_bounded.min(NX)];
+        let m = soft_here + soft_frozen + self.n_hard_ineq + bounded.len();
         // One dummy variable when nothing is free (a QP has at least one variable).
         let nz = (r + soft_here).max(1);
         if nz > NQ || m > MQ {
@@ -387,11 +417,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        for (j, &xj) in xsl.iter().enumerate() {
+        for &j in bounded {
             let (lo, hi) = ts.bounds(j)?;
-            if !(lo.finite() || hi.finite()) {
-                continue;
-            }
+            let xj = xsl.get(j).copied().unwrap_or(T::zero());
             let (l, h) = interval(lo, hi, xj);
             // Row j of N straight into the QP's row (`row < m`, counted above), pruned as
             // `prune_projected` prunes (a bound's normal has norm 1).
