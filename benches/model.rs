@@ -14,7 +14,9 @@
 //! firmware's reach (`examples/firmware/src/panda_setup.rs`: the buffer-zone limits of joints
 //! 4 and 6, the pose 0.12 m and 0.3 rad away, the posture), on the 200 states of its own closed
 //! loop from the ready posture (recorded first, then replayed in order, warm-started from the
-//! step before as in the loop). Issue 12's aim for the HQP step is under 5 us.
+//! step before as in the loop), where both limits stay outside their buffer zones, and
+//! (`-limits`) from the firmware's second start inside both. Issue 12's aim for the HQP step
+//! is under 5 us.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
@@ -219,16 +221,24 @@ fn reach<T: Real>(
 }
 
 fn bench_step<T: Real>(c: &mut Criterion, chain: &Chain<T, 7>, lower: &[T; 7], upper: &[T; 7]) {
-    let (tasks, effort, reference, q0) = reach(chain, lower, upper);
-    for (name, form) in [
-        // The reach scenario's weights (`wbc_host::sim::reach`): 1 for the limits and the
-        // pose, 1e-3 for the posture.
-        (
-            "wqp",
-            Formulation::Wqp([T::one(), T::one(), T::one(), T::c(1e-3)]),
-        ),
-        ("hqp-nullspace", Formulation::HqpNullspace),
-    ] {
+    let (tasks, effort, reference, ready) = reach(chain, lower, upper);
+    // The firmware's second start (`Q_LIMITS`): joints 4 and 6 0.05 rad above their lower
+    // limits, inside both buffer zones, where both limit levels are active on every cycle.
+    let mut limits = ready;
+    for j in [3, 5] {
+        limits[j] = lower[j] + T::c(0.05);
+    }
+    // The reach scenario's weights (`wbc_host::sim::reach`): 1 for the limits and the pose,
+    // 1e-3 for the posture.
+    let wqp = Formulation::Wqp([T::one(), T::one(), T::one(), T::c(1e-3)]);
+    let hqp = Formulation::HqpNullspace;
+    let cases = [
+        ("wqp", "", ready, wqp),
+        ("hqp-nullspace", "", ready, hqp),
+        ("wqp", "-limits", limits, wqp),
+        ("hqp-nullspace", "-limits", limits, hqp),
+    ];
+    for (name, start, q0, form) in cases {
         // The loop's states, recorded with the controller that is then timed.
         let mut ctrl = PandaController::<T>::new(&tasks, effort).unwrap();
         let (mut q, mut qd) = (q0, SVector::<T, 7>::zeros());
@@ -242,7 +252,7 @@ fn bench_step<T: Real>(c: &mut Criterion, chain: &Chain<T, 7>, lower: &[T; 7], u
         }
         let mut ctrl = PandaController::<T>::new(&tasks, effort).unwrap();
         let mut k = 0;
-        c.bench_function(&format!("step/panda/{name}/{}", T::name()), |b| {
+        c.bench_function(&format!("step/panda/{name}{start}/{}", T::name()), |b| {
             b.iter(|| {
                 let (q, qd) = &pool[k % pool.len()];
                 k += 1;

@@ -25,31 +25,32 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `8a20370`
-/// (`J = L^-T` formed only when a constraint enters, the level QPs' Hessian from Gram blocks,
-/// the entry validation replaced by the build's bound, short inner products as one sum)
-/// WQP-1's step 14 664 and its QP 5 164, HQP-nullspace's step 29 009 and its four level QPs
-/// 13 281, all on the first, cold cycle; at `0ceb632` (the sum chosen by capacity) 14 525,
-/// 5 172, 29 012 and 13 197, within the same ceilings. (Before: 17 500 / 6 900 and 35 300 / 17 800, set
-/// over 16 660 / 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and
-/// 53 000.) For one compiler the counts are exact and repeat on every run; the toolchain is
-/// not pinned, and the margin is for another compiler's code generation. A change to the
-/// kernel that costs more than that fails here.
-const WQP_STEP_CEILING: u64 = 16_100;
-const HQP_STEP_CEILING: u64 = 31_900;
+/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `a64cfd3`
+/// (issue 11's work on the level QPs: `J = L^-T` formed only when a constraint enters, the
+/// Hessian from Gram blocks, the entry validation replaced by the build's bound, short inner
+/// products as one sum chosen by capacity, one interval test, the bounded variables listed
+/// once per solve) WQP-1's step 14 049 and its QP 5 124, HQP-nullspace's step 27 117 and its
+/// four level QPs 12 996, all on the first, cold cycle. (Before: 16 100 / 5 700 and 31 900 /
+/// 14 600 over 14 525 / 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and 35 300 /
+/// 17 800 over 16 660 / 6 213 and 32 871 / 16 163; before the values were first reached,
+/// 25 000 and 53 000.) For one compiler the counts are exact and repeat on every run; the
+/// toolchain is not pinned, and the margin is for another compiler's code generation. A
+/// change to the kernel that costs more than that fails here.
+const WQP_STEP_CEILING: u64 = 15_500;
+const HQP_STEP_CEILING: u64 = 29_900;
 const WQP_QP_CEILING: u64 = 5_700;
-const HQP_QP_CEILING: u64 = 14_600;
+const HQP_QP_CEILING: u64 = 14_300;
 /// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
 /// `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 212 B static, the controller in `.bss`, + 2 480 B peak stack), so the aim
-/// is the ceiling. Flash meets its aim at `release-size` (58 708 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (122 636 B at `0ceb632`
-/// since the controllers' short inner products are one sequential sum, which `opt-level 3`
-/// unrolls at each of its inlined sites: +3.3 KB of flash for 5-6 % fewer instructions per
-/// arm step; the ceiling is about 10 % above that, for another compiler's code generation).
+/// (measured 11 292 B static, the controller in `.bss`, + 2 392 B peak stack at `a64cfd3`),
+/// so the aim is the ceiling. Flash meets its aim at `release-size` (58 828 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (122 984 B at `a64cfd3`;
+/// +3.3 KB since the controllers' short inner products are one sequential sum, which
+/// `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per arm
+/// step; the ceiling is about 10 % above that, for another compiler's code generation).
 const FLASH_CEILING: u64 = 132 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
@@ -669,17 +670,17 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 }
 
 /// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
-/// level QPs of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95 plus
-/// about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and
-/// neither is built or solved: 48 251 at the commit that stopped solving empty levels (66 004
-/// before it, when every level was solved, 85 895 before issue 11's work on the level QPs).
-/// From inside both buffer zones (`panda_hqp_limits`) both limit levels are active on every
-/// cycle (their PD law approaches the buffer's edge without crossing it) and solved: 73 425 on
-/// the first cycle (a cold start, 3 working-set changes), then 60 960 and, after the working
-/// set changed on cycles 20 and 44, 56 693 (median 56 695). Issue 12's aim, 60 000, holds for
-/// the first reach and for the second one's median, not for its first cycles.
-const PANDA_HQP_CEILING: u64 = 53_100;
-const PANDA_HQP_LIMITS_CEILING: u64 = 80_800;
+/// level QPs of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95 at
+/// `a64cfd3` plus about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on
+/// every cycle and neither is built or solved: 45 059 (66 004 at `0ceb632`, when every level
+/// was solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
+/// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
+/// the buffer's edge without crossing it) and solved: 69 595 on the first cycle (a cold start,
+/// 3 working-set changes), then 57 753 and, after the working set changed on cycles 20 and
+/// 44, 56 528 and 53 485 (median 53 487). Issue 12's aim, 60 000, holds for the first reach and for the
+/// second one after its first cycle.
+const PANDA_HQP_CEILING: u64 = 49_600;
+const PANDA_HQP_LIMITS_CEILING: u64 = 76_600;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// One of the firmware's reaches (`src/bin/panda_model.rs`, lines `model NAME ...`, from `q0`
 /// at rest), repeated on the host in f32 with the same chain, tasks and reference (`setup`,

@@ -15,7 +15,9 @@
 #   flash_bytes N / ram_static_bytes N / data_bytes N  from the linker symbols (data: .data,
 #                                      whose image is part of the flash)
 #   instructions panda_model N         (WBC_FIRMWARE_BIN=panda-model) largest count of one
-#                                      model evaluation of the Panda; _median follows
+#                                      model evaluation of the Panda; _median follows; the
+#                                      same for its reaches' steps: panda_hqp_step (from
+#                                      ready), panda_hqp_limits (inside both buffer zones)
 #
 # Exits with the firmware's status (0: every step finite and optimal), or 124 on a timeout.
 # Installs nothing: needs qemu-system-arm, defmt-print and the thumbv7em-none-eabihf target.
@@ -23,7 +25,7 @@
 # Environment: WBC_FIRMWARE_LOG (decoded log, default target/firmware.log),
 # WBC_FIRMWARE_PROFILE (cargo profile, default release), WBC_QEMU_TIMEOUT (seconds, 300),
 # WBC_BUILD_TIMEOUT (seconds, 3000), WBC_FIRMWARE_BIN (the binary: wbc-firmware, the arm's
-# scenario A, by default; panda-model, the Panda's model evaluations).
+# scenario A, by default; panda-model, the Panda's model evaluations and reaches).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

@@ -7,8 +7,11 @@
 //! 2. A reach: the generic controller with HQP-nullspace (the buffer-zone limits of joints 4
 //!    and 6, the asymmetric ones, then the tip pose, then the posture; torque limits the
 //!    URDF's efforts), 200 cycles of 1 ms from the "ready" posture to a pose 0.12 m and 0.3 rad
-//!    away, the plant the chain's own forward dynamics; each whole step (model, tasks, four
-//!    level QPs) timed: `instructions panda_hqp_step N`.
+//!    away, the plant the chain's own forward dynamics; each whole step (model, tasks, the
+//!    level QPs) timed: `instructions panda_hqp_step N`. Both limits stay outside their
+//!    buffers, so their levels are empty (and not solved).
+//! 3. The same reach from `Q_LIMITS`, inside both buffer zones, with a controller of its own:
+//!    both limit levels active on every cycle, `instructions panda_hqp_limits N`.
 //!
 //! Every result is printed, for the host test that repeats both in f32 and compares.
 #![no_std]
