@@ -677,8 +677,8 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 /// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
 /// the buffer's edge without crossing it) and solved: 69 595 on the first cycle (a cold start,
 /// 3 working-set changes), then 57 753 and, after the working set changed on cycles 20 and
-/// 44, 56 528 and 53 485 (median 53 487). Issue 12's aim, 60 000, holds for the first reach and for the
-/// second one after its first cycle.
+/// 44, 56 528 and 53 485 (median 53 487). Issue 12's aim, 60 000, holds for the first reach
+/// and for the second one after its first cycle.
 const PANDA_HQP_CEILING: u64 = 49_600;
 const PANDA_HQP_LIMITS_CEILING: u64 = 76_600;
 const PANDA_HQP_AIM: u64 = 60_000;

@@ -88,7 +88,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// (within `rank_tol`) whose value at `x*` misses its right side by more than the QP's
     /// `primal_tol * (|b| + ||c|| (1 + |x*|_inf))`. Rows that each own a pivot column are
     /// taken out at once ([`NullspaceBasis::eliminate_pivoted`]), others one at a time.
-    /// Also lists the variables with a finite bound, for the builds of this solve.
+    /// Also lists the variables with a finite bound and counts the hard inequality rows, for
+    /// the builds of this solve.
     pub fn start<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,

@@ -441,9 +441,12 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
     /// `sum_rows w (a'x - b)^2` over the equality rows of level `k` plus `w d^2` over its soft
     /// rows, `d` the distance of `a'x` to `[lo, hi]`: the level's weighted squared residual.
     pub fn level_residual(&self, k: usize, x: &[T]) -> T {
-        // At full width, `x` and the stored rows as arrays of the compile-time length: the
+        // At full width in a controller's capacity (`NX <= 16`, where `dot_cap` is one
+        // sequential sum), `x` and the stored rows as arrays of the compile-time length: the
         // products unrolled, summed in the same order as `dot_cap` (the same bits).
-        let full = <&[T; NX]>::try_from(x).ok().filter(|_| self.nx == NX);
+        let full = <&[T; NX]>::try_from(x)
+            .ok()
+            .filter(|_| self.nx == NX && NX <= 16);
         let mut acc = T::zero();
         for r in self.level_rows(k) {
             // Level rows are below `rows <= NR`.
