@@ -245,9 +245,16 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         let nx = ts.nx().min(NX);
         let r = self.basis.dim();
         self.entry_bound = T::INFINITY;
+        // The soft rows here and frozen (none to look for in a stack without any).
         let soft = |i: &usize| ts.row_kind(*i) == Some(RowKind::SoftInequality);
-        let soft_here = carry.rows.clone().filter(soft).count();
-        let soft_frozen = carry.frozen.clone().filter(soft).count();
+        let (soft_here, soft_frozen) = if ts.soft_rows() > 0 {
+            (
+                carry.rows.clone().filter(soft).count(),
+                carry.frozen.clone().filter(soft).count(),
+            )
+        } else {
+            (0, 0)
+        };
         // The hard inequality rows (none to look for when `start` counted none) and the
         // variables with a finite bound (listed by `start`), of this solve's task stack.
         let hard_rows = if self.n_hard_ineq > 0 {
@@ -386,7 +393,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         }
         // Soft rows of higher levels, with their slacks frozen (16d).
         let mut ordinal = 0;
-        for i in carry.frozen.clone() {
+        let frozen = if soft_frozen > 0 {
+            carry.frozen.clone()
+        } else {
+            0..0
+        };
+        for i in frozen {
             let (kind, _, lo, hi) = ts.task_row_info(i)?;
             if kind != RowKind::SoftInequality {
                 continue;

@@ -41,6 +41,8 @@ pub struct TaskStack<T: Real, const NX: usize, const NR: usize, const NH: usize,
     pub(crate) w: SVector<T, NR>,
     pub(crate) kind: [RowKind; NR],
     pub(crate) rows: usize,
+    /// How many of the rows are soft inequalities (counted as they are added).
+    soft: usize,
     /// `level_end[k]` is one past the last row of level `k`.
     pub(crate) level_end: [usize; NL],
     pub(crate) levels: usize,
@@ -84,6 +86,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             w: SVector::zeros(),
             kind: [RowKind::Equality; NR],
             rows: 0,
+            soft: 0,
             level_end: [0; NL],
             levels: 0,
             c: SMatrix::zeros(),
@@ -106,6 +109,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             w: zero_matrix(),
             kind: [RowKind::Equality; NR],
             rows: 0,
+            soft: 0,
             level_end: [0; NL],
             levels: 0,
             c: zero_matrix(),
@@ -126,6 +130,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
     /// Removes every level, task and constraint (keeps `nx`), for the next control cycle.
     pub fn clear(&mut self) {
         self.rows = 0;
+        self.soft = 0;
         self.levels = 0;
         self.hard = 0;
         self.lb.fill(-T::INFINITY);
@@ -149,11 +154,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
 
     /// Number of soft-inequality rows over all levels.
     pub fn soft_rows(&self) -> usize {
-        self.kind
-            .iter()
-            .take(self.rows)
-            .filter(|k| **k == RowKind::SoftInequality)
-            .count()
+        self.soft
     }
 
     /// Number of hard rows.
@@ -294,6 +295,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
             self.w[r] = weight;
             self.kind[r] = kind;
             self.rows += 1;
+            self.soft += usize::from(kind == RowKind::SoftInequality);
         }
         // `1 <= levels <= NL` (checked above, begin_level).
         if let Some(end) = self.level_end.get_mut(self.levels - 1) {
