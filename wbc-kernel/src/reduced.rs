@@ -155,6 +155,31 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         })
     }
 
+    /// `true` when `ok(v, lo, hi, c)` holds for every hard inequality row (`v = c'x*`, `c` the
+    /// row) and every bound (`v = x*_j`, `c = None`): the one walk of the two tests below.
+    fn hard_all<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        ok: impl Fn(T, T, T, Option<&[T]>) -> bool,
+    ) -> bool {
+        let nx = ts.nx().min(NX);
+        let xsl = &self.x.as_slice()[..nx];
+        let rows_ok = (0..ts.hard_rows()).all(|r| {
+            let Ok((lo, hi)) = ts.hard_bounds(r) else {
+                return true;
+            };
+            lo == hi || {
+                let c = ts.hard_row(r);
+                ok(dot_cap::<T, NX>(c, xsl), lo, hi, Some(c))
+            }
+        });
+        rows_ok
+            && xsl
+                .iter()
+                .enumerate()
+                .all(|(j, &v)| ts.bounds(j).is_ok_and(|(lo, hi)| ok(v, lo, hi, None)))
+    }
+
     /// `true` when `x*` lies inside every hard inequality row's interval and every bound
     /// exactly (no tolerance): then every interval of a QP that [`Reduced::build`] would form
     /// (`[lo - v, hi - v]`, `v` the row's value at `x*`, computed as `build` computes it)
@@ -164,22 +189,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         &self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
     ) -> bool {
-        let nx = ts.nx().min(NX);
-        let xsl = &self.x.as_slice()[..nx];
-        let rows_in = (0..ts.hard_rows()).all(|r| {
-            let Ok((lo, hi)) = ts.hard_bounds(r) else {
-                return true;
-            };
-            lo == hi || {
-                let v = dot_cap::<T, NX>(ts.hard_row(r), xsl);
-                lo <= v && v <= hi
-            }
-        });
-        rows_in
-            && xsl
-                .iter()
-                .enumerate()
-                .all(|(j, &v)| ts.bounds(j).is_ok_and(|(lo, hi)| lo <= v && v <= hi))
+        self.hard_all(ts, |v, lo, hi, _| lo <= v && v <= hi)
     }
 
     /// `true` when `x*` satisfies every hard inequality row and bound of `ts` within the QP's
@@ -191,27 +201,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         s: &WbcSettings<T>,
     ) -> bool {
         let tol = s.qp.primal_tol;
-        let inside = |v: T, lo: T, hi: T, scale: T| {
+        self.hard_all(ts, |v, lo, hi, c| {
+            let scale = c.map_or(T::one(), |c| dot_cap::<T, NX>(c, c).root());
             v >= lo - tol * (scale + lo.abs()) && v <= hi + tol * (scale + hi.abs())
-        };
-        let rows_ok = (0..ts.hard_rows()).all(|r| {
-            let Ok((lo, hi)) = ts.hard_bounds(r) else {
-                return true;
-            };
-            let c = ts.hard_row(r);
-            lo == hi
-                || inside(
-                    dot_cap::<T, NX>(c, self.x.as_slice()),
-                    lo,
-                    hi,
-                    dot_cap::<T, NX>(c, c).root(),
-                )
-        });
-        rows_ok
-            && (0..ts.nx().min(NX)).all(|j| {
-                ts.bounds(j)
-                    .is_ok_and(|(lo, hi)| inside(self.x[j], lo, hi, T::one()))
-            })
+        })
     }
 
     /// Writes into `self.qp` the QP over `u` (dimension `basis.dim()`) and the slacks of the
@@ -263,9 +256,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             0
         };
         let hard_ineq = (0..hard_rows).filter(|&i| !ts.hard_is_equality(i));
-        let bounded = self.bounded;
-        let bounded = &bounded[..self.n_bounded.min(NX)];
-        let m = soft_here + soft_frozen + self.n_hard_ineq + bounded.len();
+        let n_bounded = self.n_bounded.min(NX);
+        let m = soft_here + soft_frozen + self.n_hard_ineq + n_bounded;
         // One dummy variable when nothing is free (a QP has at least one variable).
         let nz = (r + soft_here).max(1);
         if nz > NQ || m > MQ {
@@ -430,7 +422,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             self.qp.set_row_bounds(row, l, h)?;
             row += 1;
         }
-        for &j in bounded {
+        for k in 0..n_bounded {
+            let j = self.bounded[k];
             let (lo, hi) = ts.bounds(j)?;
             let xj = xsl.get(j).copied().unwrap_or(T::zero());
             let (l, h) = interval(lo, hi, xj);

@@ -443,12 +443,9 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
     /// `sum_rows w (a'x - b)^2` over the equality rows of level `k` plus `w d^2` over its soft
     /// rows, `d` the distance of `a'x` to `[lo, hi]`: the level's weighted squared residual.
     pub fn level_residual(&self, k: usize, x: &[T]) -> T {
-        // At full width in a controller's capacity (`NX <= 16`, where `dot_cap` is one
-        // sequential sum), `x` and the stored rows as arrays of the compile-time length: the
-        // products unrolled, summed in the same order as `dot_cap` (the same bits).
-        let full = <&[T; NX]>::try_from(x)
-            .ok()
-            .filter(|_| self.nx == NX && NX <= 16);
+        // At full width, `x` and the stored rows as arrays of the compile-time length (the
+        // products unrolled; the same sum as over the `nx`-long slices).
+        let full = <&[T; NX]>::try_from(x).ok().filter(|_| self.nx == NX);
         let mut acc = T::zero();
         for r in self.level_rows(k) {
             // Level rows are below `rows <= NR`.
@@ -456,13 +453,7 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
                 break;
             };
             let ax = match full {
-                Some(xf) => {
-                    let mut s = T::zero();
-                    for (a, b) in row.iter().zip(xf) {
-                        s += *a * *b;
-                    }
-                    s
-                }
+                Some(xf) => dot_cap::<T, NX>(row, xf),
                 None => dot_cap::<T, NX>(self.task_row(r), x),
             };
             let e = match kind {
