@@ -25,11 +25,11 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `61a9813`
+/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `1489e38`
 /// (issue 11's work on the level QPs: `J = L^-T` formed only when a constraint enters, the
 /// Hessian from Gram blocks, the entry validation replaced by the build's bound, short inner
 /// products as one sum chosen by capacity, one interval test, the bounded variables and the
-/// soft rows counted once) WQP-1's step 13 865 and its QP 5 124, HQP-nullspace's step 26 858
+/// soft rows counted once) WQP-1's step 13 840 and its QP 5 124, HQP-nullspace's step 26 802
 /// and its four level QPs 12 988, all on the first, cold cycle. (Before: 16 100 / 5 700 and
 /// 31 900 / 14 600 over 14 525 / 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and
 /// 35 300 / 17 800 over 16 660 / 6 213 and 32 871 / 16 163; before the values were first
@@ -45,9 +45,9 @@ const HQP_QP_CEILING: u64 = 14_300;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 296 B static, the controller in `.bss`, + 2 424 B peak stack at `61a9813`),
-/// so the aim is the ceiling. Flash meets its aim at `release-size` (58 804 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (122 896 B at `61a9813`;
+/// (measured 11 296 B static, the controller in `.bss`, + 2 424 B peak stack at `1489e38`),
+/// so the aim is the ceiling. Flash meets its aim at `release-size` (58 684 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (123 560 B at `1489e38`;
 /// +3.3 KB since the controllers' short inner products are one sequential sum, which
 /// `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per arm
 /// step; the ceiling is about 10 % above that, for another compiler's code generation).
@@ -671,13 +671,13 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 
 /// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
 /// level QPs of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95 at
-/// `61a9813` plus about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on
-/// every cycle and neither is built or solved: 44 691 (66 004 at `0ceb632`, when every level
+/// `1489e38` plus about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on
+/// every cycle and neither is built or solved: 44 610 (66 004 at `0ceb632`, when every level
 /// was solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
 /// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
-/// the buffer's edge without crossing it) and solved: 69 016 on the first cycle (a cold start,
-/// 3 working-set changes), then 57 528 and, after the working set changed on cycles 20 and
-/// 44, 56 303 and 53 261 (median 53 263). Issue 12's aim, 60 000, holds for the first reach
+/// the buffer's edge without crossing it) and solved: 68 917 on the first cycle (a cold start,
+/// 3 working-set changes), then 57 475 and, after the working set changed on cycles 20 and
+/// 44, 56 250 and 53 207 (median 53 210). Issue 12's aim, 60 000, holds for the first reach
 /// and for the second one after its first cycle.
 const PANDA_HQP_CEILING: u64 = 49_200;
 const PANDA_HQP_LIMITS_CEILING: u64 = 76_000;
