@@ -177,7 +177,7 @@ enum Stepper {
     HqpOriginal {
         hqp: Box<HqpOriginal>,
         ts: Box<ArmTasks<f64>>,
-        settings: WbcSettings<f64>,
+        settings: Box<WbcSettings<f64>>,
         tau_max: [f64; 4],
     },
 }
@@ -188,7 +188,7 @@ impl Stepper {
             Algo::HqpOriginal => Stepper::HqpOriginal {
                 hqp: Box::new(HqpOriginal::new(Backend::Kernel)),
                 ts: Box::new(ArmTasks::with_full_width()),
-                settings: WbcSettings::default(),
+                settings: Box::default(),
                 tau_max: ArmParams::<f64>::scenario_a().tau_max.into(),
             },
             _ => Stepper::Arm(Box::new(

@@ -39,7 +39,10 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 const WQP_STEP_CEILING: u64 = 15_300;
 const HQP_STEP_CEILING: u64 = 29_600;
 const WQP_QP_CEILING: u64 = 5_700;
-const HQP_QP_CEILING: u64 = 14_300;
+/// HQP-nullspace's QP share counts the level solves, a direct one (`direct_levels`) or a QP,
+/// and a direct attempt that declined: 14 648 on the first cycle once direct levels came
+/// (all four levels bound by a torque limit, three declined attempts), over 12 988 before.
+const HQP_QP_CEILING: u64 = 16_100;
 /// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
 /// `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;

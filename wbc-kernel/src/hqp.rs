@@ -23,6 +23,14 @@
 //! the second level on always (its intervals are clamped to contain `u = 0`), the first level
 //! when `x*` lies inside every hard interval exactly; it is reported `Optimal` with no
 //! iterations and the nullspace it was given.
+//!
+//! A level of equality rows only, fewer than the freedom left, is first solved in closed
+//! form (`WbcSettings::direct_levels`, on by default): its QP's unconstrained minimiser
+//! through the small system of its rows, taken when it lies inside every interval the QP
+//! would carry and passes the QP's stationarity test (it is then that QP's optimum, with an
+//! empty working set); no QP is built for it. Otherwise, or with the setting off, the level
+//! is built and solved as a QP. On the arm's and the Panda's cycles without an active torque
+//! limit the one-row and pose levels are solved this way.
 
 use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
@@ -76,8 +84,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     }
 
     /// The QP of the level solved last in the last solve (after
-    /// [`HqpNullspace::solve_with`], the QP of every level is passed to its callback); `None`
-    /// when the last solve built no level QP (refused settings, no freedom left).
+    /// [`HqpNullspace::solve_with`], the QP of every level built is passed to its callback);
+    /// `None` when the last solve built no level QP (refused settings, no freedom left) or
+    /// its last level solved was solved directly.
     pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
         self.built.then_some(&self.red.qp)
     }
@@ -105,7 +114,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
 
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs; a level skipped for having no rows or
-    /// no freedom left builds none).
+    /// no freedom left builds none, nor does a level solved directly: set
+    /// `WbcSettings::direct_levels` to `false` to see every level's QP).
     ///
     /// Settings outside their range ([`WbcSettings::validate`]) are refused before anything
     /// is solved: `InvalidInput` naming the field, solution zero. A level whose QP is refused
@@ -208,13 +218,29 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 clamp: k > 0,
                 level: k,
             };
-            let mut lev_status = match self.red.build(ts, s, &carry, T::zero()) {
-                Ok(()) => {
-                    self.built = true;
-                    on_qp(k, &self.red.qp);
-                    self.solve_level(k, s, warm, &mut clock, rep)
+            // A level whose QP is solved by its unconstrained minimiser, found in closed
+            // form (`WbcSettings::direct_levels`), is not built; its time counts as a solve.
+            let direct = s.direct_levels && soft_here == 0 && {
+                let t0 = clock();
+                let ok = match self.solvers.get_mut(k) {
+                    Some(solver) => self.red.direct(ts, s, &carry, solver),
+                    None => false,
+                };
+                rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
+                ok
+            };
+            let mut lev_status = if direct {
+                self.built = false;
+                Status::Optimal
+            } else {
+                match self.red.build(ts, s, &carry, T::zero()) {
+                    Ok(()) => {
+                        self.built = true;
+                        on_qp(k, &self.red.qp);
+                        self.solve_level(k, s, warm, &mut clock, rep)
+                    }
+                    Err(e) => Status::from(e),
                 }
-                Err(e) => Status::from(e),
             };
             let mut fallback = false;
             if lev_status == Status::Infeasible && k > 0 {

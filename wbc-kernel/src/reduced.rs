@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 
 use crate::nullspace::NullspaceBasis;
-use crate::qp::{InputError, InputErrorKind, QpProblem};
+use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver};
 use crate::report::WbcSettings;
 use crate::scalar::zero_matrix;
 use crate::tasks::{dot_cap, RowKind, TaskStack};
@@ -205,6 +205,186 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let scale = c.map_or(T::one(), |c| dot_cap::<T, NX>(c, c).root());
             v >= lo - tol * (scale + lo.abs()) && v <= hi + tol * (scale + hi.abs())
         })
+    }
+
+    /// Solves the QP that [`Reduced::build`] would write for `carry` (with `relax = 0`)
+    /// without writing it, when that QP's answer is its unconstrained minimiser: a level of
+    /// `k` equality rows, all of positive weight, with fewer rows than the freedom left
+    /// (`k < r = basis.dim()`, `k <= 8`). With `B` the rows projected onto the basis (`k x r`),
+    /// `W` their weights, `e = A x* - b` and `eps` the regularisation, the QP is
+    /// `min 1/2 u'(B'WB + eps I)u + (B'We)'u`, whose minimiser is, by the push-through
+    /// identity `(B'WB + eps I) B' = B'(WBB' + eps I)`,
+    ///
+    /// ```text
+    /// u = -B' y,   (B B' + eps W^-1) y = e      (k x k, symmetric positive definite)
+    /// ```
+    ///
+    /// a Cholesky solve of order `k` instead of the QP's `r x r` Hessian and its rows. `u` is
+    /// taken, and recorded in `solver` as that QP's optimum ([`QpSolver::set_direct`]: empty
+    /// working set, zero multipliers), only when it is the QP's answer by the QP's own
+    /// tests: every interval the QP would carry (hard inequality rows, bounds, frozen soft
+    /// rows of higher levels, clamped as `build` clamps them) contains its value at
+    /// `N u` exactly, and the stationarity residual `H u + f`, formed from `B`, is within the
+    /// QP settings' `kkt_tol` of the larger of `|H u|` and `|f|` in every component (the
+    /// solver's quick test). Multipliers zero make the other KKT conditions hold. A level
+    /// whose QP entries could be out of the solver's range (the bound `build` computes above
+    /// half of `qp.max_abs_input`) is left to the QP, which checks and may refuse it. Returns
+    /// `false` (nothing recorded) otherwise, or for any non-finite quantity: the level is
+    /// then built and solved as a QP. `x*` is not changed.
+    pub fn direct<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        solver: &mut QpSolver<T, NQ, MQ>,
+    ) -> bool {
+        let nx = ts.nx().min(NX);
+        let r = self.basis.dim();
+        let k = carry.rows.len();
+        if k == 0 || k >= r || k > EQ_BLOCK || r > NQ {
+            return false;
+        }
+        let xsl = &self.x.as_slice()[..nx];
+        let eps = s.regularization;
+        let kk = k.min(EQ_BLOCK);
+        // B's rows (in `eq_rows`, zero beyond `r`), e, and S = B B' + eps W^-1 (lower part).
+        let mut e = [T::zero(); EQ_BLOCK];
+        let mut sm = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
+        for (slot, ((b, wk), ek)) in self
+            .eq_rows
+            .iter_mut()
+            .zip(self.eq_w.iter_mut())
+            .zip(e.iter_mut())
+            .enumerate()
+            .take(kk)
+        {
+            let i = carry.rows.start + slot;
+            let Ok((kind, w, lo, _)) = ts.task_row_info(i) else {
+                return false;
+            };
+            if kind != RowKind::Equality || !(w > T::zero()) {
+                return false;
+            }
+            let Some(a) = ts.task_row_full(i) else {
+                return false;
+            };
+            self.basis.project(a, b);
+            *wk = w;
+            *ek = dot_full(a, &self.x.data.0[0]) - lo;
+        }
+        // The bound `build` would compute on the QP's entries (`H` up to `eps + sum w |b|^2`,
+        // `f` up to `sum |w e| |b| <= sum |w e| max(1, |b|^2)`): a level whose QP the solver
+        // would check entry by entry, and may refuse, is left to it.
+        let mut bound = eps;
+        for (i, (si, bi)) in sm.iter_mut().zip(self.eq_rows.iter()).enumerate().take(kk) {
+            for (sip, bp) in si.iter_mut().zip(self.eq_rows.iter()).take(i + 1) {
+                *sip = dot_full(&bi.data.0[0], &bp.data.0[0]);
+            }
+            if let (Some(d), Some(&w), Some(&ei)) = (si.get_mut(i), self.eq_w.get(i), e.get(i)) {
+                bound += w * *d + (w * ei).abs() * d.larger(T::one());
+                *d += eps / w;
+            }
+        }
+        if !(bound <= s.qp.max_abs_input * T::c(0.5)) {
+            return false;
+        }
+        let mut y = e;
+        if kk == 1 {
+            // One row (a joint limit, one TCP axis): `y = e / s`.
+            let d = sm[0][0];
+            if !(d > T::zero() && d.finite()) {
+                return false;
+            }
+            y[0] = e[0] / d;
+        } else if !cholesky_solve(&mut sm, &mut y, kk) {
+            return false;
+        }
+        // u = -B' y, and the stationarity residual H u + f from B: H u = B'W(B u) + eps u,
+        // f = B'W e.
+        let mut u = [T::zero(); NX];
+        for (b, &yk) in self.eq_rows.iter().zip(&y).take(kk) {
+            axpy_full(&mut u, -yk, &b.data.0[0]);
+        }
+        let (mut hu, mut f) = ([T::zero(); NX], [T::zero(); NX]);
+        for ((b, &w), &ek) in self.eq_rows.iter().zip(&self.eq_w).zip(&e).take(kk) {
+            let b = &b.data.0[0];
+            axpy_full(&mut hu, w * dot_full(b, &u), b);
+            axpy_full(&mut f, w * ek, b);
+        }
+        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
+        for j in 0..NX {
+            let h = hu[j] + eps * u[j];
+            res = res.larger((h + f[j]).abs());
+            lower = lower.larger(h.abs()).larger(f[j].abs());
+            objective += u[j] * (T::c(0.5) * h + f[j]);
+        }
+        if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
+            return false;
+        }
+        // The step N u and every interval the QP would carry.
+        let mut dx = SVector::<T, NX>::zeros();
+        self.basis.add_image(&u[..r.min(NX)], &mut dx);
+        let dsl = &dx.as_slice()[..nx];
+        let inside = |lo: T, hi: T, v: T, d: T| step_inside(lo, hi, v, d, carry.clamp);
+        for j in self.bounded.iter().take(self.n_bounded.min(NX)) {
+            let Ok((lo, hi)) = ts.bounds(*j) else {
+                return false;
+            };
+            let (v, d) = (xsl.get(*j), dsl.get(*j));
+            let (Some(&v), Some(&d)) = (v, d) else {
+                return false;
+            };
+            if !inside(lo, hi, v, d) {
+                return false;
+            }
+        }
+        let Some(frozen) = self.others_inside(ts, carry, &dx) else {
+            return false;
+        };
+        let m = self.n_hard_ineq + self.n_bounded + frozen;
+        solver.set_direct(&u[..r.min(NX)], m, objective)
+    }
+
+    /// The rest of [`Reduced::direct`]'s test, for the rows no firmware in the repository
+    /// has (not inlined: the code stays out of the common path): `Some(count)`
+    /// of the frozen soft rows when the step `dx = N u` keeps every hard inequality row and
+    /// every frozen soft row of `carry` inside the interval the QP would carry; `None`
+    /// otherwise.
+    #[inline(never)]
+    fn others_inside<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        carry: &Carry,
+        dx: &SVector<T, NX>,
+    ) -> Option<usize> {
+        // Full-width rows (zero beyond `nx`, as `x*` and `dx` are): fixed-length products.
+        let (xf, df) = (&self.x.data.0[0], &dx.data.0[0]);
+        let inside = |lo: T, hi: T, c: &[T; NX]| {
+            step_inside(lo, hi, dot_full(c, xf), dot_full(c, df), carry.clamp)
+        };
+        if self.n_hard_ineq > 0 {
+            for i in 0..ts.hard_rows() {
+                let (lo, hi) = ts.hard_bounds(i).ok()?;
+                if lo != hi && !inside(lo, hi, ts.hard_row_full(i)?.0) {
+                    return None;
+                }
+            }
+        }
+        let mut ordinal = 0;
+        if ts.soft_rows() > 0 {
+            for i in carry.frozen.clone() {
+                let (kind, _, lo, hi) = ts.task_row_info(i).ok()?;
+                if kind != RowKind::SoftInequality {
+                    continue;
+                }
+                let &v = self.vstar.get(ordinal)?;
+                if !inside(lo - v, hi - v, ts.task_row_full(i)?) {
+                    return None;
+                }
+                ordinal += 1;
+            }
+        }
+        Some(ordinal)
     }
 
     /// Writes into `self.qp` the QP over `u` (dimension `basis.dim()`) and the slacks of the
@@ -514,6 +694,81 @@ pub(crate) fn soft_distance<
         hi - ax
     } else {
         T::zero()
+    }
+}
+
+/// `true` when a step that changes a row's value `v` by `d` stays inside the interval a
+/// level QP gives the row (`[lo - v, hi - v]`, widened to contain 0 with `clamp`, as
+/// [`Reduced::build`] forms it); exact, no tolerance (false for NaN).
+#[inline(always)]
+fn step_inside<T: Real>(lo: T, hi: T, v: T, d: T, clamp: bool) -> bool {
+    let (mut l, mut h) = (lo - v, hi - v);
+    if clamp {
+        l = l.smaller(T::zero());
+        h = h.larger(T::zero());
+    }
+    l <= d && d <= h
+}
+
+/// Solves `S y = b` in place (`y` holds `b`) for the symmetric positive definite leading
+/// `k x k` block of `s` (its lower triangle; overwritten by the Cholesky factor); `false` for
+/// a pivot that is not positive and finite. Not inlined, runtime loops: a direct level's
+/// system is at most 8 x 8 and the code stays small.
+#[inline(never)]
+fn cholesky_solve<T: Real>(
+    s: &mut [[T; EQ_BLOCK]; EQ_BLOCK],
+    y: &mut [T; EQ_BLOCK],
+    k: usize,
+) -> bool {
+    let k = k.min(EQ_BLOCK);
+    for j in 0..k {
+        let mut d = s[j][j];
+        for p in 0..j {
+            d -= s[j][p] * s[j][p];
+        }
+        if !(d > T::zero() && d.finite()) {
+            return false;
+        }
+        let l = d.root();
+        s[j][j] = l;
+        for i in j + 1..k {
+            let mut v = s[i][j];
+            for p in 0..j {
+                v -= s[i][p] * s[j][p];
+            }
+            s[i][j] = v / l;
+        }
+    }
+    for i in 0..k {
+        for p in 0..i {
+            y[i] -= s[i][p] * y[p];
+        }
+        y[i] /= s[i][i];
+    }
+    for i in (0..k).rev() {
+        for p in i + 1..k {
+            y[i] -= s[p][i] * y[p];
+        }
+        y[i] /= s[i][i];
+    }
+    true
+}
+
+/// `a . b` over the compile-time length `K`.
+#[inline(always)]
+fn dot_full<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
+    let mut s = T::zero();
+    for i in 0..K {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// `y += alpha x` over the compile-time length `K`.
+#[inline(always)]
+fn axpy_full<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K]) {
+    for i in 0..K {
+        y[i] += alpha * x[i];
     }
 }
 

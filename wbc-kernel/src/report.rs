@@ -46,6 +46,15 @@ pub struct WbcSettings<T> {
     /// GHC's `alpha_ij + alpha_ji` may miss 1 by this much. Default `1e-9` (the spec's
     /// threshold; f64), `1e-6` (f32, a few units in the last place of an entry near 1).
     pub priority_tol: T,
+    /// HQP-nullspace solves a level of fewer equality rows than the freedom left (and no
+    /// soft rows) in closed form first, through the small system of its rows
+    /// (`Reduced::direct` in the source: a Cholesky solve of order `rows`, no QP built), and
+    /// takes that point when the QP's own tests accept it as the QP's optimum (inside every
+    /// interval the QP would carry, stationary within `qp.kkt_tol`; empty working set), as
+    /// on most control cycles of a one-row task; otherwise, and with `false`, the level is
+    /// built and solved as a QP. `false` makes every solved level a QP that `on_qp` sees
+    /// (export and replay of every level). Default `true`.
+    pub direct_levels: bool,
 }
 
 impl<T: Real> WbcSettings<T> {
@@ -85,6 +94,7 @@ impl<T: Real> WbcSettings<T> {
             rank_tol: T::ZERO,
             infeasible_relax: T::ZERO,
             priority_tol: T::ZERO,
+            direct_levels: false,
         }
     }
 }
@@ -100,6 +110,7 @@ impl<T: Real> Default for WbcSettings<T> {
             rank_tol: T::pick(1e-9, 1e-5),
             infeasible_relax: T::pick(1e-9, 1e-5),
             priority_tol: T::pick(1e-9, 1e-6),
+            direct_levels: true,
         }
     }
 }
@@ -137,8 +148,9 @@ pub struct WbcReport<T, const NL: usize> {
     /// Largest working-set changes of any one QP.
     pub max_level_iterations: u32,
     /// Time spent inside the QP solver, summed over the QPs, in ticks of the clock given to a
-    /// `*_clocked` solve (0 with the plain solves). The rest of a control step is building
-    /// the problem: the split of the paper's Fig. 9.
+    /// `*_clocked` solve (0 with the plain solves); for HQP-nullspace also the direct solves
+    /// of levels (`direct_levels`), taken or declined, which stand in for their QPs. The rest
+    /// of a control step is building the problem: the split of the paper's Fig. 9.
     pub solve_ticks: u64,
     /// Per-level diagnostics (`levels` entries are used).
     pub level: [LevelReport<T>; NL],

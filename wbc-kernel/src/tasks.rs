@@ -379,6 +379,12 @@ impl<T: Real, const NX: usize, const NR: usize, const NH: usize, const NL: usize
         }
     }
 
+    /// Task row `r` over the whole storage width `NX` (entries `nx..` are zero, as for
+    /// [`TaskStack::hard_row_full`]); `None` when `r` is not a task row.
+    pub(crate) fn task_row_full(&self, r: usize) -> Option<&[T; NX]> {
+        self.a.data.0.get(r).filter(|_| r < self.rows)
+    }
+
     /// Kind of task row `r`; `None` when `r` is not a task row (`r >= task_rows()`).
     pub fn row_kind(&self, r: usize) -> Option<RowKind> {
         self.kind.get(r).copied().filter(|_| r < self.rows)

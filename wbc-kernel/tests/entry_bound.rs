@@ -87,7 +87,11 @@ fn max_entry<T: Real, const NQ: usize, const MQ: usize>(p: &QpProblem<T, NQ, MQ>
 
 fn bound_holds<T: Real>(seed: u64) {
     let mut rng = SmallRng::seed_from_u64(seed);
-    let s = WbcSettings::<T>::default();
+    // Every HQP level built as a QP (none solved directly), so that the last one is there.
+    let s = WbcSettings::<T> {
+        direct_levels: false,
+        ..WbcSettings::default()
+    };
     let slack = 1.0 + 64.0 * T::EPSILON.to_f64() * 0.5;
     let mut checked = 0;
     for case in 0..300 {
@@ -128,7 +132,9 @@ fn the_bound_holds_for_every_entry_f32() {
 
 /// An equality task whose Gram entries exceed `max_abs_input` (f32: `1e15`; weight `1e14` on
 /// a row of norm 10 gives `H ~ 1e16`): the bound is then above half the limit, the entries
-/// are checked one by one, and the cycle is refused (naming `H`), by both formulations.
+/// are checked one by one, and the cycle is refused (naming `H`), by both formulations
+/// (HQP's direct levels leave such a level to the QP: the one-row level here would otherwise
+/// be solved without forming `H`).
 #[test]
 fn an_out_of_range_qp_is_still_refused() {
     let mut ts = Ts::<f32>::new(N).unwrap();

@@ -59,14 +59,32 @@ fn cold<T: Real, const N: usize, const M: usize>(
     (info.status, info.prox_rounds)
 }
 
-/// HQP-nullspace on `ts`: the solution, the overall status and every level QP's cold-solve
-/// outcome.
+/// The formulation settings with every level built and solved as a QP (`direct_levels`
+/// off), for the export of every level QP.
+fn all_qps<T: Real>() -> WbcSettings<T> {
+    WbcSettings {
+        direct_levels: false,
+        ..WbcSettings::default()
+    }
+}
+
+/// HQP-nullspace on `ts`: the solution and the overall status with the default settings
+/// (one-row levels solved directly where that is their QP's optimum), and every level QP's
+/// cold-solve outcome with every level built as a QP (whose solution must agree).
 fn hqp<T: Real>(ts: &Stack<T>) -> (Vec<f64>, Status, Levels) {
-    let s = WbcSettings::<T>::default();
+    let s = all_qps::<T>();
     let mut h = HqpNullspace::<T, 3, 4, 4, 4>::new();
     let mut levels = Vec::new();
-    let rep = h.solve_with(ts, &s, false, |_, qp| levels.push(cold(qp, &s.qp)));
-    let x = h.solution().iter().map(|v| v.to_f64()).collect();
+    let rep_qp = h.solve_with(ts, &s, false, |_, qp| levels.push(cold(qp, &s.qp)));
+    let x_qp: Vec<f64> = h.solution().iter().map(|v| v.to_f64()).collect();
+    let rep = h.solve(ts, &WbcSettings::default(), false);
+    let x: Vec<f64> = h.solution().iter().map(|v| v.to_f64()).collect();
+    assert_eq!(rep.status, rep_qp.status);
+    let d = max_diff(&x, &x_qp);
+    assert!(
+        d <= F32_TOL,
+        "direct levels {x:?} vs all QPs {x_qp:?} ({d:e})"
+    );
     (x, rep.status, levels)
 }
 
@@ -118,7 +136,7 @@ fn repeated_row_levels_factor_in_f32() {
 /// proximal rounds).
 #[test]
 fn the_fully_dependent_level_factors_with_either_default() {
-    let s = WbcSettings::<f32>::default();
+    let s = all_qps::<f32>();
     let mut h = HqpNullspace::<f32, 3, 4, 4, 4>::new();
     let mut second = None;
     h.solve_with(&repeated_row::<f32>(3.0), &s, false, |k, qp| {
@@ -135,18 +153,26 @@ fn the_fully_dependent_level_factors_with_either_default() {
 /// its statuses, and the f64 command.
 fn arm_step(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], [f64; 8], Levels, Status) {
     fn run<T: Real>(q: [f64; 4], qd: [f64; 4]) -> ([f64; 8], Levels, Status) {
-        let mut ctl = ArmController::<T>::scenario_a();
-        let s = ctl.settings.qp;
         let v = |a: [f64; 4]| Vector4::new(T::c(a[0]), T::c(a[1]), T::c(a[2]), T::c(a[3]));
         let r = TcpReference::fixed(Vector3::new(T::c(0.6), T::c(0.9), T::zero()));
+        // Every level QP, from a controller that builds every level as one; the command of
+        // the default controller (direct levels), which must agree with it.
+        let mut all = ArmController::<T>::scenario_a();
+        all.settings = all_qps();
+        let s = all.settings.qp;
         let mut levels = Vec::new();
-        let cmd = ctl.step_with(Priority::Nullspace, &v(q), &v(qd), &r, None, |_, qp| {
+        let qps = all.step_with(Priority::Nullspace, &v(q), &v(qd), &r, None, |_, qp| {
             levels.push(cold(qp, &s))
         });
+        let mut ctl = ArmController::<T>::scenario_a();
+        let cmd = ctl.step(Priority::Nullspace, &v(q), &v(qd), &r, None);
+        assert_eq!(cmd.report.status, qps.report.status);
         let mut x = [0.0; 8];
         for i in 0..4 {
             x[i] = cmd.qdd[i].to_f64();
             x[4 + i] = cmd.tau[i].to_f64();
+            let d = (x[4 + i] - qps.tau[i].to_f64()).abs();
+            assert!(d <= ARM_F32_TOL * (1.0 + x[4 + i].abs()), "tau {i}: {d:e}");
         }
         (x, levels, cmd.report.status)
     }

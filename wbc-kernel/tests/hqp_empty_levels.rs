@@ -71,7 +71,11 @@ fn stack(empty: [usize; 3], s: f64) -> Ts {
 /// cycle's solution, report and the levels passed to `on_qp` over all cycles.
 fn run(empty: [usize; 3], steps: usize) -> (Vec<f64>, WbcReport<f64, 5>, Vec<usize>) {
     let mut h = Hqp::new();
-    let s = WbcSettings::default();
+    // Every non-empty level built and solved as a QP (none directly), for the QP sequence.
+    let s = WbcSettings {
+        direct_levels: false,
+        ..WbcSettings::default()
+    };
     let mut seen = Vec::new();
     let mut rep = WbcReport::default();
     for k in 0..steps {

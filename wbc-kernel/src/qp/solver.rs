@@ -366,6 +366,35 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
         Ok(())
     }
 
+    /// Records `z` as the optimum of an `n = z.len()` by `m` QP that the caller solved in
+    /// closed form and checked (the formulations' direct levels, `Reduced::direct`): its
+    /// unconstrained minimiser, inside every interval, stationary within `kkt_tol`. The
+    /// working set is then empty and every multiplier zero, as a solve would have left them;
+    /// `info` says `Optimal`, no iterations, the given objective and no violation. Returns
+    /// `false`, changing nothing, when `z` exceeds the capacity.
+    pub(crate) fn set_direct(&mut self, z: &[T], m: usize, objective: T) -> bool {
+        if z.len() > N || m > M {
+            return false;
+        }
+        for (i, x) in self.x.iter_mut().enumerate() {
+            *x = z.get(i).copied().unwrap_or(T::zero());
+        }
+        self.clear_multipliers();
+        self.n = z.len();
+        self.m = m;
+        self.q = 0;
+        self.factor_kept = false;
+        self.info = SolveInfo {
+            status: Status::Optimal,
+            iterations: 0,
+            prox_rounds: 0,
+            objective,
+            max_violation: T::zero(),
+            active: 0,
+        };
+        true
+    }
+
     // ----------------------------------------------------------------------------------------
 
     /// `(n, m, q)`, clamped to the capacities they never exceed (`n <= N`, `m <= M`,

@@ -1,0 +1,337 @@
+//! HQP-nullspace's direct levels (`WbcSettings::direct_levels`): a level of fewer equality
+//! rows than the freedom left is solved first through the small system of its rows, and that
+//! point is taken, with no QP built, only when it is the level QP's optimum by the QP's own
+//! tests. Checked here against the QP solver on the QPs the same hierarchy builds with the
+//! setting off, on seeded random hierarchies (hard equalities, a hard inequality, bounds that
+//! bind in half of them, a soft row whose slack later levels freeze, levels of one and two
+//! equality rows, so both the one-row formula and the Cholesky path of order 2 run), each
+//! over a warm-started sequence of drifting cycles:
+//!
+//! - a level taken directly satisfies the KKT conditions of that level's QP with zero
+//!   multipliers (inside every interval, stationary), and equals the QP solver's answer;
+//! - every eligible level whose QP answer lies strictly inside every interval is taken
+//!   directly (the acceptance tests are not stricter than they need to be), and no level
+//!   whose QP answer has an active constraint is;
+//! - the hierarchy's solution and every level's status agree with the setting off.
+
+use nalgebra::{SMatrix, SVector};
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use wbc_kernel::hqp::HqpNullspace;
+use wbc_kernel::qp::{QpProblem, Status};
+use wbc_kernel::report::WbcSettings;
+use wbc_kernel::tasks::TaskStack;
+use wbc_kernel::Real;
+
+const NX: usize = 8;
+type Ts<T> = TaskStack<T, NX, 8, 4, 4>;
+type Hqp<T> = HqpNullspace<T, NX, 10, 16, 4>;
+type Qp<T> = QpProblem<T, 10, 16>;
+
+/// Rows per level: a soft inequality row and an equality row, then 1, 2 and 1 equality rows.
+/// After the two hard equalities 6 directions are free, so levels 1 (1 row in 5), 2 (2 rows
+/// in 4) and 3 (1 row in 2) are eligible; level 0 (a soft row) never is.
+const EQ_ROWS: [usize; 4] = [1, 1, 2, 1];
+
+/// The random data of one hierarchy; `drift` moves the task targets (a sequence of cycles).
+struct Problem {
+    hard: [[f64; NX]; 3],
+    x0: [f64; NX],
+    /// Half-widths: the bounds, the hard inequality's interval and the soft row's band.
+    widths: [f64; 3],
+    tasks: Vec<[f64; NX]>,
+    targets: Vec<f64>,
+    soft: [f64; NX],
+}
+
+fn problem(rng: &mut SmallRng) -> Problem {
+    let mut row = || -> [f64; NX] { core::array::from_fn(|_| rng.random_range(-1.0..1.0)) };
+    let hard = [row(), row(), row()];
+    let soft = row();
+    let tasks: Vec<[f64; NX]> = (0..EQ_ROWS.iter().sum::<usize>()).map(|_| row()).collect();
+    let x0 = core::array::from_fn(|_| rng.random_range(-0.2..0.2));
+    // Tight constraints (|x0| <= 0.2 keeps them feasible) bind on most cycles, wide ones never
+    // (the targets are within 1.4 of 0 for rows of entries within 1).
+    let widths = if rng.random_bool(0.5) {
+        [0.3, 0.15, 0.05]
+    } else {
+        [50.0, 50.0, 50.0]
+    };
+    let targets = (0..tasks.len())
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    Problem {
+        hard,
+        x0,
+        widths,
+        tasks,
+        targets,
+        soft,
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn stack<T: Real>(p: &Problem, drift: f64) -> Ts<T> {
+    let c = |v: f64| T::c(v);
+    let row = |r: &[f64; NX]| SMatrix::<T, 1, NX>::from_fn(|_, j| c(r[j]));
+    let one = |v: f64| SVector::<T, 1>::new(c(v));
+    let mut ts = Ts::<T>::new(NX).unwrap();
+    for h in &p.hard[..2] {
+        let b = dot(h, &p.x0);
+        ts.add_hard(&row(h), &one(b), &one(b)).unwrap();
+    }
+    let v = dot(&p.hard[2], &p.x0);
+    let [bound, band, soft] = p.widths;
+    ts.add_hard(&row(&p.hard[2]), &one(v - band), &one(v + band))
+        .unwrap();
+    for j in 0..NX {
+        ts.set_bounds(j, c(-bound), c(bound)).unwrap();
+    }
+    let mut t = 0;
+    for (level, &n) in EQ_ROWS.iter().enumerate() {
+        ts.begin_level().unwrap();
+        if level == 0 {
+            let s = dot(&p.soft, &p.x0);
+            ts.add_soft_inequality(&row(&p.soft), &one(s - soft), &one(s + soft), T::one())
+                .unwrap();
+        }
+        for _ in 0..n {
+            let target = p.targets[t] * (1.0 + drift) + 0.3 * drift;
+            ts.add_task(&row(&p.tasks[t]), &one(target), T::one())
+                .unwrap();
+            t += 1;
+        }
+    }
+    ts
+}
+
+/// One cycle's outcome: the solution, per level its status, the QP solver's (or the direct)
+/// solution and the QP passed to `on_qp` (`None`: not built).
+struct Cycle<T: Real> {
+    x: Vec<T>,
+    status: Vec<Status>,
+    sol: Vec<Vec<T>>,
+    qp: Vec<Option<Qp<T>>>,
+    /// The nullspace dimension each level was given.
+    dim: Vec<u8>,
+}
+
+fn solve<T: Real>(h: &mut Hqp<T>, ts: &Ts<T>, s: &WbcSettings<T>, warm: bool) -> Cycle<T> {
+    let mut qp: Vec<Option<Qp<T>>> = vec![None; EQ_ROWS.len()];
+    let rep = h.solve_with(ts, s, warm, |lev, p| qp[lev] = Some(p.clone()));
+    let mut dim = vec![(NX - 2) as u8];
+    for l in &rep.level[..EQ_ROWS.len() - 1] {
+        dim.push(l.nullspace_dim);
+    }
+    Cycle {
+        x: h.solution().to_vec(),
+        status: rep.level[..EQ_ROWS.len()]
+            .iter()
+            .map(|l| l.status)
+            .collect(),
+        sol: (0..EQ_ROWS.len())
+            .map(|k| h.level_solution(k).to_vec())
+            .collect(),
+        qp,
+        dim,
+    }
+}
+
+/// Smallest distance of `z`'s constraint values to the sides of their intervals (negative:
+/// violated), in the units of each row.
+fn margin<T: Real>(p: &Qp<T>, z: &[T]) -> f64 {
+    let mut m = f64::INFINITY;
+    for i in 0..p.m() {
+        let (lo, hi) = p.row_bounds(i).unwrap();
+        let v: f64 = p
+            .row(i)
+            .iter()
+            .zip(z)
+            .map(|(a, x)| a.to_f64() * x.to_f64())
+            .sum();
+        m = m.min(v - lo.to_f64()).min(hi.to_f64() - v);
+    }
+    for (j, &zj) in z.iter().enumerate().take(p.n()) {
+        let (lo, hi) = p.var_bounds(j).unwrap();
+        m = m
+            .min(zj.to_f64() - lo.to_f64())
+            .min(hi.to_f64() - zj.to_f64());
+    }
+    m
+}
+
+/// `max |H z + f|` and the size of its terms, `max_i (sum_j |H_ij z_j| + |f_i|)`: the QP
+/// solver's certificate (`Settings::kkt_tol`), which also covers the rounding of `H`'s
+/// entries (at most `n u` of that size).
+fn stationarity<T: Real>(p: &Qp<T>, z: &[T]) -> (f64, f64) {
+    let (h, f) = (p.hessian(), p.linear());
+    let (mut res, mut size) = (0.0f64, 0.0f64);
+    for i in 0..p.n() {
+        let hz: f64 = (0..p.n()).map(|j| h[(i, j)].to_f64() * z[j].to_f64()).sum();
+        let terms: f64 = (0..p.n())
+            .map(|j| (h[(i, j)].to_f64() * z[j].to_f64()).abs())
+            .sum();
+        res = res.max((hz + f[i].to_f64()).abs());
+        size = size.max(terms + f[i].to_f64().abs());
+    }
+    (res, size)
+}
+
+/// Tallies of one scalar type's run.
+#[derive(Default, Debug)]
+struct Tally {
+    /// Levels solved directly, and of those the ones checked on the very QP they replaced.
+    direct: usize,
+    direct_exact: usize,
+    /// Eligible levels left to the QP, whose answer touches a side.
+    declined: usize,
+    /// Largest differences from the QP run (relative to `1 + |.|_inf`): a direct level's `u`,
+    /// the hierarchy's solution.
+    du: f64,
+    dx: f64,
+}
+
+/// Tolerances of [`check`].
+struct Tol {
+    /// Stationarity, relative to the size of the terms (the QP settings' `kkt_tol`).
+    kkt: f64,
+    /// Largest violation of a direct point on the QP it replaced (the rounding difference of
+    /// `c'(N u)` and `(N'c)'u`).
+    feas: f64,
+    /// Agreement with the QP run, of the direct levels' `u` and of the solution; `None`: not
+    /// checked (f32, below).
+    agree: Option<f64>,
+    /// A QP answer inside every interval by more than this must have been taken directly;
+    /// `None`: not checked (f32, below).
+    inside: Option<f64>,
+}
+
+fn rel_diff<T: Real>(a: &[T], b: &[T]) -> f64 {
+    let scale = 1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.to_f64().abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x.to_f64() - y.to_f64()).abs()))
+        / scale
+}
+
+/// The checks of the header over `problems` hierarchies of `cycles` cycles each, in `T`, run
+/// with the setting on and off side by side. A direct level is checked on the QP of the
+/// other run at the same level, which is the QP it replaced exactly while every level above
+/// returned the same bits in both runs (`x*` and `N` are then the same); below a level
+/// whose answers differ in the last bits the QPs differ by as much.
+fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let on = WbcSettings::<T>::default();
+    assert!(on.direct_levels, "direct levels are the default");
+    let off = WbcSettings::<T> {
+        direct_levels: false,
+        ..on
+    };
+    let mut tally = Tally::default();
+    for n in 0..problems {
+        let p = problem(&mut rng);
+        let (mut h_on, mut h_off) = (Hqp::<T>::new(), Hqp::<T>::new());
+        for k in 0..cycles {
+            let ts = stack::<T>(&p, 0.05 * k as f64);
+            let a = solve(&mut h_on, &ts, &on, k > 0);
+            let b = solve(&mut h_off, &ts, &off, k > 0);
+            let at = format!("problem {n} cycle {k}");
+            assert_eq!(a.status, b.status, "{at}: level statuses");
+            let dx = rel_diff(&a.x, &b.x);
+            tally.dx = tally.dx.max(dx);
+            if let Some(agree) = tol.agree {
+                assert!(dx <= agree, "{at}: x differs by {dx:e}");
+            }
+            let mut exact = true;
+            for lev in 0..EQ_ROWS.len() {
+                let Some(qp) = &b.qp[lev] else {
+                    // Not built with the setting off either (no freedom left).
+                    assert!(
+                        a.qp[lev].is_none(),
+                        "{at} level {lev}: built only with direct"
+                    );
+                    continue;
+                };
+                let eligible = lev > 0 && EQ_ROWS[lev] < b.dim[lev] as usize;
+                let taken = a.qp[lev].is_none();
+                let z = &a.sol[lev];
+                if taken {
+                    assert!(eligible, "{at} level {lev}: taken directly, not eligible");
+                    tally.direct += 1;
+                    let du = rel_diff(z, &b.sol[lev]);
+                    tally.du = tally.du.max(du);
+                    if let Some(agree) = tol.agree {
+                        assert!(du <= agree, "{at} level {lev}: u differs by {du:e}");
+                    }
+                    if exact {
+                        tally.direct_exact += 1;
+                        let m = margin(qp, z);
+                        assert!(m >= -tol.feas, "{at} level {lev}: outside by {m:e}");
+                        let (res, size) = stationarity(qp, z);
+                        assert!(
+                            res <= tol.kkt * size,
+                            "{at} level {lev}: stationarity {res:e} of {size:e}"
+                        );
+                    }
+                } else if eligible {
+                    // Declined: the QP's answer touches a side (its optimum is not the
+                    // unconstrained minimiser; a margin within round-off of zero counts).
+                    let m_qp = margin(qp, &b.sol[lev]);
+                    if let Some(inside) = tol.inside.filter(|_| exact) {
+                        assert!(
+                            m_qp <= inside,
+                            "{at} level {lev}: declined, the QP's answer inside by {m_qp:e}"
+                        );
+                    }
+                    tally.declined += 1;
+                }
+                exact &= z
+                    .iter()
+                    .zip(&b.sol[lev])
+                    .all(|(x, y)| x.to_f64() == y.to_f64());
+            }
+        }
+    }
+    tally
+}
+
+/// f64: `kkt_tol` 1e-8 (the default); violations within 1e-12 of unit-scale data. Agreement
+/// 1e-8: both points minimise the same strictly convex QP, the QP's Cholesky of `H`
+/// (condition up to `|a|^2 / eps ~ 1e6` here) and the direct `k x k` solve each backward
+/// stable, so each is within `cond * n * u ~ 1e6 * 8 * 1.1e-16 ~ 1e-9` of the minimiser
+/// (measured 1.5e-10). Margins below 1e-9 count as touching a side (the QP solver's answer at
+/// an active side lies within its round-off of it).
+#[test]
+fn direct_levels_agree_with_the_qp_solver_f64() {
+    let tol = Tol {
+        kkt: 1e-8,
+        feas: 1e-12,
+        agree: Some(1e-8),
+        inside: Some(1e-9),
+    };
+    let t = check::<f64>(7, 150, 6, &tol);
+    // Both outcomes must occur, or the test proves nothing: the tight constraints of half
+    // the problems bind on most cycles (declined), the wide ones never (taken).
+    assert!(t.direct_exact > 200 && t.declined > 200, "{t:?}");
+}
+
+/// f32: `kkt_tol` 1e-4 (the default), violations within 1e-5. The QP solver's own answer is
+/// no reference here: a one-row level in 5 free directions has curvature `eps = 1e-6` in 4
+/// of them, where the f32 rounding of `H`'s entries (`6e-8 |a|^2`) moves the QP's minimiser
+/// by `6e-8 / eps`, a few percent, while the direct formula `u = -a e / (|a|^2 + eps)` has
+/// no such term. So agreement and the completeness of the acceptance are checked in f64
+/// only, and f32 checks that every direct point is a KKT point of the QP it replaced.
+#[test]
+fn direct_levels_agree_with_the_qp_solver_f32() {
+    let tol = Tol {
+        kkt: 1e-4,
+        feas: 1e-5,
+        agree: None,
+        inside: None,
+    };
+    let t = check::<f32>(8, 150, 6, &tol);
+    assert!(t.direct_exact > 200 && t.declined > 200, "{t:?}");
+}
