@@ -53,8 +53,10 @@ const HQP_STEP_AIM: u64 = 20_000;
 /// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (123 560 B at `1489e38`;
 /// +3.3 KB since the controllers' short inner products are one sequential sum, which
 /// `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per arm
-/// step; the ceiling is about 10 % above that, for another compiler's code generation).
-const FLASH_CEILING: u64 = 132 * 1024;
+/// step; the ceiling is about 10 % above that, for another compiler's code generation), and
+/// +16 KB with HQP-nullspace's direct levels (139 808 B: their fixed-length loops unrolled at
+/// `opt-level 3`; +4.6 KB at `release-size`, 63 268 B).
+const FLASH_CEILING: u64 = 152 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
 const DATA_CEILING: u64 = 256;

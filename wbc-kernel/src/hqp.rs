@@ -24,13 +24,14 @@
 //! when `x*` lies inside every hard interval exactly; it is reported `Optimal` with no
 //! iterations and the nullspace it was given.
 //!
-//! A level of equality rows only, fewer than the freedom left, is first solved in closed
-//! form (`WbcSettings::direct_levels`, on by default): its QP's unconstrained minimiser
-//! through the small system of its rows, taken when it lies inside every interval the QP
-//! would carry and passes the QP's stationarity test (it is then that QP's optimum, with an
-//! empty working set); no QP is built for it. Otherwise, or with the setting off, the level
-//! is built and solved as a QP. On the arm's and the Panda's cycles without an active torque
-//! limit the one-row and pose levels are solved this way.
+//! A level of equality rows only is first solved in closed form
+//! (`WbcSettings::direct_levels`, on by default, unless a level QP above ended with an
+//! active constraint): its QP's unconstrained minimiser through the smaller of the system of
+//! its rows and its Hessian, taken when it lies inside every interval the QP would carry
+//! and passes the QP's stationarity test (it is then that QP's optimum, with an empty
+//! working set); no QP is built for it. Otherwise, or with the setting off, the level is
+//! built and solved as a QP. On the arm's and the Panda's cycles without an active torque
+//! limit every task level is solved this way.
 
 use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
@@ -183,6 +184,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         };
         let mut soft_before = 0usize;
         let mut refused: Option<Status> = None;
+        // A level QP above ended with an active constraint: no direct solves below it.
+        let mut bound_above = false;
         for k in 0..levels {
             let rows = ts.level_rows(k);
             let soft_rows = || {
@@ -220,20 +223,40 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             };
             // A level whose QP is solved by its unconstrained minimiser, found in closed
             // form (`WbcSettings::direct_levels`), is not built; its time counts as a solve.
-            let direct = s.direct_levels && soft_here == 0 && {
+            // Fewer rows than freedom: from the rows, before any build; otherwise from the
+            // objective half of the build, which a declined attempt leaves for the rest.
+            let try_direct = s.direct_levels && soft_here == 0 && !bound_above;
+            let mut direct = false;
+            if try_direct && rows.len() < r_dim {
                 let t0 = clock();
-                let ok = match self.solvers.get_mut(k) {
-                    Some(solver) => self.red.direct(ts, s, &carry, solver),
-                    None => false,
-                };
+                if let Some(solver) = self.solvers.get_mut(k) {
+                    direct = self.red.direct(ts, s, &carry, solver);
+                }
                 rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
-                ok
-            };
+            }
             let mut lev_status = if direct {
-                self.built = false;
                 Status::Optimal
             } else {
-                match self.red.build(ts, s, &carry, T::zero()) {
+                let built = self
+                    .red
+                    .build_objective(ts, s, &carry, T::zero())
+                    .and_then(|part| {
+                        if try_direct && rows.len() >= r_dim {
+                            let t0 = clock();
+                            if let Some(solver) = self.solvers.get_mut(k) {
+                                direct = self.red.direct_objective(ts, s, &carry, &part, solver);
+                            }
+                            rep.solve_ticks =
+                                rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
+                        }
+                        if direct {
+                            Ok(())
+                        } else {
+                            self.red.build_constraints(ts, s, &carry, part)
+                        }
+                    });
+                match built {
+                    Ok(()) if direct => Status::Optimal,
                     Ok(()) => {
                         self.built = true;
                         on_qp(k, &self.red.qp);
@@ -242,6 +265,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                     Err(e) => Status::from(e),
                 }
             };
+            if direct {
+                self.built = false;
+            }
             let mut fallback = false;
             if lev_status == Status::Infeasible && k > 0 {
                 fallback = true;
@@ -251,6 +277,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 }
             }
             let info = self.solvers[k].info();
+            bound_above |= info.active > 0;
             let accept =
                 lev_status == Status::Optimal || (k == 0 && lev_status == Status::IterationLimit);
             let l = &mut rep.level[k];
@@ -281,6 +308,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             }
             l.status = lev_status;
             l.fallback = fallback;
+            l.active = info.active.min(u8::MAX as u32) as u8;
+            l.direct = direct;
             if lev_status != Status::Optimal && status == Status::Optimal {
                 status = lev_status;
             }

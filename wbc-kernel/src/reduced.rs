@@ -65,6 +65,17 @@ pub(crate) struct Carry {
     pub level: usize,
 }
 
+/// What [`Reduced::build_objective`] hands to [`Reduced::build_constraints`]: the next row
+/// of `A`, the entry bound's sums so far, and the widening.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Part<T> {
+    row: usize,
+    hsum: T,
+    fsum: T,
+    a2sum: T,
+    relax: T,
+}
+
 impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, NQ, MQ> {
     /// Empty state (`const`, all zero).
     pub const fn new() -> Self {
@@ -238,89 +249,105 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         carry: &Carry,
         solver: &mut QpSolver<T, NQ, MQ>,
     ) -> bool {
-        let nx = ts.nx().min(NX);
         let r = self.basis.dim();
         let k = carry.rows.len();
-        if k == 0 || k >= r || k > EQ_BLOCK || r > NQ {
+        if k == 0 || k >= r || r > NQ {
             return false;
         }
-        let xsl = &self.x.as_slice()[..nx];
+        match self.minimiser_by_rows(ts, s, carry) {
+            Some((u, objective)) => self.accept(ts, carry, &u, objective, solver),
+            None => false,
+        }
+    }
+
+    /// [`Reduced::direct`] for a level of `k >= r` equality rows (`r <= 8`), from the
+    /// objective that [`Reduced::build_objective`] just wrote (`part` its sums): `u =
+    /// -H^-1 f` by Cholesky of a copy of `H`'s block with the regularisation added, the
+    /// stationarity residual from that copy, then the same acceptance. A declined level's
+    /// objective stays in the QP for [`Reduced::build_constraints`], so the attempt costs
+    /// only the factorisation and the test.
+    pub fn direct_objective<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        part: &Part<T>,
+        solver: &mut QpSolver<T, NQ, MQ>,
+    ) -> bool {
+        let r = self.basis.dim();
+        let k = carry.rows.len();
+        if k == 0 || k < r || r > EQ_BLOCK || r > NQ || self.qp.n() != r {
+            return false;
+        }
+        let all_eq = carry.rows.clone().all(|i| {
+            ts.task_row_info(i)
+                .is_ok_and(|(kind, w, _, _)| kind == RowKind::Equality && w >= T::zero())
+        });
+        if !all_eq || !(part.hsum + part.fsum <= s.qp.max_abs_input * T::c(0.5)) {
+            return false;
+        }
         let eps = s.regularization;
-        let kk = k.min(EQ_BLOCK);
-        // B's rows (in `eq_rows`, zero beyond `r`), e, and S = B B' + eps W^-1 (lower part).
-        let mut e = [T::zero(); EQ_BLOCK];
-        let mut sm = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
-        for (slot, ((b, wk), ek)) in self
-            .eq_rows
-            .iter_mut()
-            .zip(self.eq_w.iter_mut())
-            .zip(e.iter_mut())
-            .enumerate()
-            .take(kk)
-        {
-            let i = carry.rows.start + slot;
-            let Ok((kind, w, lo, _)) = ts.task_row_info(i) else {
-                return false;
-            };
-            if kind != RowKind::Equality || !(w > T::zero()) {
-                return false;
+        // H's block with `eps` on the diagonal, row `i`, column `j <= i` (column `j` of the
+        // QP's storage holds rows `j..r`: `add_gram` writes the lower triangle).
+        let cols = &self.qp.h.data.0;
+        let mut h = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
+        for (i, hi) in h.iter_mut().enumerate().take(r) {
+            for (j, v) in hi.iter_mut().enumerate().take(i + 1) {
+                *v = cols
+                    .get(j)
+                    .and_then(|c| c.get(i))
+                    .copied()
+                    .unwrap_or(T::zero());
             }
-            let Some(a) = ts.task_row_full(i) else {
-                return false;
-            };
-            self.basis.project(a, b);
-            *wk = w;
-            *ek = dot_full(a, &self.x.data.0[0]) - lo;
-        }
-        // The bound `build` would compute on the QP's entries (`H` up to `eps + sum w |b|^2`,
-        // `f` up to `sum |w e| |b| <= sum |w e| max(1, |b|^2)`): a level whose QP the solver
-        // would check entry by entry, and may refuse, is left to it.
-        let mut bound = eps;
-        for (i, (si, bi)) in sm.iter_mut().zip(self.eq_rows.iter()).enumerate().take(kk) {
-            for (sip, bp) in si.iter_mut().zip(self.eq_rows.iter()).take(i + 1) {
-                *sip = dot_full(&bi.data.0[0], &bp.data.0[0]);
-            }
-            if let (Some(d), Some(&w), Some(&ei)) = (si.get_mut(i), self.eq_w.get(i), e.get(i)) {
-                bound += w * *d + (w * ei).abs() * d.larger(T::one());
-                *d += eps / w;
+            if let Some(d) = hi.get_mut(i) {
+                *d += eps;
             }
         }
-        if !(bound <= s.qp.max_abs_input * T::c(0.5)) {
+        let f = &self.qp.f.data.0[0];
+        let h0 = h;
+        let mut y = [T::zero(); EQ_BLOCK];
+        for (yq, &fq) in y.iter_mut().zip(f.iter()) {
+            *yq = -fq;
+        }
+        if !cholesky_solve(&mut h, &mut y, r) {
             return false;
         }
-        let mut y = e;
-        if kk == 1 {
-            // One row (a joint limit, one TCP axis): `y = e / s`.
-            let d = sm[0][0];
-            if !(d > T::zero() && d.finite()) {
-                return false;
-            }
-            y[0] = e[0] / d;
-        } else if !cholesky_solve(&mut sm, &mut y, kk) {
-            return false;
-        }
-        // u = -B' y, and the stationarity residual H u + f from B: H u = B'W(B u) + eps u,
-        // f = B'W e.
         let mut u = [T::zero(); NX];
-        for (b, &yk) in self.eq_rows.iter().zip(&y).take(kk) {
-            axpy_full(&mut u, -yk, &b.data.0[0]);
+        for (uq, &yq) in u.iter_mut().zip(&y).take(r) {
+            *uq = yq;
         }
-        let (mut hu, mut f) = ([T::zero(); NX], [T::zero(); NX]);
-        for ((b, &w), &ek) in self.eq_rows.iter().zip(&self.eq_w).zip(&e).take(kk) {
-            let b = &b.data.0[0];
-            axpy_full(&mut hu, w * dot_full(b, &u), b);
-            axpy_full(&mut f, w * ek, b);
-        }
+        // The stationarity residual H u + f from the copy (lower triangle and its mirror).
         let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
-        for j in 0..NX {
-            let h = hu[j] + eps * u[j];
-            res = res.larger((h + f[j]).abs());
-            lower = lower.larger(h.abs()).larger(f[j].abs());
-            objective += u[j] * (T::c(0.5) * h + f[j]);
+        for (i, (&fi, &ui)) in f.iter().zip(&u).enumerate().take(r) {
+            let mut hu = T::zero();
+            for (j, &uj) in u.iter().enumerate().take(r) {
+                let v = if j <= i { h0[i][j] } else { h0[j][i] };
+                hu += v * uj;
+            }
+            res = res.larger((hu + fi).abs());
+            lower = lower.larger(hu.abs()).larger(fi.abs());
+            objective += ui * (T::c(0.5) * hu + fi);
         }
         if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
             return false;
         }
+        self.accept(ts, carry, &u, objective, solver)
+    }
+
+    /// [`Reduced::direct`]'s acceptance of the minimiser `u` (objective `objective`): every
+    /// interval the QP would carry contains its value at `N u` exactly; then `u` is recorded
+    /// in `solver` as the QP's optimum.
+    fn accept<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        carry: &Carry,
+        u: &[T; NX],
+        objective: T,
+        solver: &mut QpSolver<T, NQ, MQ>,
+    ) -> bool {
+        let nx = ts.nx().min(NX);
+        let r = self.basis.dim();
+        let xsl = &self.x.as_slice()[..nx];
         // The step N u and every interval the QP would carry.
         let mut dx = SVector::<T, NX>::zeros();
         self.basis.add_image(&u[..r.min(NX)], &mut dx);
@@ -343,6 +370,93 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         };
         let m = self.n_hard_ineq + self.n_bounded + frozen;
         solver.set_direct(&u[..r.min(NX)], m, objective)
+    }
+
+    /// [`Reduced::direct`]'s minimiser for `k < r` rows: `u = -B'y`, `(BB' + eps W^-1) y = e`
+    /// (`k <= 8`), and its objective, when every row is an equality of positive weight, the
+    /// entries are in range and the stationarity residual passes; `None` otherwise.
+    fn minimiser_by_rows<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+    ) -> Option<([T; NX], T)> {
+        let k = carry.rows.len();
+        if k > EQ_BLOCK {
+            return None;
+        }
+        let eps = s.regularization;
+        let kk = k.min(EQ_BLOCK);
+        // B's rows (in `eq_rows`, zero beyond `r`), e, and S = B B' + eps W^-1 (lower part).
+        let mut e = [T::zero(); EQ_BLOCK];
+        let mut sm = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
+        for (slot, ((b, wk), ek)) in self
+            .eq_rows
+            .iter_mut()
+            .zip(self.eq_w.iter_mut())
+            .zip(e.iter_mut())
+            .enumerate()
+            .take(kk)
+        {
+            let i = carry.rows.start + slot;
+            let Ok((kind, w, lo, _)) = ts.task_row_info(i) else {
+                return None;
+            };
+            if kind != RowKind::Equality || !(w > T::zero()) {
+                return None;
+            }
+            let a = ts.task_row_full(i)?;
+            self.basis.project(a, b);
+            *wk = w;
+            *ek = dot_full(a, &self.x.data.0[0]) - lo;
+        }
+        // The bound `build` would compute on the QP's entries (`H` up to `eps + sum w |b|^2`,
+        // `f` up to `sum |w e| |b| <= sum |w e| max(1, |b|^2)`): a level whose QP the solver
+        // would check entry by entry, and may refuse, is left to it.
+        let mut bound = eps;
+        for (i, (si, bi)) in sm.iter_mut().zip(self.eq_rows.iter()).enumerate().take(kk) {
+            for (sip, bp) in si.iter_mut().zip(self.eq_rows.iter()).take(i + 1) {
+                *sip = dot_full(&bi.data.0[0], &bp.data.0[0]);
+            }
+            if let (Some(d), Some(&w), Some(&ei)) = (si.get_mut(i), self.eq_w.get(i), e.get(i)) {
+                bound += w * *d + (w * ei).abs() * d.larger(T::one());
+                *d += eps / w;
+            }
+        }
+        if !(bound <= s.qp.max_abs_input * T::c(0.5)) {
+            return None;
+        }
+        let mut y = e;
+        if kk == 1 {
+            // One row (a joint limit, one TCP axis): `y = e / s`.
+            let d = sm[0][0];
+            if !(d > T::zero() && d.finite()) {
+                return None;
+            }
+            y[0] = e[0] / d;
+        } else if !cholesky_solve(&mut sm, &mut y, kk) {
+            return None;
+        }
+        // u = -B' y, and the stationarity residual H u + f from B: H u = B'W(B u) + eps u,
+        // f = B'W e.
+        let mut u = [T::zero(); NX];
+        for (b, &yk) in self.eq_rows.iter().zip(&y).take(kk) {
+            axpy_full(&mut u, -yk, &b.data.0[0]);
+        }
+        let (mut hu, mut f) = ([T::zero(); NX], [T::zero(); NX]);
+        for ((b, &w), &ek) in self.eq_rows.iter().zip(&self.eq_w).zip(&e).take(kk) {
+            let b = &b.data.0[0];
+            axpy_full(&mut hu, w * dot_full(b, &u), b);
+            axpy_full(&mut f, w * ek, b);
+        }
+        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
+        for j in 0..NX {
+            let h = hu[j] + eps * u[j];
+            res = res.larger((h + f[j]).abs());
+            lower = lower.larger(h.abs()).larger(f[j].abs());
+            objective += u[j] * (T::c(0.5) * h + f[j]);
+        }
+        (res <= s.qp.kkt_tol * lower && objective.finite()).then_some((u, objective))
     }
 
     /// The rest of [`Reduced::direct`]'s test, for the rows no firmware in the repository
@@ -414,6 +528,21 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         carry: &Carry,
         relax: T,
     ) -> Result<(), InputError> {
+        let part = self.build_objective(ts, s, carry, relax)?;
+        self.build_constraints(ts, s, carry, part)
+    }
+
+    /// The first part of [`Reduced::build`]: sizes the QP, writes `f`, the lower triangle
+    /// of `H`'s leading `r x r` block (without the regularisation) and the level's own soft
+    /// rows; [`Reduced::build_constraints`] completes it. In between, `H`'s block and `f` are
+    /// the level's objective, which [`Reduced::direct`] reads.
+    pub fn build_objective<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        relax: T,
+    ) -> Result<Part<T>, InputError> {
         // `nx <= NX` (TaskStack); clamped so that the compiler sees it.
         let nx = ts.nx().min(NX);
         let r = self.basis.dim();
@@ -428,14 +557,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         } else {
             (0, 0)
         };
-        // The hard inequality rows (none to look for when `start` counted none) and the
-        // variables with a finite bound (listed by `start`), of this solve's task stack.
-        let hard_rows = if self.n_hard_ineq > 0 {
-            ts.hard_rows()
-        } else {
-            0
-        };
-        let hard_ineq = (0..hard_rows).filter(|&i| !ts.hard_is_equality(i));
+        // The hard inequality rows and the variables with a finite bound (counted and
+        // listed by `start`), of this solve's task stack.
         let n_bounded = self.n_bounded.min(NX);
         let m = soft_here + soft_frozen + self.n_hard_ineq + n_bounded;
         // One dummy variable when nothing is free (a QP has at least one variable).
@@ -454,16 +577,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         self.qp.resize(nz, m, !writes_all)?;
         let xs = self.x;
         let xsl = &xs.as_slice()[..nx];
-        let clamp = carry.clamp;
-        // Interval of a row whose current value is `v`, shifted to the step `N u`.
-        let interval = |lo: T, hi: T, v: T| -> (T, T) {
-            let (mut l, mut h) = (lo - v - relax, hi - v + relax);
-            if clamp {
-                l = l.smaller(T::zero());
-                h = h.larger(T::zero());
-            }
-            (l, h)
-        };
         let mut row = 0;
         let mut col = r;
         // Equality rows waiting in `eq_rows` for the Gram update of H, and whether one
@@ -563,6 +676,61 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                 _ => add_gram::<T, NX, NQ, EQ_BLOCK>(h, rows, w, r, !gram_started),
             }
         }
+        Ok(Part {
+            row,
+            hsum,
+            fsum,
+            a2sum,
+            relax,
+        })
+    }
+
+    /// The rest of [`Reduced::build`] after [`Reduced::build_objective`] (whose `part` it
+    /// takes): the frozen soft rows, the hard inequality rows and the bounds, `H`'s mirror and
+    /// regularisation, and the entry bound.
+    pub fn build_constraints<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        part: Part<T>,
+    ) -> Result<(), InputError> {
+        let Part {
+            mut row,
+            hsum,
+            fsum,
+            mut a2sum,
+            relax,
+        } = part;
+        // `nx <= NX` (TaskStack); clamped so that the compiler sees it.
+        let nx = ts.nx().min(NX);
+        let r = self.basis.dim();
+        let nz = self.qp.n();
+        let soft = |i: &usize| ts.row_kind(*i) == Some(RowKind::SoftInequality);
+        let soft_frozen = if ts.soft_rows() > 0 {
+            carry.frozen.clone().filter(soft).count()
+        } else {
+            0
+        };
+        let hard_rows = if self.n_hard_ineq > 0 {
+            ts.hard_rows()
+        } else {
+            0
+        };
+        let hard_ineq = (0..hard_rows).filter(|&i| !ts.hard_is_equality(i));
+        let n_bounded = self.n_bounded.min(NX);
+        let xs = self.x;
+        let xsl = &xs.as_slice()[..nx];
+        let clamp = carry.clamp;
+        // Interval of a row whose current value is `v`, shifted to the step `N u`.
+        let interval = |lo: T, hi: T, v: T| -> (T, T) {
+            let (mut l, mut h) = (lo - v - relax, hi - v + relax);
+            if clamp {
+                l = l.smaller(T::zero());
+                h = h.larger(T::zero());
+            }
+            (l, h)
+        };
         // Soft rows of higher levels, with their slacks frozen (16d).
         let mut ordinal = 0;
         let frozen = if soft_frozen > 0 {

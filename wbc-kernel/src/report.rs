@@ -46,14 +46,17 @@ pub struct WbcSettings<T> {
     /// GHC's `alpha_ij + alpha_ji` may miss 1 by this much. Default `1e-9` (the spec's
     /// threshold; f64), `1e-6` (f32, a few units in the last place of an entry near 1).
     pub priority_tol: T,
-    /// HQP-nullspace solves a level of fewer equality rows than the freedom left (and no
-    /// soft rows) in closed form first, through the small system of its rows
-    /// (`Reduced::direct` in the source: a Cholesky solve of order `rows`, no QP built), and
+    /// HQP-nullspace solves a level of equality rows only (no soft rows) in closed form
+    /// first, its QP's unconstrained minimiser through the smaller of two systems (the
+    /// `rows x rows` one of its rows when they are fewer than the freedom `r` left, else the
+    /// `r x r` Hessian, at most 8 x 8; `Reduced::direct` in the source, no QP built), and
     /// takes that point when the QP's own tests accept it as the QP's optimum (inside every
     /// interval the QP would carry, stationary within `qp.kkt_tol`; empty working set), as
-    /// on most control cycles of a one-row task; otherwise, and with `false`, the level is
-    /// built and solved as a QP. `false` makes every solved level a QP that `on_qp` sees
-    /// (export and replay of every level). Default `true`.
+    /// on most control cycles; otherwise the level is built and solved as a QP. Below a
+    /// level whose QP ended with an active constraint, in the same solve, no direct solve is
+    /// tried (a constraint that binds above usually binds below, and the attempt would be
+    /// spent for nothing on the cycles that cost most). `false` makes every solved level a
+    /// QP that `on_qp` sees (export and replay of every level). Default `true`.
     pub direct_levels: bool,
 }
 
@@ -135,6 +138,12 @@ pub struct LevelReport<T> {
     pub iterations: u32,
     /// `true` when the level's QP needed the widened-bounds retry or kept the previous solution.
     pub fallback: bool,
+    /// Constraints in the level QP's final working set (0 for a level solved directly or
+    /// skipped).
+    pub active: u8,
+    /// `true` when HQP-nullspace solved the level directly, with no QP built
+    /// ([`WbcSettings::direct_levels`]).
+    pub direct: bool,
 }
 
 /// The outcome of one multi-task solve: the overall status and one report per level.
@@ -196,6 +205,8 @@ impl<T: Real, const NL: usize> WbcReport<T, NL> {
             slack_norm: T::ZERO,
             iterations: 0,
             fallback: false,
+            active: 0,
+            direct: false,
         }; NL],
         levels: 0,
     };

@@ -138,10 +138,15 @@ fn with_nothing_free_the_exported_qp_is_the_current_one() {
     assert!(w.solve(&free, &bad, false).status.is_refused());
     assert!(w.qp().is_none(), "a refused build has no QP");
     let mut h = HqpNullspace::<f64, 2, 4, 8, 2>::new();
-    assert_eq!(h.solve(&free, &s, false).status, Status::Optimal);
+    // Its level built as a QP (not solved directly), so that there is one to go stale.
+    let all = WbcSettings {
+        direct_levels: false,
+        ..s
+    };
+    assert_eq!(h.solve(&free, &all, false).status, Status::Optimal);
     assert!(h.qp().is_some());
     // (`fixed` has x1 <= 1 by now: x* = (1, 2) violates it.)
-    assert_eq!(h.solve(&fixed, &s, false).status, Status::Infeasible);
+    assert_eq!(h.solve(&fixed, &all, false).status, Status::Infeasible);
     assert!(h.qp().is_none(), "no level was solved");
 }
 

@@ -1,17 +1,19 @@
-//! HQP-nullspace's direct levels (`WbcSettings::direct_levels`): a level of fewer equality
-//! rows than the freedom left is solved first through the small system of its rows, and that
-//! point is taken, with no QP built, only when it is the level QP's optimum by the QP's own
-//! tests. Checked here against the QP solver on the QPs the same hierarchy builds with the
-//! setting off, on seeded random hierarchies (hard equalities, a hard inequality, bounds that
-//! bind in half of them, a soft row whose slack later levels freeze, levels of one and two
-//! equality rows, so both the one-row formula and the Cholesky path of order 2 run), each
-//! over a warm-started sequence of drifting cycles:
+//! HQP-nullspace's direct levels (`WbcSettings::direct_levels`): a level of equality rows is
+//! solved first in closed form (through the system of its rows when they are fewer than the
+//! freedom left, else through its Hessian), and that point is taken, with no QP built, only
+//! when it is the level QP's optimum by the QP's own tests. Checked here against the QP
+//! solver on the QPs the same hierarchy builds with the setting off, on seeded random
+//! hierarchies (hard equalities, a hard inequality, bounds that bind in half of them, a soft
+//! row whose slack later levels freeze, levels of one, two and three equality rows, so the
+//! one-row formula, the Cholesky path of order 2 and the Hessian path all run), each over a
+//! warm-started sequence of drifting cycles:
 //!
 //! - a level taken directly satisfies the KKT conditions of that level's QP with zero
 //!   multipliers (inside every interval, stationary), and equals the QP solver's answer;
-//! - every eligible level whose QP answer lies strictly inside every interval is taken
+//! - every eligible level (equality rows only, no level QP above it in the cycle ended with
+//!   an active constraint) whose QP answer lies strictly inside every interval is taken
 //!   directly (the acceptance tests are not stricter than they need to be), and no level
-//!   whose QP answer has an active constraint is;
+//!   whose QP answer has an active constraint is; the report's `direct` flag says which;
 //! - the hierarchy's solution and every level's status agree with the setting off.
 
 use nalgebra::{SMatrix, SVector};
@@ -24,14 +26,15 @@ use wbc_kernel::tasks::TaskStack;
 use wbc_kernel::Real;
 
 const NX: usize = 8;
-type Ts<T> = TaskStack<T, NX, 8, 4, 4>;
-type Hqp<T> = HqpNullspace<T, NX, 10, 16, 4>;
+type Ts<T> = TaskStack<T, NX, 12, 4, 5>;
+type Hqp<T> = HqpNullspace<T, NX, 10, 16, 5>;
 type Qp<T> = QpProblem<T, 10, 16>;
 
-/// Rows per level: a soft inequality row and an equality row, then 1, 2 and 1 equality rows.
-/// After the two hard equalities 6 directions are free, so levels 1 (1 row in 5), 2 (2 rows
-/// in 4) and 3 (1 row in 2) are eligible; level 0 (a soft row) never is.
-const EQ_ROWS: [usize; 4] = [1, 1, 2, 1];
+/// Rows per level: a soft inequality row and an equality row, then 1, 2, 1 and 3 equality
+/// rows. After the two hard equalities 6 directions are free, so levels 1 (1 row in 5), 2 (2
+/// rows in 4), 3 (1 row in 2) and 4 (3 rows in 1: the Hessian path) are eligible; level 0 (a
+/// soft row) never is.
+const EQ_ROWS: [usize; 5] = [1, 1, 2, 1, 3];
 
 /// The random data of one hierarchy; `drift` moves the task targets (a sequence of cycles).
 struct Problem {
@@ -50,10 +53,13 @@ fn problem(rng: &mut SmallRng) -> Problem {
     let soft = row();
     let tasks: Vec<[f64; NX]> = (0..EQ_ROWS.iter().sum::<usize>()).map(|_| row()).collect();
     let x0 = core::array::from_fn(|_| rng.random_range(-0.2..0.2));
-    // Tight constraints (|x0| <= 0.2 keeps them feasible) bind on most cycles, wide ones never
-    // (the targets are within 1.4 of 0 for rows of entries within 1).
+    // Bounds and a hard interval of a random width in 0.3..3 (|x0| <= 0.2 keeps them
+    // feasible) bind at some level on most cycles, from the first (which exempts every level
+    // below from direct solves) to the last; wide ones never (the targets are within 5.6 of 0
+    // for rows of entries within 1). The soft band is wide in every problem.
     let widths = if rng.random_bool(0.5) {
-        [0.3, 0.15, 0.05]
+        let b = rng.random_range(0.3..3.0);
+        [b, b, 50.0]
     } else {
         [50.0, 50.0, 50.0]
     };
@@ -99,7 +105,9 @@ fn stack<T: Real>(p: &Problem, drift: f64) -> Ts<T> {
                 .unwrap();
         }
         for _ in 0..n {
-            let target = p.targets[t] * (1.0 + drift) + 0.3 * drift;
+            // The last level's targets reach further (its Hessian path must meet bounds too).
+            let reach = if level + 1 == EQ_ROWS.len() { 4.0 } else { 1.0 };
+            let target = reach * p.targets[t] * (1.0 + drift) + 0.3 * drift;
             ts.add_task(&row(&p.tasks[t]), &one(target), T::one())
                 .unwrap();
             t += 1;
@@ -115,17 +123,14 @@ struct Cycle<T: Real> {
     status: Vec<Status>,
     sol: Vec<Vec<T>>,
     qp: Vec<Option<Qp<T>>>,
-    /// The nullspace dimension each level was given.
-    dim: Vec<u8>,
+    /// The report's per-level working-set size and direct flag.
+    active: Vec<u8>,
+    direct: Vec<bool>,
 }
 
 fn solve<T: Real>(h: &mut Hqp<T>, ts: &Ts<T>, s: &WbcSettings<T>, warm: bool) -> Cycle<T> {
     let mut qp: Vec<Option<Qp<T>>> = vec![None; EQ_ROWS.len()];
     let rep = h.solve_with(ts, s, warm, |lev, p| qp[lev] = Some(p.clone()));
-    let mut dim = vec![(NX - 2) as u8];
-    for l in &rep.level[..EQ_ROWS.len() - 1] {
-        dim.push(l.nullspace_dim);
-    }
     Cycle {
         x: h.solution().to_vec(),
         status: rep.level[..EQ_ROWS.len()]
@@ -136,7 +141,14 @@ fn solve<T: Real>(h: &mut Hqp<T>, ts: &Ts<T>, s: &WbcSettings<T>, warm: bool) ->
             .map(|k| h.level_solution(k).to_vec())
             .collect(),
         qp,
-        dim,
+        active: rep.level[..EQ_ROWS.len()]
+            .iter()
+            .map(|l| l.active)
+            .collect(),
+        direct: rep.level[..EQ_ROWS.len()]
+            .iter()
+            .map(|l| l.direct)
+            .collect(),
     }
 }
 
@@ -246,6 +258,8 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
                 assert!(dx <= agree, "{at}: x differs by {dx:e}");
             }
             let mut exact = true;
+            // A level QP above ended with an active constraint (no direct attempts below).
+            let mut bound_above = false;
             for lev in 0..EQ_ROWS.len() {
                 let Some(qp) = &b.qp[lev] else {
                     // Not built with the setting off either (no freedom left).
@@ -255,8 +269,10 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
                     );
                     continue;
                 };
-                let eligible = lev > 0 && EQ_ROWS[lev] < b.dim[lev] as usize;
+                let eligible = lev > 0 && !bound_above;
                 let taken = a.qp[lev].is_none();
+                assert_eq!(taken, a.direct[lev], "{at} level {lev}: the report's flag");
+                bound_above |= a.active[lev] > 0;
                 let z = &a.sol[lev];
                 if taken {
                     assert!(eligible, "{at} level {lev}: taken directly, not eligible");
@@ -302,7 +318,7 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
 /// 1e-8: both points minimise the same strictly convex QP, the QP's Cholesky of `H`
 /// (condition up to `|a|^2 / eps ~ 1e6` here) and the direct `k x k` solve each backward
 /// stable, so each is within `cond * n * u ~ 1e6 * 8 * 1.1e-16 ~ 1e-9` of the minimiser
-/// (measured 1.5e-10). Margins below 1e-9 count as touching a side (the QP solver's answer at
+/// (measured 5.0e-10). Margins below 1e-9 count as touching a side (the QP solver's answer at
 /// an active side lies within its round-off of it).
 #[test]
 fn direct_levels_agree_with_the_qp_solver_f64() {
@@ -312,10 +328,13 @@ fn direct_levels_agree_with_the_qp_solver_f64() {
         agree: Some(1e-8),
         inside: Some(1e-9),
     };
-    let t = check::<f64>(7, 150, 6, &tol);
-    // Both outcomes must occur, or the test proves nothing: the tight constraints of half
-    // the problems bind on most cycles (declined), the wide ones never (taken).
-    assert!(t.direct_exact > 200 && t.declined > 200, "{t:?}");
+    let t = check::<f64>(7, 300, 6, &tol);
+    // Both outcomes must occur in numbers, or the checks prove little: the wide problems'
+    // levels are taken, and in the tight ones a level's unconstrained step meets a bound
+    // (declined). Measured 1 706 levels taken before any level's answer differed in a bit
+    // (`direct_exact`) and 669 declined (f64; 1 707 and 649 in f32): the bounds are a fifth
+    // and a sixth of that.
+    assert!(t.direct_exact > 300 && t.declined > 100, "{t:?}");
 }
 
 /// f32: `kkt_tol` 1e-4 (the default), violations within 1e-5. The QP solver's own answer is
@@ -332,6 +351,6 @@ fn direct_levels_agree_with_the_qp_solver_f32() {
         agree: None,
         inside: None,
     };
-    let t = check::<f32>(8, 150, 6, &tol);
-    assert!(t.direct_exact > 200 && t.declined > 200, "{t:?}");
+    let t = check::<f32>(8, 300, 6, &tol);
+    assert!(t.direct_exact > 300 && t.declined > 100, "{t:?}");
 }
