@@ -38,8 +38,10 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// change to the kernel that costs more than that fails here.
 const WQP_STEP_CEILING: u64 = 15_300;
 const HQP_STEP_CEILING: u64 = 29_600;
-const WQP_QP_CEILING: u64 = 5_700;
-/// HQP-nullspace's QP share counts the level solves, a direct one (`direct_levels`) or a QP,
+/// WQP's QP share counts a declined direct solve (`direct_solves`) too: 6 010 on the first
+/// cycle (a torque limit binds, the attempt declines), over 5 124 before.
+const WQP_QP_CEILING: u64 = 6_600;
+/// HQP-nullspace's QP share counts the level solves, a direct one (`direct_solves`) or a QP,
 /// and a direct attempt that declined: 14 648 on the first cycle once direct levels came
 /// (all four levels bound by a torque limit, three declined attempts), over 12 988 before.
 const HQP_QP_CEILING: u64 = 16_100;
@@ -455,21 +457,22 @@ fn firmware_matches_host_kernel_under_qemu() {
     let sum = parse_summary(&summary);
     let summary_value = |key: String| sum.get(&key).and_then(|v| v.parse::<u64>().ok());
     for (name, ceiling, aim, qp_ceiling, solves) in [
-        ("wqp", WQP_STEP_CEILING, WQP_STEP_AIM, WQP_QP_CEILING, 1..=1),
+        ("wqp", WQP_STEP_CEILING, WQP_STEP_AIM, WQP_QP_CEILING, 1..=2),
         (
             "hqp_nullspace",
             HQP_STEP_CEILING,
             HQP_STEP_AIM,
             HQP_QP_CEILING,
-            1..=2 * wbc_kernel::arm4_control::ARM_LEVELS as u64,
+            1..=3 * wbc_kernel::arm4_control::ARM_LEVELS as u64,
         ),
     ] {
         let cs = &cycles[name];
         let worst = cs.iter().map(step_insns).max().expect("cycles");
         let qp_worst = cs.iter().map(qp_insns).max().expect("cycles");
         for c in cs {
-            // Two reads per QP solve: one solve for WQP; for HQP one per level, a level
-            // solved twice when its first solve was infeasible (`infeasible_relax`).
+            // Two reads per solve: for WQP one, or a declined direct attempt and the QP
+            // (`direct_solves`); for HQP up to three per level (a declined direct attempt,
+            // the QP, and the QP again when it was infeasible: `infeasible_relax`).
             assert!(
                 c.clock_reads % 2 == 0 && solves.contains(&(c.clock_reads / 2)),
                 "{name} cycle {}: {} clock reads",

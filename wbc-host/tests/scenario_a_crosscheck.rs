@@ -72,13 +72,17 @@ fn bound_active(x: &[f64], tau_max: &Vector4<f64>) -> bool {
 #[test]
 fn wqp1_matches_clarabel_every_cycle() {
     let opts = SimOptions::default();
-    let mut exported = 0;
+    // At most one WQP per cycle is built: none on the cycles its QP's optimum is the
+    // unconstrained minimiser, solved directly (`WbcSettings::direct_solves`); the check
+    // below compares every cycle's solution, direct or not, with Clarabel's of eq. 8.
+    let mut last = None;
     let r = run_kernel::<f64>(ScenarioId::Fixed, Algo::Wqp1, &opts, |k, level, _| {
-        assert_eq!((k, level), (exported, 0), "one WQP per cycle");
-        exported += 1;
+        assert!(level == 0 && last < Some(k), "one WQP per cycle at most");
+        last = Some(k);
     })
     .unwrap();
-    assert_eq!(exported, opts.steps);
+    // The torque-limited cycles of the first tens of milliseconds are built.
+    assert!(last.is_some());
     assert_eq!(r.summary.non_optimal_cycles, 0);
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();

@@ -25,7 +25,7 @@
 //! iterations and the nullspace it was given.
 //!
 //! A level of equality rows only is first solved in closed form
-//! (`WbcSettings::direct_levels`, on by default, unless a level QP above ended with an
+//! (`WbcSettings::direct_solves`, on by default, unless a level QP above ended with an
 //! active constraint): its QP's unconstrained minimiser through the smaller of the system of
 //! its rows and its Hessian, taken when it lies inside every interval the QP would carry
 //! and passes the QP's stationarity test (it is then that QP's optimum, with an empty
@@ -116,7 +116,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// [`HqpNullspace::solve`], calling `on_qp(level, qp)` with every QP just before it is
     /// solved (for export and replay of the exact QPs; a level skipped for having no rows or
     /// no freedom left builds none, nor does a level solved directly: set
-    /// `WbcSettings::direct_levels` to `false` to see every level's QP).
+    /// `WbcSettings::direct_solves` to `false` to see every level's QP).
     ///
     /// Settings outside their range ([`WbcSettings::validate`]) are refused before anything
     /// is solved: `InvalidInput` naming the field, solution zero. A level whose QP is refused
@@ -222,10 +222,17 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 level: k,
             };
             // A level whose QP is solved by its unconstrained minimiser, found in closed
-            // form (`WbcSettings::direct_levels`), is not built; its time counts as a solve.
+            // form (`WbcSettings::direct_solves`), is not built; its time counts as a solve.
             // Fewer rows than freedom: from the rows, before any build; otherwise from the
             // objective half of the build, which a declined attempt leaves for the rest.
-            let try_direct = s.direct_levels && soft_here == 0 && !bound_above;
+            // (Nor where this level's last QP, warm-started now, ended with an active
+            // constraint: one that binds on one cycle usually binds on the next.)
+            let bound_before = warm
+                && self
+                    .solvers
+                    .get(k)
+                    .is_some_and(|v| !v.working_set().is_empty());
+            let try_direct = s.direct_solves && soft_here == 0 && !bound_above && !bound_before;
             let mut direct = false;
             if try_direct && rows.len() < r_dim {
                 let t0 = clock();

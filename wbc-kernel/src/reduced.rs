@@ -286,52 +286,81 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         if !all_eq || !(part.hsum + part.fsum <= s.qp.max_abs_input * T::c(0.5)) {
             return false;
         }
+        let found = if r <= 4 {
+            self.objective_minimiser::<4>(s)
+        } else {
+            self.objective_minimiser::<EQ_BLOCK>(s)
+        };
+        match found {
+            Some((u, objective)) => self.accept(ts, carry, &u, objective, solver),
+            None => false,
+        }
+    }
+
+    /// The minimiser `u = -H^-1 f` of the objective in the QP's storage (its `r x r` block,
+    /// `r = basis.dim() <= K`, lower triangle, plus `eps I`) and its objective, when the
+    /// factorisation succeeds and the stationarity residual `H u + f` (from the block)
+    /// passes the solver's quick test; over `K x K` arrays (the block padded with the
+    /// identity, `f` with zeros: the padding's entries of `u` are 0), so that the loops
+    /// have compile-time lengths.
+    fn objective_minimiser<const K: usize>(&self, s: &WbcSettings<T>) -> Option<([T; NX], T)> {
+        let r = self.basis.dim().min(K);
         let eps = s.regularization;
-        // H's block with `eps` on the diagonal, row `i`, column `j <= i` (column `j` of the
-        // QP's storage holds rows `j..r`: `add_gram` writes the lower triangle).
+        // Row `i`, column `j <= i`: column `j` of the QP's storage holds rows `j..r`
+        // (`add_gram` writes the lower triangle).
         let cols = &self.qp.h.data.0;
-        let mut h = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
-        for (i, hi) in h.iter_mut().enumerate().take(r) {
-            for (j, v) in hi.iter_mut().enumerate().take(i + 1) {
-                *v = cols
-                    .get(j)
-                    .and_then(|c| c.get(i))
-                    .copied()
-                    .unwrap_or(T::zero());
+        let fs = &self.qp.f.data.0[0];
+        let mut h = [[T::zero(); K]; K];
+        let mut f = [T::zero(); K];
+        for i in 0..K {
+            for j in 0..K {
+                if j <= i && i < r {
+                    h[i][j] = cols
+                        .get(j)
+                        .and_then(|c| c.get(i))
+                        .copied()
+                        .unwrap_or(T::zero());
+                }
             }
-            if let Some(d) = hi.get_mut(i) {
-                *d += eps;
+            h[i][i] += if i < r { eps } else { T::one() };
+            if i < r {
+                f[i] = fs.get(i).copied().unwrap_or(T::zero());
             }
         }
-        let f = &self.qp.f.data.0[0];
         let h0 = h;
-        let mut y = [T::zero(); EQ_BLOCK];
-        for (yq, &fq) in y.iter_mut().zip(f.iter()) {
-            *yq = -fq;
+        let mut y = [T::zero(); K];
+        for i in 0..K {
+            y[i] = -f[i];
         }
-        if !cholesky_solve(&mut h, &mut y, r) {
-            return false;
+        // `K = 4` unrolled; the block of 8 factors its leading `r x r` only.
+        let solved = if K <= 4 {
+            spd_solve(&mut h, &mut y)
+        } else {
+            cholesky_solve(&mut h, &mut y, r)
+        };
+        if !solved {
+            return None;
+        }
+        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
+        for i in 0..K {
+            let mut hu = T::zero();
+            for j in 0..K {
+                hu += if j <= i { h0[i][j] } else { h0[j][i] } * y[j];
+            }
+            if i < r {
+                res = res.larger((hu + f[i]).abs());
+                lower = lower.larger(hu.abs()).larger(f[i].abs());
+                objective += y[i] * (T::c(0.5) * hu + f[i]);
+            }
+        }
+        if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
+            return None;
         }
         let mut u = [T::zero(); NX];
         for (uq, &yq) in u.iter_mut().zip(&y).take(r) {
             *uq = yq;
         }
-        // The stationarity residual H u + f from the copy (lower triangle and its mirror).
-        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
-        for (i, (&fi, &ui)) in f.iter().zip(&u).enumerate().take(r) {
-            let mut hu = T::zero();
-            for (j, &uj) in u.iter().enumerate().take(r) {
-                let v = if j <= i { h0[i][j] } else { h0[j][i] };
-                hu += v * uj;
-            }
-            res = res.larger((hu + fi).abs());
-            lower = lower.larger(hu.abs()).larger(fi.abs());
-            objective += ui * (T::c(0.5) * hu + fi);
-        }
-        if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
-            return false;
-        }
-        self.accept(ts, carry, &u, objective, solver)
+        Some((u, objective))
     }
 
     /// [`Reduced::direct`]'s acceptance of the minimiser `u` (objective `objective`): every
@@ -880,15 +909,29 @@ fn step_inside<T: Real>(lo: T, hi: T, v: T, d: T, clamp: bool) -> bool {
 
 /// Solves `S y = b` in place (`y` holds `b`) for the symmetric positive definite leading
 /// `k x k` block of `s` (its lower triangle; overwritten by the Cholesky factor); `false` for
-/// a pivot that is not positive and finite. Not inlined, runtime loops: a direct level's
-/// system is at most 8 x 8 and the code stays small.
+/// a pivot that is not positive and finite. Not inlined: the direct solves' systems above
+/// 4 x 4 (the Panda's pose) keep their own size in runtime loops, and the code stays small.
 #[inline(never)]
-fn cholesky_solve<T: Real>(
-    s: &mut [[T; EQ_BLOCK]; EQ_BLOCK],
-    y: &mut [T; EQ_BLOCK],
+fn cholesky_solve<T: Real, const K: usize>(s: &mut [[T; K]; K], y: &mut [T; K], k: usize) -> bool {
+    cholesky_in_place(s, y, k.min(K))
+}
+
+/// [`cholesky_solve`] of the whole `K x K` matrix: with the compile-time size the loops
+/// unroll (the arm's systems, padded to 4 x 4 with the identity); one copy for both callers.
+#[inline(never)]
+fn spd_solve<T: Real, const K: usize>(s: &mut [[T; K]; K], y: &mut [T; K]) -> bool {
+    cholesky_in_place(s, y, K)
+}
+
+/// The Cholesky factorisation `S = L L'` of the leading `k <= K` block in place and the two
+/// triangular solves.
+#[inline(always)]
+fn cholesky_in_place<T: Real, const K: usize>(
+    s: &mut [[T; K]; K],
+    y: &mut [T; K],
     k: usize,
 ) -> bool {
-    let k = k.min(EQ_BLOCK);
+    let k = k.min(K);
     for j in 0..k {
         let mut d = s[j][j];
         for p in 0..j {

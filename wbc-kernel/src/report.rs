@@ -46,18 +46,21 @@ pub struct WbcSettings<T> {
     /// GHC's `alpha_ij + alpha_ji` may miss 1 by this much. Default `1e-9` (the spec's
     /// threshold; f64), `1e-6` (f32, a few units in the last place of an entry near 1).
     pub priority_tol: T,
-    /// HQP-nullspace solves a level of equality rows only (no soft rows) in closed form
-    /// first, its QP's unconstrained minimiser through the smaller of two systems (the
-    /// `rows x rows` one of its rows when they are fewer than the freedom `r` left, else the
-    /// `r x r` Hessian, at most 8 x 8; `Reduced::direct` in the source, no QP built), and
-    /// takes that point when the QP's own tests accept it as the QP's optimum (inside every
-    /// interval the QP would carry, stationary within `qp.kkt_tol`; empty working set), as
-    /// on most control cycles; otherwise the level is built and solved as a QP. Below a
-    /// level whose QP ended with an active constraint, in the same solve, no direct solve is
-    /// tried (a constraint that binds above usually binds below, and the attempt would be
-    /// spent for nothing on the cycles that cost most). `false` makes every solved level a
-    /// QP that `on_qp` sees (export and replay of every level). Default `true`.
-    pub direct_levels: bool,
+    /// Direct solves: a QP of equality task rows only (no soft rows), an HQP-nullspace level
+    /// or WQP's one QP, is first solved in closed form, its unconstrained minimiser through
+    /// the smaller of two systems (the `rows x rows` one of its rows when they are fewer
+    /// than the freedom `r` left, else the `r x r` Hessian, at most 8 x 8; `Reduced::direct`
+    /// in the source, no QP completed), and that point is taken when the QP's own tests
+    /// accept it as the QP's optimum (inside every interval the QP would carry, stationary
+    /// within `qp.kkt_tol`; empty working set), as on most control cycles; otherwise the QP
+    /// is built and solved. Not tried below an HQP level whose QP ended with an active
+    /// constraint in the same solve, nor where the same QP's warm-started previous solve
+    /// ended with one (a constraint that binds above, or on the last cycle, usually binds
+    /// again, and the attempt would be spent on the cycles that cost most). A declined
+    /// attempt costs its factorisation and test (on the M4F about 300 instructions for the
+    /// arm's one-row levels, 900 for its WQP). `false` makes every solve a QP that `on_qp`
+    /// (and `Wqp::qp`) sees: export and replay of every level. Default `true`.
+    pub direct_solves: bool,
 }
 
 impl<T: Real> WbcSettings<T> {
@@ -97,7 +100,7 @@ impl<T: Real> WbcSettings<T> {
             rank_tol: T::ZERO,
             infeasible_relax: T::ZERO,
             priority_tol: T::ZERO,
-            direct_levels: false,
+            direct_solves: false,
         }
     }
 }
@@ -113,7 +116,7 @@ impl<T: Real> Default for WbcSettings<T> {
             rank_tol: T::pick(1e-9, 1e-5),
             infeasible_relax: T::pick(1e-9, 1e-5),
             priority_tol: T::pick(1e-9, 1e-6),
-            direct_levels: true,
+            direct_solves: true,
         }
     }
 }
@@ -141,8 +144,8 @@ pub struct LevelReport<T> {
     /// Constraints in the level QP's final working set (0 for a level solved directly or
     /// skipped).
     pub active: u8,
-    /// `true` when HQP-nullspace solved the level directly, with no QP built
-    /// ([`WbcSettings::direct_levels`]).
+    /// `true` when the level's QP (WQP: the one QP of all levels) was solved directly, with
+    /// no QP built ([`WbcSettings::direct_solves`]).
     pub direct: bool,
 }
 
@@ -157,8 +160,8 @@ pub struct WbcReport<T, const NL: usize> {
     /// Largest working-set changes of any one QP.
     pub max_level_iterations: u32,
     /// Time spent inside the QP solver, summed over the QPs, in ticks of the clock given to a
-    /// `*_clocked` solve (0 with the plain solves); for HQP-nullspace also the direct solves
-    /// of levels (`direct_levels`), taken or declined, which stand in for their QPs. The rest
+    /// `*_clocked` solve (0 with the plain solves), and the direct solves (`direct_solves`),
+    /// taken or declined, which stand in for QPs. The rest
     /// of a control step is building the problem: the split of the paper's Fig. 9.
     pub solve_ticks: u64,
     /// Per-level diagnostics (`levels` entries are used).

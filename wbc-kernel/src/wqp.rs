@@ -27,6 +27,11 @@
 //! for the arm, `[M, -I] [qdd; tau] = -c` leaves 4 of the 8 variables, and the torque
 //! directions, which eq. 8 only curves by `eps`, are gone (in `f32` that curvature is below the
 //! factorisation's resolution and would need the solver's slow proximal rounds).
+//!
+//! With `WbcSettings::direct_solves` (the default) a QP of equality rows only is first
+//! solved in closed form, as HQP-nullspace's levels are: when its unconstrained minimiser
+//! lies inside every interval and passes the stationarity test it is the QP's optimum, and
+//! the QP's constraint rows are not written (`Wqp::qp` is `None` for such a cycle).
 
 use crate::qp::{InputError, QpProblem, QpSolver, Status};
 use crate::reduced::{soft_distance, Carry, Reduced};
@@ -92,6 +97,58 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         Ok(consistent)
     }
 
+    /// [`Wqp::build`], or with [`WbcSettings::direct_solves`] its QP's unconstrained
+    /// minimiser where that is the QP's optimum (`direct` set, the QP not completed: `qp`
+    /// is `None`), as HQP-nullspace solves a level directly; not tried for a QP with soft
+    /// rows, nor after a warm solve whose QP ended with an active constraint (one that binds
+    /// on one cycle usually binds on the next). The attempt's time counts as the solve's.
+    fn build_or_direct<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        warm: bool,
+        clock: &mut impl FnMut() -> u64,
+        rep: &mut WbcReport<T, NL>,
+        direct: &mut bool,
+    ) -> Result<bool, InputError> {
+        self.built = false;
+        s.validate()?;
+        self.nx = ts.nx();
+        let consistent = self.red.start(ts, s);
+        let carry = Carry {
+            rows: 0..ts.task_rows(),
+            frozen: 0..0,
+            clamp: false,
+            level: 0,
+        };
+        let r = self.red.basis.dim();
+        let bound_before = warm && !self.solver.working_set().is_empty();
+        let try_direct =
+            s.direct_solves && ts.soft_rows() == 0 && r > 0 && consistent && !bound_before;
+        if try_direct && carry.rows.len() < r {
+            let t0 = clock();
+            *direct = self.red.direct(ts, s, &carry, &mut self.solver);
+            rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
+            if *direct {
+                return Ok(consistent);
+            }
+        }
+        let part = self.red.build_objective(ts, s, &carry, T::zero())?;
+        if try_direct && carry.rows.len() >= r {
+            let t0 = clock();
+            *direct = self
+                .red
+                .direct_objective(ts, s, &carry, &part, &mut self.solver);
+            rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
+            if *direct {
+                return Ok(consistent);
+            }
+        }
+        self.red.build_constraints(ts, s, &carry, part)?;
+        self.built = true;
+        Ok(consistent)
+    }
+
     /// Builds and solves the WQP of `ts`; `warm` starts from the previous cycle's working set.
     ///
     /// The solution (see [`Wqp::solution`]) is `x* + N u` for the QP's `u`, with the
@@ -132,7 +189,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         rep: &mut WbcReport<T, NL>,
     ) {
         rep.clear(ts.levels());
-        let consistent = match self.build(ts, s) {
+        let mut direct = false;
+        let consistent = match self.build_or_direct(ts, s, warm, &mut clock, rep, &mut direct) {
             Ok(c) => c,
             Err(e) => {
                 self.red.x.fill(T::zero());
@@ -142,7 +200,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         };
         let r = self.red.basis.dim();
         let ns = ts.soft_rows();
-        let (status, iterations) = if r + ns == 0 {
+        let mut info_active = 0u8;
+        let (status, iterations) = if direct {
+            // Solved directly (`WbcSettings::direct_solves`): the QP's optimum `u`, no QP.
+            let z = self.solver.solution();
+            self.red.basis.add_image(z, &mut self.red.x);
+            (Status::Optimal, 0)
+        } else if r + ns == 0 {
             // Nothing left to choose: x = x*, feasible or not (checked as HQP-nullspace
             // checks it). The dummy QP is solved all the same (by z = 0), so that
             // `qp_solution` is the solution of this cycle's `qp`.
@@ -162,7 +226,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             let info = self
                 .solver
                 .solve_prevalidated(&self.red.qp, &s.qp, warm, bound);
-            rep.solve_ticks = clock().wrapping_sub(t0);
+            rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
+            info_active = info.active.min(u8::MAX as u32) as u8;
             // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();
             self.red.basis.add_image(z, &mut self.red.x);
@@ -193,6 +258,8 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         for k in 0..ts.levels().min(NL) {
             let l = &mut rep.level[k];
             l.status = rep.status;
+            l.direct = direct;
+            l.active = if direct { 0 } else { info_active };
             l.residual = ts.level_residual(k, xs);
             let mut sl = T::zero();
             for row in ts.level_rows(k) {
@@ -216,15 +283,16 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
     }
 
     /// The QP solver's solution `[u; v]` of the last solve (the solution of [`Wqp::qp`]; for
-    /// replaying the exported QP elsewhere and comparing).
+    /// replaying the exported QP elsewhere and comparing), or of a direct solve `u`.
     pub fn qp_solution(&self) -> &[T] {
         self.solver.solution()
     }
 
     /// The reduced QP of the last build (for export and replay): variables `[u; v]`, or the
     /// one dummy variable when nothing was free, see [`Wqp::build`]. `None` when the last
-    /// build was refused (or before the first): there is no QP of that cycle, and an earlier
-    /// one is never handed out for it.
+    /// build was refused (or before the first), or the last solve was direct
+    /// (`WbcSettings::direct_solves`): there is no QP of that cycle, and an earlier one is
+    /// never handed out for it.
     pub fn qp(&self) -> Option<&QpProblem<T, NQ, MQ>> {
         self.built.then_some(&self.red.qp)
     }

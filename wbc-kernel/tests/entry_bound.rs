@@ -89,7 +89,7 @@ fn bound_holds<T: Real>(seed: u64) {
     let mut rng = SmallRng::seed_from_u64(seed);
     // Every HQP level built as a QP (none solved directly), so that the last one is there.
     let s = WbcSettings::<T> {
-        direct_levels: false,
+        direct_solves: false,
         ..WbcSettings::default()
     };
     let slack = 1.0 + 64.0 * T::EPSILON.to_f64() * 0.5;

@@ -59,11 +59,11 @@ fn cold<T: Real, const N: usize, const M: usize>(
     (info.status, info.prox_rounds)
 }
 
-/// The formulation settings with every level built and solved as a QP (`direct_levels`
+/// The formulation settings with every level built and solved as a QP (`direct_solves`
 /// off), for the export of every level QP.
 fn all_qps<T: Real>() -> WbcSettings<T> {
     WbcSettings {
-        direct_levels: false,
+        direct_solves: false,
         ..WbcSettings::default()
     }
 }

@@ -106,7 +106,11 @@ fn equalities_that_fix_x_outside_a_bound_are_infeasible() {
 #[test]
 fn with_nothing_free_the_exported_qp_is_the_current_one() {
     use wbc_kernel::qp::{QpSolver, Settings};
-    let s = WbcSettings::<f64>::default();
+    // Every QP built (none solved directly), so that there is one to go stale.
+    let s = WbcSettings::<f64> {
+        direct_solves: false,
+        ..WbcSettings::default()
+    };
     let mut w = Wqp::<f64, 2, 4, 8>::new();
     assert!(w.qp().is_none(), "nothing built yet");
     // A cycle with freedom: x0 + x1 = 1 leaves one direction.
@@ -138,15 +142,10 @@ fn with_nothing_free_the_exported_qp_is_the_current_one() {
     assert!(w.solve(&free, &bad, false).status.is_refused());
     assert!(w.qp().is_none(), "a refused build has no QP");
     let mut h = HqpNullspace::<f64, 2, 4, 8, 2>::new();
-    // Its level built as a QP (not solved directly), so that there is one to go stale.
-    let all = WbcSettings {
-        direct_levels: false,
-        ..s
-    };
-    assert_eq!(h.solve(&free, &all, false).status, Status::Optimal);
+    assert_eq!(h.solve(&free, &s, false).status, Status::Optimal);
     assert!(h.qp().is_some());
     // (`fixed` has x1 <= 1 by now: x* = (1, 2) violates it.)
-    assert_eq!(h.solve(&fixed, &all, false).status, Status::Infeasible);
+    assert_eq!(h.solve(&fixed, &s, false).status, Status::Infeasible);
     assert!(h.qp().is_none(), "no level was solved");
 }
 

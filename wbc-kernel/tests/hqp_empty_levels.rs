@@ -73,7 +73,7 @@ fn run(empty: [usize; 3], steps: usize) -> (Vec<f64>, WbcReport<f64, 5>, Vec<usi
     let mut h = Hqp::new();
     // Every non-empty level built and solved as a QP (none directly), for the QP sequence.
     let s = WbcSettings {
-        direct_levels: false,
+        direct_solves: false,
         ..WbcSettings::default()
     };
     let mut seen = Vec::new();

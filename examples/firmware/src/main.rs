@@ -335,12 +335,12 @@ fn algo_is_wqp(a: Algo) -> bool {
 
 /// Logs every level QP of the first (cold) HQP-nullspace cycle, for replay on the host. Not
 /// measured; the QPs of the measured cycle 0 (the controller configured afresh, cold start),
-/// every level built as a QP (`direct_levels` off: the measured cycle solves a level directly
+/// every level built as a QP (`direct_solves` off: the measured cycle solves a level directly
 /// when its QP's optimum is the unconstrained minimiser, and builds no QP for it).
 #[inline(never)]
 fn replay_hqp_cycle0(ctrl: &mut ArmController<f32>) {
     ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
-    ctrl.settings.direct_levels = false;
+    ctrl.settings.direct_solves = false;
     let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
     let q = scenario_q0();
     let qd = Vector4::<f32>::zeros();

@@ -531,7 +531,7 @@ fn task_losses<T: Real>(ts: &ArmTasks<T>, x: &[T]) -> [f64; 5] {
 /// Runs `algo` in scenario `sc` with the controller in scalar `T` (the plant is integrated in
 /// `T` too). HQP-original is host-only and `f64`: see [`run_hqp_original`]. `obs` sees every
 /// QP solved with its solution (converting them costs allocations; `None` for a plain run);
-/// with an observer HQP-nullspace solves every level as a QP (`direct_levels` off), so that
+/// with an observer HQP-nullspace solves every level as a QP (`direct_solves` off), so that
 /// `obs` sees all of them.
 pub fn run_arm<T: Real>(
     sc: ScenarioId,
@@ -563,8 +563,8 @@ pub fn run_arm<T: Real>(
     let mut ctl = ArmControl::<T>::new(sc, algo)?;
     let mut settings = opts.wbc_settings();
     // An observer (export, cross-checks) sees every level's QP: HQP-nullspace then builds
-    // every level as one, none solved directly (`WbcSettings::direct_levels`).
-    settings.direct_levels &= obs.is_none();
+    // every level as one, none solved directly (`WbcSettings::direct_solves`).
+    settings.direct_solves &= obs.is_none();
     ctl.set_settings(settings);
     Ok(run_loop::<T>(sc, algo, opts, |k, c, clock| {
         if paper {
@@ -887,7 +887,7 @@ pub fn run_hqp_original(
 /// passing every kernel QP as `on_qp(cycle, level, qp)` just before it is solved (WQP: just
 /// after), in the kernel's own type: for replays on the kernel solver. The controller's
 /// settings are the defaults, so an HQP-nullspace level solved directly
-/// (`WbcSettings::direct_levels`) builds no QP and is not passed.
+/// (`WbcSettings::direct_solves`) builds no QP and is not passed.
 pub fn run_kernel<T: Real>(
     sc: ScenarioId,
     algo: Algo,

@@ -1,4 +1,4 @@
-//! HQP-nullspace's direct levels (`WbcSettings::direct_levels`): a level of equality rows is
+//! Direct solves (`WbcSettings::direct_solves`). HQP-nullspace: a level of equality rows is
 //! solved first in closed form (through the system of its rows when they are fewer than the
 //! freedom left, else through its Hessian), and that point is taken, with no QP built, only
 //! when it is the level QP's optimum by the QP's own tests. Checked here against the QP
@@ -15,6 +15,11 @@
 //!   directly (the acceptance tests are not stricter than they need to be), and no level
 //!   whose QP answer has an active constraint is; the report's `direct` flag says which;
 //! - the hierarchy's solution and every level's status agree with the setting off.
+//!
+//! WQP (its one QP solved the same way): against the setting off on random stacks of
+//! equality tasks, the same checks on the QP it replaced. (The arm's WQP-1 is compared with
+//! Clarabel on eq. 8 on all 10 000 cycles of scenario A, direct or not, in
+//! `wbc-host/tests/scenario_a_crosscheck.rs`.)
 
 use nalgebra::{SMatrix, SVector};
 use rand::rngs::SmallRng;
@@ -23,6 +28,7 @@ use wbc_kernel::hqp::HqpNullspace;
 use wbc_kernel::qp::{QpProblem, Status};
 use wbc_kernel::report::WbcSettings;
 use wbc_kernel::tasks::TaskStack;
+use wbc_kernel::wqp::Wqp;
 use wbc_kernel::Real;
 
 const NX: usize = 8;
@@ -237,9 +243,9 @@ fn rel_diff<T: Real>(a: &[T], b: &[T]) -> f64 {
 fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally {
     let mut rng = SmallRng::seed_from_u64(seed);
     let on = WbcSettings::<T>::default();
-    assert!(on.direct_levels, "direct levels are the default");
+    assert!(on.direct_solves, "direct levels are the default");
     let off = WbcSettings::<T> {
-        direct_levels: false,
+        direct_solves: false,
         ..on
     };
     let mut tally = Tally::default();
@@ -321,7 +327,7 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
 /// (measured 5.0e-10). Margins below 1e-9 count as touching a side (the QP solver's answer at
 /// an active side lies within its round-off of it).
 #[test]
-fn direct_levels_agree_with_the_qp_solver_f64() {
+fn direct_solves_agree_with_the_qp_solver_f64() {
     let tol = Tol {
         kkt: 1e-8,
         feas: 1e-12,
@@ -344,7 +350,7 @@ fn direct_levels_agree_with_the_qp_solver_f64() {
 /// no such term. So agreement and the completeness of the acceptance are checked in f64
 /// only, and f32 checks that every direct point is a KKT point of the QP it replaced.
 #[test]
-fn direct_levels_agree_with_the_qp_solver_f32() {
+fn direct_solves_agree_with_the_qp_solver_f32() {
     let tol = Tol {
         kkt: 1e-4,
         feas: 1e-5,
@@ -353,4 +359,95 @@ fn direct_levels_agree_with_the_qp_solver_f32() {
     };
     let t = check::<f32>(8, 300, 6, &tol);
     assert!(t.direct_exact > 300 && t.declined > 100, "{t:?}");
+}
+
+/// WQP on stacks of the random hierarchies without their soft row (all 8 equality rows in 6
+/// free directions: the Hessian path), each over a warm sequence: a cycle solved directly
+/// (the report's flag, no QP) has a KKT point of the QP the setting off builds for it (the
+/// same `x*` and `N`: the hard equalities are the same) that agrees with the QP solver's, and
+/// a declined one has a QP answer that touches a side. Tolerances as for HQP above (f64).
+#[test]
+fn wqp_direct_solves_agree_with_the_qp_solver() {
+    let mut rng = SmallRng::seed_from_u64(9);
+    let on = WbcSettings::<f64>::default();
+    let off = WbcSettings::<f64> {
+        direct_solves: false,
+        ..on
+    };
+    let (mut taken, mut declined) = (0, 0);
+    for n in 0..600 {
+        let mut p = problem(&mut rng);
+        p.soft = [0.0; NX];
+        let (mut w_on, mut w_off) = (Wqp::<f64, NX, 10, 16>::new(), Wqp::<f64, NX, 10, 16>::new());
+        // The previous cycle's QP (with the setting on) ended with an active constraint.
+        let mut bound_before = false;
+        for k in 0..6 {
+            let mut ts = stack::<f64>(&p, 0.05 * k as f64);
+            // The soft row out: a stack of equality rows only.
+            ts = without_soft(&ts);
+            let a = w_on.solve(&ts, &on, k > 0);
+            let b = w_off.solve(&ts, &off, k > 0);
+            let at = format!("problem {n} cycle {k}");
+            assert_eq!(a.status, b.status, "{at}");
+            let dx = rel_diff(w_on.solution(), w_off.solution());
+            assert!(dx <= 1e-8, "{at}: x differs by {dx:e}");
+            let qp = w_off.qp().expect("built with the setting off");
+            let direct = a.level[0].direct;
+            assert_eq!(direct, w_on.qp().is_none(), "{at}: the flag and the QP");
+            if direct {
+                taken += 1;
+                let z = w_on.qp_solution();
+                let m = margin(qp, z);
+                assert!(m >= -1e-12, "{at}: outside by {m:e}");
+                let (res, size) = stationarity(qp, z);
+                assert!(res <= 1e-8 * size, "{at}: stationarity {res:e} of {size:e}");
+                let du = rel_diff(z, w_off.qp_solution());
+                assert!(du <= 1e-8, "{at}: u differs by {du:e}");
+            } else if !bound_before {
+                // Tried (not after a warm cycle whose QP ended with an active constraint)
+                // and declined: the QP's answer touches a side.
+                let m = margin(qp, w_off.qp_solution());
+                assert!(m <= 1e-9, "{at}: declined, the QP's answer inside by {m:e}");
+                declined += 1;
+            }
+            bound_before = a.level[0].active > 0;
+        }
+    }
+    // Both outcomes in numbers (measured 2 220 taken, 245 declined): bounds at a fifth and
+    // at about half of that.
+    assert!(
+        taken > 400 && declined > 100,
+        "taken {taken}, declined {declined}"
+    );
+}
+
+/// `ts` without its soft inequality rows (the random hierarchies' first level has one).
+fn without_soft(ts: &Ts<f64>) -> Ts<f64> {
+    use wbc_kernel::tasks::RowKind;
+    let mut out = Ts::<f64>::new(NX).unwrap();
+    for r in 0..ts.hard_rows() {
+        let (lo, hi) = ts.hard_bounds(r).unwrap();
+        let row = SMatrix::<f64, 1, NX>::from_row_slice(ts.hard_row(r));
+        out.add_hard(
+            &row,
+            &SVector::<f64, 1>::new(lo),
+            &SVector::<f64, 1>::new(hi),
+        )
+        .unwrap();
+    }
+    for j in 0..NX {
+        let (lo, hi) = ts.bounds(j).unwrap();
+        out.set_bounds(j, lo, hi).unwrap();
+    }
+    for lev in 0..ts.levels() {
+        out.begin_level().unwrap();
+        for r in ts.level_rows(lev) {
+            let (kind, w, lo, _) = ts.task_row_info(r).unwrap();
+            if kind == RowKind::Equality {
+                let row = SMatrix::<f64, 1, NX>::from_row_slice(ts.task_row(r));
+                out.add_task(&row, &SVector::<f64, 1>::new(lo), w).unwrap();
+            }
+        }
+    }
+    out
 }
