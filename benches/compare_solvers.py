@@ -948,7 +948,7 @@ def main():
         lines.append(f"| DAQP hierarchical (perf_counter) | {fmt(dmed)} | {fmt(nearest_rank(dt, 0.99))} | | |")
         lines.append(f"| DAQP hierarchical (own clock: setup + solve) | {fmt(domed)} | {fmt(nearest_rank(do, 0.99))} | | |")
         for label, cols in (
-            ("kernel HQP-nullspace, its 4 level QPs (solve_us)", ["solve_us"]),
+            ("kernel HQP-nullspace, its 4 level solves, direct or QP (solve_us)", ["solve_us"]),
             ("kernel HQP-nullspace, whole step (model, tasks, bases, level QPs; build_us + solve_us)",
              ["build_us", "solve_us"]),
         ):

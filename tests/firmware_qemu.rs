@@ -25,39 +25,39 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `1489e38`
+/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `fca377e`
 /// (issue 11's work on the level QPs: `J = L^-T` formed only when a constraint enters, the
 /// Hessian from Gram blocks, the entry validation replaced by the build's bound, short inner
 /// products as one sum chosen by capacity, one interval test, the bounded variables and the
-/// soft rows counted once) WQP-1's step 13 840 and its QP 5 124, HQP-nullspace's step 26 802
-/// and its four level QPs 12 988, all on the first, cold cycle. (Before: 16 100 / 5 700 and
-/// 31 900 / 14 600 over 14 525 / 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and
-/// 35 300 / 17 800 over 16 660 / 6 213 and 32 871 / 16 163; before the values were first
-/// reached, 25 000 and 53 000.) For one compiler the counts are exact and repeat on every run; the
-/// toolchain is not pinned, and the margin is for another compiler's code generation. A
-/// change to the kernel that costs more than that fails here.
-const WQP_STEP_CEILING: u64 = 15_300;
-const HQP_STEP_CEILING: u64 = 29_600;
-/// WQP's QP share counts a declined direct solve (`direct_solves`) too: 6 010 on the first
-/// cycle (a torque limit binds, the attempt declines), over 5 124 before.
+/// soft rows counted once; then direct solves, `WbcSettings::direct_solves`) WQP-1's step
+/// 15 013 and its QP share 6 007, HQP-nullspace's step 25 585 and its four level solves
+/// 12 770, all on the first, cold cycle, where a torque limit binds: WQP's direct attempt
+/// declines (about 900 instructions, counted in the QP share) before its QP is solved, HQP's
+/// first level's too (the levels below a bound are not tried). The medians fell from 11 251
+/// and 21 941 to 9 180 and 13 898. (Before: 15 300 / 5 700 and 29 600 / 14 300 over 13 840 /
+/// 5 124 and 26 802 / 12 988 at `1489e38`; 16 100 / 5 700 and 31 900 / 14 600 over 14 525 /
+/// 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and 35 300 / 17 800 over 16 660 /
+/// 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and 53 000.) For
+/// one compiler the counts are exact and repeat on every run; the toolchain is not pinned,
+/// and the margin is for another compiler's code generation. A change to the kernel that
+/// costs more than that fails here.
+const WQP_STEP_CEILING: u64 = 16_500;
+const HQP_STEP_CEILING: u64 = 28_100;
 const WQP_QP_CEILING: u64 = 6_600;
-/// HQP-nullspace's QP share counts the level solves, a direct one (`direct_solves`) or a QP,
-/// and a direct attempt that declined: 14 648 on the first cycle once direct levels came
-/// (all four levels bound by a torque limit, three declined attempts), over 12 988 before.
-const HQP_QP_CEILING: u64 = 16_100;
-/// The aims of issue 11 (speed; the M4F budgets), reported, not met yet (asserted only with
-/// `WBC_FIRMWARE_STRICT=1`).
+const HQP_QP_CEILING: u64 = 14_100;
+/// The aims of issue 11 (speed; the M4F budgets): asserted on the median step; on the worst
+/// (the cold first cycle) reported, not met yet (asserted only with `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 296 B static, the controller in `.bss`, + 2 424 B peak stack at `1489e38`),
-/// so the aim is the ceiling. Flash meets its aim at `release-size` (58 684 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (123 560 B at `1489e38`;
-/// +3.3 KB since the controllers' short inner products are one sequential sum, which
-/// `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per arm
-/// step; the ceiling is about 10 % above that, for another compiler's code generation), and
-/// +16 KB with HQP-nullspace's direct levels (139 808 B: their fixed-length loops unrolled at
-/// `opt-level 3`; +4.6 KB at `release-size`, 63 268 B).
+/// (measured 11 300 B static, the controller in `.bss`, + 2 448 B peak stack at `fca377e`),
+/// so the aim is the ceiling. Flash meets its aim at `release-size` (64 788 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 024 B at
+/// `fca377e`: +3.3 KB since the controllers' short inner products are one sequential sum,
+/// which `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per
+/// arm step, and +17.5 KB for the direct solves' fixed-length loops, unrolled at `opt-level
+/// 3`, +6.1 KB at `release-size`; the ceiling is about 10 % above, for another compiler's
+/// code generation).
 const FLASH_CEILING: u64 = 152 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
@@ -499,11 +499,26 @@ fn firmware_matches_host_kernel_under_qemu() {
                 "{name}: QP summary vs log"
             );
         }
+        // The median step (of an even count the mean of the middle two, as run-qemu.sh
+        // prints it), held to the aim: the medians meet it (`direct_solves`), the worst
+        // cycles not yet.
+        let mut steps: Vec<u64> = cs.iter().map(step_insns).collect();
+        steps.sort_unstable();
+        let n = steps.len();
+        let median = if n % 2 == 1 {
+            steps[n / 2]
+        } else {
+            (steps[n / 2 - 1] + steps[n / 2]) / 2
+        };
+        if let Some(m) = summary_value(format!("{name}_step_median")) {
+            assert_eq!(m, median, "{name}: median, summary vs log");
+        }
         eprintln!(
-            "firmware_qemu: {name} step: {worst} instructions (ceiling {ceiling}, aim {aim}{}), its QPs {qp_worst} (ceiling {qp_ceiling})",
+            "firmware_qemu: {name} step: {worst} instructions (ceiling {ceiling}, aim {aim}{}), median {median}, its QPs {qp_worst} (ceiling {qp_ceiling})",
             if worst <= aim { ", met" } else { ", NOT met" }
         );
         assert!(worst <= ceiling, "{name} step {worst} > ceiling {ceiling}");
+        assert!(median <= aim, "{name} median step {median} > aim {aim}");
         assert!(
             qp_worst <= qp_ceiling,
             "{name} QPs {qp_worst} > ceiling {qp_ceiling}"
@@ -678,17 +693,20 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 }
 
 /// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
-/// level QPs of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95 at
-/// `1489e38` plus about 10 %. From "ready" (`panda_hqp_step`) both limit levels are empty on
-/// every cycle and neither is built or solved: 44 610 (66 004 at `0ceb632`, when every level
-/// was solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
+/// level solves of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95
+/// at `fca377e` plus about 10 %, but never above issue 12's aim, 60 000, which both reaches
+/// meet. From "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and
+/// neither is built or solved, the pose and posture levels are solved directly: 37 168
+/// (44 610 at `1489e38` before direct solves; 66 004 at `0ceb632`, when every level was
+/// solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
 /// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
-/// the buffer's edge without crossing it) and solved: 68 917 on the first cycle (a cold start,
-/// 3 working-set changes), then 57 475 and, after the working set changed on cycles 20 and
-/// 44, 56 250 and 53 207 (median 53 210). Issue 12's aim, 60 000, holds for the first reach
-/// and for the second one after its first cycle.
-const PANDA_HQP_CEILING: u64 = 49_200;
-const PANDA_HQP_LIMITS_CEILING: u64 = 76_000;
+/// the buffer's edge without crossing it), solved directly: 58 015 on the first cycle (a cold
+/// start: the pose's direct attempt declines, two torque limits bind, and the posture level
+/// gets the one direction the singular start leaves), about 50 000 while the torque limits
+/// bind (cycles 1-43), then 36 829 (median; 68 917 / 53 210 at `1489e38`). The aim is the
+/// ceiling there: 3.4 % above the count.
+const PANDA_HQP_CEILING: u64 = 40_900;
+const PANDA_HQP_LIMITS_CEILING: u64 = 60_000;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// One of the firmware's reaches (`src/bin/panda_model.rs`, lines `model NAME ...`, from `q0`
 /// at rest), repeated on the host in f32 with the same chain, tasks and reference (`setup`,
