@@ -683,6 +683,8 @@ fn level_dicts<'py>(
             d.set_item("slack_norm", l.slack_norm)?;
             d.set_item("iterations", l.iterations)?;
             d.set_item("fallback", l.fallback)?;
+            d.set_item("active", l.active)?;
+            d.set_item("direct", l.direct)?;
             Ok(d)
         })
         .collect()

@@ -112,6 +112,27 @@ def test_reports_follow_the_dimensions():
     assert r.levels[2].residual > 1e-3
 
 
+def test_levels_say_which_were_solved_directly():
+    # One free variable pair, a hard bound x0 <= 0.5 that the first task (x0 = 2) presses
+    # against, then x1 = 1 alone: level 0's QP ends with the bound active (a QP, not direct),
+    # level 1 below it is then not tried directly either; without the bound both are direct
+    # (their optimum is the unconstrained minimiser), with the same x as the bound allows.
+    def stack(hi):
+        ts = TaskStack(2).set_bounds([-10, -10], [hi, 10])
+        ts.begin_level().add_task([[1.0, 0.0]], [2.0])
+        ts.begin_level().add_task([[0.0, 1.0]], [1.0])
+        return ts
+
+    free = solve(stack(10.0), "hqp-nullspace")
+    assert [(l.direct, l.active) for l in free.levels] == [(True, 0), (True, 0)]
+    assert np.abs(free.x - [2.0, 1.0]).max() <= 1e-5
+    bound = solve(stack(0.5), "hqp-nullspace")
+    assert [(l.direct, l.active) for l in bound.levels] == [(False, 1), (False, 0)]
+    assert np.abs(bound.x - [0.5, 1.0]).max() <= 1e-5
+    wqp = solve(stack(10.0), "wqp")
+    assert all(l.direct for l in wqp.levels)
+
+
 def test_ghc_and_rhp_take_a_priority_matrix():
     rng = np.random.default_rng(4)
     ts, C, d, levels = random_stack(rng)

@@ -114,8 +114,11 @@ class TaskStack:
 class LevelReport:
     """One level's outcome: its QP's status, the rank its rows added, the freedom left below
     it (``nullspace_dim``), the residual of its tasks at the solution, the norm of its soft
-    rows' slacks, the QP's iterations, and whether it fell back (kept the level above's
-    solution). HQP-original reports status, iterations and fallback only."""
+    rows' slacks, the QP's iterations, whether it fell back (kept the level above's
+    solution), the constraints in its QP's final working set (``active``) and whether it was
+    solved directly, its QP's optimum being the unconstrained minimiser (``direct``: no QP
+    built; the kernel's ``WbcSettings::direct_solves``). HQP-original reports status,
+    iterations and fallback only."""
 
     status: str
     rank: int
@@ -124,6 +127,8 @@ class LevelReport:
     slack_norm: float
     iterations: int
     fallback: bool
+    active: int
+    direct: bool
 
 
 @dataclass(frozen=True)
