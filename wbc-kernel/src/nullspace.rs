@@ -413,7 +413,7 @@ impl<T: Real, const NX: usize> NullspaceBasis<T, NX> {
 
 /// `a . b` over the compile-time length `K`.
 #[inline(always)]
-fn dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
+pub(crate) fn dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
     let mut s = T::zero();
     for i in 0..K {
         s += a[i] * b[i];
@@ -444,7 +444,7 @@ fn dot_lower_half<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
 
 /// `y += alpha x` over the compile-time length `K`.
 #[inline(always)]
-fn axpy_fixed<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K]) {
+pub(crate) fn axpy_fixed<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K]) {
     for i in 0..K {
         y[i] += alpha * x[i];
     }

@@ -14,7 +14,7 @@
 
 use nalgebra::SVector;
 
-use crate::nullspace::NullspaceBasis;
+use crate::nullspace::{axpy_fixed, dot_fixed, NullspaceBasis};
 use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver};
 use crate::report::WbcSettings;
 use crate::scalar::zero_matrix;
@@ -437,7 +437,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let a = ts.task_row_full(i)?;
             self.basis.project(a, b);
             *wk = w;
-            *ek = dot_full(a, &self.x.data.0[0]) - lo;
+            *ek = dot_fixed(a, &self.x.data.0[0]) - lo;
         }
         // The bound `build` would compute on the QP's entries (`H` up to `eps + sum w |b|^2`,
         // `f` up to `sum |w e| |b| <= sum |w e| max(1, |b|^2)`): a level whose QP the solver
@@ -445,7 +445,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         let mut bound = eps;
         for (i, (si, bi)) in sm.iter_mut().zip(self.eq_rows.iter()).enumerate().take(kk) {
             for (sip, bp) in si.iter_mut().zip(self.eq_rows.iter()).take(i + 1) {
-                *sip = dot_full(&bi.data.0[0], &bp.data.0[0]);
+                *sip = dot_fixed(&bi.data.0[0], &bp.data.0[0]);
             }
             if let (Some(d), Some(&w), Some(&ei)) = (si.get_mut(i), self.eq_w.get(i), e.get(i)) {
                 bound += w * *d + (w * ei).abs() * d.larger(T::one());
@@ -470,13 +470,13 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // f = B'W e.
         let mut u = [T::zero(); NX];
         for (b, &yk) in self.eq_rows.iter().zip(&y).take(kk) {
-            axpy_full(&mut u, -yk, &b.data.0[0]);
+            axpy_fixed(&mut u, -yk, &b.data.0[0]);
         }
         let (mut hu, mut f) = ([T::zero(); NX], [T::zero(); NX]);
         for ((b, &w), &ek) in self.eq_rows.iter().zip(&self.eq_w).zip(&e).take(kk) {
             let b = &b.data.0[0];
-            axpy_full(&mut hu, w * dot_full(b, &u), b);
-            axpy_full(&mut f, w * ek, b);
+            axpy_fixed(&mut hu, w * dot_fixed(b, &u), b);
+            axpy_fixed(&mut f, w * ek, b);
         }
         let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
         for j in 0..NX {
@@ -503,7 +503,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         // Full-width rows (zero beyond `nx`, as `x*` and `dx` are): fixed-length products.
         let (xf, df) = (&self.x.data.0[0], &dx.data.0[0]);
         let inside = |lo: T, hi: T, c: &[T; NX]| {
-            step_inside(lo, hi, dot_full(c, xf), dot_full(c, df), carry.clamp)
+            step_inside(lo, hi, dot_fixed(c, xf), dot_fixed(c, df), carry.clamp)
         };
         if self.n_hard_ineq > 0 {
             for i in 0..ts.hard_rows() {
@@ -750,16 +750,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         let n_bounded = self.n_bounded.min(NX);
         let xs = self.x;
         let xsl = &xs.as_slice()[..nx];
-        let clamp = carry.clamp;
-        // Interval of a row whose current value is `v`, shifted to the step `N u`.
-        let interval = |lo: T, hi: T, v: T| -> (T, T) {
-            let (mut l, mut h) = (lo - v - relax, hi - v + relax);
-            if clamp {
-                l = l.smaller(T::zero());
-                h = h.larger(T::zero());
-            }
-            (l, h)
-        };
+        let interval = |lo: T, hi: T, v: T| step_interval(lo, hi, v, relax, carry.clamp);
         // Soft rows of higher levels, with their slacks frozen (16d).
         let mut ordinal = 0;
         let frozen = if soft_frozen > 0 {
@@ -894,16 +885,25 @@ pub(crate) fn soft_distance<
     }
 }
 
-/// `true` when a step that changes a row's value `v` by `d` stays inside the interval a
-/// level QP gives the row (`[lo - v, hi - v]`, widened to contain 0 with `clamp`, as
-/// [`Reduced::build`] forms it); exact, no tolerance (false for NaN).
+/// The interval a level QP gives a row whose value at `x*` is `v`, shifted to the step
+/// `N u`: `[lo - v - relax, hi - v + relax]`, widened to contain 0 with `clamp` (HQP from
+/// the second level on).
 #[inline(always)]
-fn step_inside<T: Real>(lo: T, hi: T, v: T, d: T, clamp: bool) -> bool {
-    let (mut l, mut h) = (lo - v, hi - v);
+fn step_interval<T: Real>(lo: T, hi: T, v: T, relax: T, clamp: bool) -> (T, T) {
+    let (mut l, mut h) = (lo - v - relax, hi - v + relax);
     if clamp {
         l = l.smaller(T::zero());
         h = h.larger(T::zero());
     }
+    (l, h)
+}
+
+/// `true` when a step that changes a row's value `v` by `d` stays inside the interval a
+/// level QP gives the row ([`step_interval`], no widening); exact, no tolerance (false for
+/// NaN).
+#[inline(always)]
+fn step_inside<T: Real>(lo: T, hi: T, v: T, d: T, clamp: bool) -> bool {
+    let (l, h) = step_interval(lo, hi, v, T::zero(), clamp);
     l <= d && d <= h
 }
 
@@ -963,24 +963,6 @@ fn cholesky_in_place<T: Real, const K: usize>(
         y[i] /= s[i][i];
     }
     true
-}
-
-/// `a . b` over the compile-time length `K`.
-#[inline(always)]
-fn dot_full<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
-    let mut s = T::zero();
-    for i in 0..K {
-        s += a[i] * b[i];
-    }
-    s
-}
-
-/// `y += alpha x` over the compile-time length `K`.
-#[inline(always)]
-fn axpy_full<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K]) {
-    for i in 0..K {
-        y[i] += alpha * x[i];
-    }
 }
 
 /// Equality rows per Gram update of `H` (the arm's and the Panda's levels have at most 7).

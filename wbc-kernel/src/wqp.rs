@@ -82,6 +82,19 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
     ) -> Result<bool, InputError> {
+        let (consistent, carry) = self.start(ts, s)?;
+        self.red.build(ts, s, &carry, T::zero())?;
+        self.built = true;
+        Ok(consistent)
+    }
+
+    /// The common start of [`Wqp::build`] and `build_or_direct`: the settings checked, the
+    /// hard equalities taken out (`Ok(false)`: inconsistent), and the rows the QP carries.
+    fn start<const NR: usize, const NH: usize, const NL: usize>(
+        &mut self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+    ) -> Result<(bool, Carry), InputError> {
         self.built = false;
         s.validate()?;
         self.nx = ts.nx();
@@ -92,9 +105,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
             clamp: false,
             level: 0,
         };
-        self.red.build(ts, s, &carry, T::zero())?;
-        self.built = true;
-        Ok(consistent)
+        Ok((consistent, carry))
     }
 
     /// [`Wqp::build`], or with [`WbcSettings::direct_solves`] its QP's unconstrained
@@ -111,16 +122,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         rep: &mut WbcReport<T, NL>,
         direct: &mut bool,
     ) -> Result<bool, InputError> {
-        self.built = false;
-        s.validate()?;
-        self.nx = ts.nx();
-        let consistent = self.red.start(ts, s);
-        let carry = Carry {
-            rows: 0..ts.task_rows(),
-            frozen: 0..0,
-            clamp: false,
-            level: 0,
-        };
+        let (consistent, carry) = self.start(ts, s)?;
         let r = self.red.basis.dim();
         let bound_before = warm && !self.solver.working_set().is_empty();
         let try_direct =
