@@ -25,16 +25,16 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `fca377e`
+/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `58d5ed8`
 /// (issue 11's work on the level QPs: `J = L^-T` formed only when a constraint enters, the
 /// Hessian from Gram blocks, the entry validation replaced by the build's bound, short inner
 /// products as one sum chosen by capacity, one interval test, the bounded variables and the
 /// soft rows counted once; then direct solves, `WbcSettings::direct_solves`) WQP-1's step
-/// 15 013 and its QP share 6 007, HQP-nullspace's step 25 585 and its four level solves
-/// 12 770, all on the first, cold cycle, where a torque limit binds: WQP's direct attempt
+/// 15 010 and its QP share 6 007, HQP-nullspace's step 25 587 and its four level solves
+/// 12 773, all on the first, cold cycle, where a torque limit binds: WQP's direct attempt
 /// declines (about 900 instructions, counted in the QP share) before its QP is solved, HQP's
 /// first level's too (the levels below a bound are not tried). The medians fell from 11 251
-/// and 21 941 to 9 180 and 13 898. (Before: 15 300 / 5 700 and 29 600 / 14 300 over 13 840 /
+/// and 21 941 to 9 174 and 13 909. (Before: 15 300 / 5 700 and 29 600 / 14 300 over 13 840 /
 /// 5 124 and 26 802 / 12 988 at `1489e38`; 16 100 / 5 700 and 31 900 / 14 600 over 14 525 /
 /// 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and 35 300 / 17 800 over 16 660 /
 /// 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and 53 000.) For
@@ -50,10 +50,10 @@ const HQP_QP_CEILING: u64 = 14_100;
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 300 B static, the controller in `.bss`, + 2 448 B peak stack at `fca377e`),
-/// so the aim is the ceiling. Flash meets its aim at `release-size` (64 788 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 024 B at
-/// `fca377e`: +3.3 KB since the controllers' short inner products are one sequential sum,
+/// (measured 11 300 B static, the controller in `.bss`, + 2 448 B peak stack at `58d5ed8`),
+/// so the aim is the ceiling. Flash meets its aim at `release-size` (64 956 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 056 B at
+/// `58d5ed8`: +3.3 KB since the controllers' short inner products are one sequential sum,
 /// which `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per
 /// arm step, and +17.5 KB for the direct solves' fixed-length loops, unrolled at `opt-level
 /// 3`, +6.1 KB at `release-size`; the ceiling is about 10 % above, for another compiler's
@@ -694,16 +694,16 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 
 /// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
 /// level solves of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95
-/// at `fca377e` plus about 10 %, but never above issue 12's aim, 60 000, which both reaches
+/// at `58d5ed8` plus about 10 %, but never above issue 12's aim, 60 000, which both reaches
 /// meet. From "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and
-/// neither is built or solved, the pose and posture levels are solved directly: 37 168
+/// neither is built or solved, the pose and posture levels are solved directly: 37 182
 /// (44 610 at `1489e38` before direct solves; 66 004 at `0ceb632`, when every level was
 /// solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
 /// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
-/// the buffer's edge without crossing it), solved directly: 58 015 on the first cycle (a cold
+/// the buffer's edge without crossing it), solved directly: 58 024 on the first cycle (a cold
 /// start: the pose's direct attempt declines, two torque limits bind, and the posture level
 /// gets the one direction the singular start leaves), about 50 000 while the torque limits
-/// bind (cycles 1-43), then 36 829 (median; 68 917 / 53 210 at `1489e38`). The aim is the
+/// bind (cycles 1-43), then 36 843 (median; 68 917 / 53 210 at `1489e38`). The aim is the
 /// ceiling there: 3.4 % above the count.
 const PANDA_HQP_CEILING: u64 = 40_900;
 const PANDA_HQP_LIMITS_CEILING: u64 = 60_000;
