@@ -56,7 +56,7 @@ const HQP_STEP_AIM: u64 = 20_000;
 /// `58d5ed8`: +3.3 KB since the controllers' short inner products are one sequential sum,
 /// which `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per
 /// arm step, and +17.5 KB for the direct solves' fixed-length loops, unrolled at `opt-level
-/// 3`, +6.1 KB at `release-size`; the ceiling is about 10 % above, for another compiler's
+/// 3`, +6.3 KB at `release-size`; the ceiling is about 10 % above, for another compiler's
 /// code generation).
 const FLASH_CEILING: u64 = 152 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
