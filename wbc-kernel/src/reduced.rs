@@ -564,7 +564,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// The first part of [`Reduced::build`]: sizes the QP, writes `f`, the lower triangle
     /// of `H`'s leading `r x r` block (without the regularisation) and the level's own soft
     /// rows; [`Reduced::build_constraints`] completes it. In between, `H`'s block and `f` are
-    /// the level's objective, which [`Reduced::direct`] reads.
+    /// the level's objective, which [`Reduced::direct_objective`] reads.
     pub fn build_objective<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,

@@ -367,7 +367,7 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     /// Records `z` as the optimum of an `n = z.len()` by `m` QP that the caller solved in
-    /// closed form and checked (the formulations' direct levels, `Reduced::direct`): its
+    /// closed form and checked (the formulations' direct solves, `Reduced::direct`): its
     /// unconstrained minimiser, inside every interval, stationary within `kkt_tol`. The
     /// working set is then empty and every multiplier zero, as a solve would have left them;
     /// `info` says `Optimal`, no iterations, the given objective and no violation. Returns
