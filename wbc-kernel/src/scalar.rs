@@ -69,9 +69,9 @@ pub trait Real: RealField + Copy + core::fmt::Debug + Default {
             self
         }
     }
-    /// `(sin self, cos self)`. For `f32` with `|self| <= 8192` it is computed in `f32` (see
-    /// [`sin_cos_f32`]): libm's `sinf`/`cosf` evaluate in `f64`, which is soft-float on a
-    /// Cortex-M4F (about 2 000 instructions a pair). Elsewhere it is libm's.
+    /// `(sin self, cos self)`. For `f32` it is computed in `f32` and integer arithmetic only
+    /// (see [`sin_cos_f32`]): libm's `sinf`/`cosf` evaluate in `f64`, which is soft-float on a
+    /// Cortex-M4F (about 2 000 instructions a pair). For `f64` it is libm's.
     fn sincos(self) -> (Self, Self);
     /// `atan2(self, x)`: the angle of the point `(x, self)` in `[-pi, pi]`. For `f32` it is
     /// computed in `f32` arithmetic only ([`atan2_f32`]), so that a microcontroller and a host
@@ -190,25 +190,91 @@ fn sqrt_f32(x: f32) -> f32 {
 const PIO2_1: f32 = 1.570_312_5;
 const PIO2_2: f32 = 4.837_513e-4;
 const PIO2_3: f32 = 7.549_79e-8;
-/// Largest `|x|` of the `f32` path (`|k| <= 2^13`); beyond it libm is used.
+/// Largest `|x|` of the Cody-Waite reduction (`|k| <= 2^13`); beyond it the reduction is
+/// [`reduce_large`]'s.
 const SINCOS_F32_MAX: f32 = 8192.0;
 
-/// `(sin x, cos x)` in `f32` arithmetic only: `x = k pi/2 + r`, `|r| <= pi/4` (Cody-Waite
-/// reduction with the three-part `pi/2` above), then the minimax polynomials of Cephes'
-/// `sinf`/`cosf` (S. Moshier) on `[-pi/4, pi/4]`, and the quadrant from `k mod 4`.
-///
-/// Error: within 2.4e-7 of the exact value for `|x| <= 8192` (measured 9.1e-8; asserted against `f64`
-/// `sin`/`cos` in the kernel's tests); NaN and infinities give NaN like libm. Larger `|x|`
-/// falls back to libm's `sinf`/`cosf`. The arm's joint angles are far inside the fast range.
-pub fn sin_cos_f32(x: f32) -> (f32, f32) {
-    if !(x.abs() <= SINCOS_F32_MAX) {
-        return ComplexField::sin_cos(x);
+/// The first 256 bits of `2/pi`, most significant first (`2/pi = 0.A2F9836E...` in hex; the
+/// table of fdlibm's `__rem_pio2_large`, regrouped in 32-bit words). The bits [`reduce_large`]
+/// reads (up to the 166th) are checked through it against `f64` `sin`/`cos` at every exponent
+/// in the kernel's tests (`tests/scalar.rs`).
+const TWO_OVER_PI: [u32; 8] = [
+    0xA2F9_836E,
+    0x4E44_1529,
+    0xFC27_57D1,
+    0xF534_DDC0,
+    0xDB62_9599,
+    0x3C43_9041,
+    0xFE51_63AB,
+    0xDEBB_C561,
+];
+
+/// 64 bits of `2/pi` from bit `off` on (0-based from the first bit after the binary point);
+/// a negative `off` shifts in zeros (`2/pi < 1`: its bits before the point are zero).
+fn two_over_pi_bits(off: i32) -> u64 {
+    let word = |i: usize| u64::from(TWO_OVER_PI.get(i).copied().unwrap_or(0));
+    let at = off.max(0) as u32;
+    let (w, b) = ((at / 32) as usize, at % 32);
+    let bits = ((word(w) << 32 | word(w + 1)) << b) | ((word(w + 2) << b) >> 32);
+    // `off >= -11` here (|x| > 8192), so the shift is below 64.
+    bits >> (at as i32 - off).min(63)
+}
+
+/// `|x| = k pi/2 + r` for a finite `|x| > 8192`, `|r| <= pi/4`: `(k mod 4, r)`, in integer
+/// arithmetic (Payne-Hanek). `|x| = M 2^e` with the 24-bit integer `M`; the bits of `2/pi`
+/// of weight above `2^-(e-1)` contribute multiples of 4 to `|x| 2/pi` and are skipped, and
+/// the next 64 give `|x| 2/pi mod 4` as `M W mod 2^64` in units of `2^-62` (`W` the 64 bits):
+/// its top two bits the quadrant, the other 62 the fraction, rounded to the nearest quadrant
+/// and scaled by `pi/2`. The bits of `2/pi` beyond the 64 change the fraction by less than
+/// `M 2^-62 < 2^-38` of a quadrant, far below the `f32` rounding of `r`.
+fn reduce_large(x: f32) -> (u32, f32) {
+    let bits = x.to_bits() & 0x7FFF_FFFF;
+    let m = u64::from((bits & 0x007F_FFFF) | 0x0080_0000);
+    // |x| = m 2^e; e >= -10 for |x| > 8192, e <= 104 for a finite x.
+    let e = ((bits >> 23) & 0xFF) as i32 - 150;
+    let w = two_over_pi_bits(e - 2);
+    // M W mod 2^64, from 32-bit halves (no 128-bit product needed for the low 64 bits).
+    let low = (m * (w & 0xFFFF_FFFF)).wrapping_add((m * (w >> 32)) << 32);
+    let mut quadrant = (low >> 62) as u32;
+    let mut frac = (low & ((1u64 << 62) - 1)) as i64;
+    if frac >= 1i64 << 61 {
+        quadrant = quadrant.wrapping_add(1);
+        frac -= 1i64 << 62;
     }
-    // Nearest integer to x * 2/pi (the cast truncates toward zero; |.| <= 2^13 + 1).
-    let t = x * core::f32::consts::FRAC_2_PI;
-    let k = (if t >= 0.0 { t + 0.5 } else { t - 0.5 }) as i32;
-    let kf = k as f32;
-    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    // 2^-62 pi/2: a power of two times f32 pi/2.
+    const SCALE: f32 = core::f32::consts::FRAC_PI_2 / 4_611_686_018_427_387_904.0;
+    (quadrant & 3, frac as f32 * SCALE)
+}
+
+/// `(sin x, cos x)` in `f32` arithmetic only: `x = k pi/2 + r`, `|r| <= pi/4` (Cody-Waite
+/// reduction with the three-part `pi/2` above for `|x| <= 8192`, else [`reduce_large`]'s
+/// integer Payne-Hanek reduction), then the minimax polynomials of Cephes' `sinf`/`cosf` (S.
+/// Moshier) on `[-pi/4, pi/4]`, and the quadrant from `k mod 4`. No `f64` anywhere (libm's
+/// `sinf`/`cosf` evaluate in `f64`, soft-float on a Cortex-M4F, and its reduction links
+/// about 6 KB of it into the firmware).
+///
+/// Error: within 2.4e-7 of the exact value for every finite `x` (measured 9.1e-8 for `|x| <=
+/// 8192`; asserted against `f64` `sin`/`cos` in the kernel's tests); NaN and infinities give
+/// NaN like libm. The arm's joint angles are far inside the Cody-Waite range.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let (k, r) = if x.abs() <= SINCOS_F32_MAX {
+        // Nearest integer to x * 2/pi (the cast truncates toward zero; |.| <= 2^13 + 1).
+        let t = x * core::f32::consts::FRAC_2_PI;
+        let k = (if t >= 0.0 { t + 0.5 } else { t - 0.5 }) as i32;
+        let kf = k as f32;
+        (k as u32, ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3)
+    } else if x.is_finite() {
+        // sin(-x) = -sin x, cos(-x) = cos x: the quadrant of -x is -k, the remainder -r.
+        let (k, r) = reduce_large(x);
+        if x < 0.0 {
+            (k.wrapping_neg(), -r)
+        } else {
+            (k, r)
+        }
+    } else {
+        // NaN or an infinity: NaN, as libm.
+        return (f32::NAN, f32::NAN);
+    };
     let z = r * r;
     let s = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
     let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));

@@ -6,7 +6,8 @@
 
 use wbc_kernel::{atan2_f32, sin_cos_f32, Real};
 
-/// Absolute error bound of `sin_cos_f32` for |x| <= 8192: the polynomial error (~1e-8 on
+/// Absolute error bound of `sin_cos_f32` (for |x| <= 8192; beyond it the reduction is exact to
+/// 2^-38 of a quadrant before the rounding of `r`, so the same terms): the polynomial error (~1e-8 on
 /// [-pi/4, pi/4]) plus the f32 rounding of the evaluation (a few half-ulps of 1, ~6e-8 each)
 /// plus the reduction error (`k * (C1 + C2 + C3 - pi/2)` and the rounding of `r`, ~ulp(x)/2^24
 /// relative): 2 ulps of 1.0 (2.4e-7) covers all of it; the measured maximum is printed on
@@ -56,13 +57,42 @@ fn sin_cos_f32_within_two_ulps_on_a_dense_grid() {
     eprintln!("sin_cos_f32: largest error {worst:e} (bound {TOL:e})");
 }
 
+/// Beyond the Cody-Waite range (`|x| > 8192`, the integer Payne-Hanek reduction): at every
+/// binary exponent up to `f32::MAX`'s, 400 seeded mantissas of both signs, each within
+/// [`TOL`] of `f64` `sin`/`cos` (the host's libm, whose own reduction is exact for every
+/// `f64`). This also checks the table of `2/pi`: the window of 64 bits read starts at bit
+/// `e - 2` for `|x| = M 2^e`, so every bit up to the 147th is within the window's first 46
+/// bits at some exponent tested, where a wrong bit would move the result by more than
+/// `2^24 2^-46` quadrants (about 4e-7 rad, above [`TOL`]); the later bits it reads weigh
+/// less than the `f32` rounding.
 #[test]
 fn sin_cos_f32_outside_the_fast_range_and_non_finite() {
-    for x in [8192.5f32, -1.0e6, 3.0e30] {
-        let (s, c) = sin_cos_f32(x);
-        assert!((s as f64 - (x as f64).sin()).abs() <= TOL, "{x}");
-        assert!((c as f64 - (x as f64).cos()).abs() <= TOL, "{x}");
+    let mut worst = 0.0f64;
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    for biased in 140u32..=254 {
+        for i in 0..400u32 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let sign = (i & 1) << 31;
+            let x = f32::from_bits(sign | biased << 23 | (state as u32 & 0x007F_FFFF));
+            if x.abs() > 8192.0 {
+                check(x, &mut worst);
+            }
+        }
     }
+    for x in [
+        8192.5f32,
+        -1.0e6,
+        3.0e30,
+        f32::MAX,
+        -f32::MAX,
+        16384.0,
+        8192.001,
+    ] {
+        check(x, &mut worst);
+    }
+    eprintln!("sin_cos_f32 beyond 8192: largest error {worst:e} (bound {TOL:e})");
     for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         let (s, c) = sin_cos_f32(x);
         assert!(s.is_nan() && c.is_nan(), "{x}");
