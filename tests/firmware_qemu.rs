@@ -25,39 +25,40 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 
 /// Ceilings asserted on the exact instruction counts (largest measured step over the 200
 /// cycles, model and tasks included, the QP clock's reads subtracted; and the QP solves'
-/// share of it), set at the values reached plus about 10 %: with rustc 1.95 at `58d5ed8`
-/// (issue 11's work on the level QPs: `J = L^-T` formed only when a constraint enters, the
-/// Hessian from Gram blocks, the entry validation replaced by the build's bound, short inner
-/// products as one sum chosen by capacity, one interval test, the bounded variables and the
-/// soft rows counted once; then direct solves, `WbcSettings::direct_solves`) WQP-1's step
-/// 15 010 and its QP share 6 007, HQP-nullspace's step 25 587 and its four level solves
-/// 12 773, all on the first, cold cycle, where a torque limit binds: WQP's direct attempt
-/// declines (about 900 instructions, counted in the QP share) before its QP is solved, HQP's
-/// first level's too (the levels below a bound are not tried). The medians fell from 11 251
-/// and 21 941 to 9 174 and 13 909. (Before: 15 300 / 5 700 and 29 600 / 14 300 over 13 840 /
-/// 5 124 and 26 802 / 12 988 at `1489e38`; 16 100 / 5 700 and 31 900 / 14 600 over 14 525 /
-/// 5 172 and 29 012 / 13 197 at `0ceb632`; 17 500 / 6 900 and 35 300 / 17 800 over 16 660 /
-/// 6 213 and 32 871 / 16 163; before the values were first reached, 25 000 and 53 000.) For
-/// one compiler the counts are exact and repeat on every run; the toolchain is not pinned,
-/// and the margin is for another compiler's code generation. A change to the kernel that
-/// costs more than that fails here.
-const WQP_STEP_CEILING: u64 = 16_500;
-const HQP_STEP_CEILING: u64 = 28_100;
-const WQP_QP_CEILING: u64 = 6_600;
-const HQP_QP_CEILING: u64 = 14_100;
+/// share of it), set at the values reached plus about 10 %, never above the aim: with rustc
+/// 1.95, direct solves that hold violated constraints at their sides (`Reduced::hold`, a
+/// closed-form dual active-set pass without drops, in place of declining a direct attempt
+/// whose point leaves an interval) make every WQP cycle of the 200 and every HQP level that
+/// has no soft rows direct, torque limits and all: WQP-1's step 10 774 and its QP share
+/// 2 672, HQP-nullspace's step 18 685 and its level solves 9 400, on the cycles where torque
+/// limits bind and are held (WQP's 0-28, HQP's 1-16; the cold first cycle 10 and 33 below);
+/// medians 9 288 and 14 216 (QP shares 1 186 and 4 928). The HQP ceiling is its aim, 7 %
+/// above the count. (Before: 16 500 / 6 600 and 28 100 /
+/// 14 100 over 15 010 / 6 007 and 25 587 / 12 773 at `58d5ed8`, medians 9 174 and 13 909;
+/// 15 300 / 5 700 and 29 600 / 14 300 over 13 840 / 5 124 and 26 802 / 12 988 at
+/// `1489e38`; 16 100 / 5 700 and 31 900 / 14 600 over 14 525 / 5 172 and 29 012 / 13 197 at
+/// `0ceb632`; 17 500 / 6 900 and 35 300 / 17 800 over 16 660 / 6 213 and 32 871 / 16 163;
+/// before the values were first reached, 25 000 and 53 000.) For one compiler the counts are
+/// exact and repeat on every run; the toolchain is not pinned, and the margin is for another
+/// compiler's code generation. A change to the kernel that costs more than that fails here.
+const WQP_STEP_CEILING: u64 = 11_900;
+const HQP_STEP_CEILING: u64 = 20_000;
+const WQP_QP_CEILING: u64 = 2_950;
+const HQP_QP_CEILING: u64 = 10_300;
 /// The aims of issue 11 (speed; the M4F budgets): asserted on the median step; on the worst
-/// (the cold first cycle) reported, not met yet (asserted only with `WBC_FIRMWARE_STRICT=1`).
+/// (a cycle where torque limits bind) met by HQP-nullspace (its ceiling), not yet by WQP
+/// (reported, and asserted only with `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 300 B static, the controller in `.bss`, + 2 448 B peak stack at `58d5ed8`),
-/// so the aim is the ceiling. Flash meets its aim at `release-size` (64 956 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 056 B at
-/// `58d5ed8`: +3.3 KB since the controllers' short inner products are one sequential sum,
-/// which `opt-level 3` unrolls at each of its inlined sites, for 5-6 % fewer instructions per
-/// arm step, and +17.5 KB for the direct solves' fixed-length loops, unrolled at `opt-level
-/// 3`, +6.3 KB at `release-size`; the ceiling is about 10 % above, for another compiler's
-/// code generation).
+/// (measured 11 972 B static, the controller in `.bss`, + 3 140 B peak stack), so the aim is
+/// the ceiling. Flash meets its aim at `release-size` (63 028 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 040 B: the
+/// controllers' short inner products are one sequential sum, which `opt-level 3` unrolls at
+/// each of its inlined sites, for 5-6 % fewer instructions per arm step, and the direct
+/// solves' fixed-length loops are unrolled too; `sin_cos_f32`'s own reduction beyond 8192 rad
+/// instead of libm's, which linked 6.4 KB of soft-float `f64`, took 9.4 KB off); the ceiling
+/// is about 10 % above, for another compiler's code generation.
 const FLASH_CEILING: u64 = 152 * 1024;
 /// `.data` (initialised statics, whose image is in flash): the firmware's few scalars; the
 /// ~10 KB controller must be in `.bss` (measured 0 B of `.data` with it there).
@@ -619,8 +620,9 @@ mod panda {
 }
 
 /// Ceiling on one evaluation of the Panda's model on the M4F (M, bias, tip pose, Jacobian,
-/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (7 573 instructions over
-/// the 200 states since the recursions run in root coordinates, 11 068 in body coordinates,
+/// Jdot qd; f32, `release`): the maximum measured with rustc 1.95 (7 504 instructions over
+/// the 200 states; 7 573 before `sin_cos_f32` had its own reduction beyond 8192 rad; 11 068
+/// before the recursions ran in root coordinates, in body coordinates,
 /// in the binary that also runs the reach below) plus about 10 %, as for the steps above.
 /// Issue 12's aim is 15 000.
 const PANDA_MODEL_CEILING: u64 = 8_300;
@@ -694,19 +696,19 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 
 /// Ceilings on one whole control step of the Panda's reaches on the M4F (model, tasks, the
 /// level solves of HQP-nullspace; f32, `release`), each the maximum measured with rustc 1.95
-/// at `58d5ed8` plus about 10 %, but never above issue 12's aim, 60 000, which both reaches
-/// meet. From "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and
-/// neither is built or solved, the pose and posture levels are solved directly: 37 182
-/// (44 610 at `1489e38` before direct solves; 66 004 at `0ceb632`, when every level was
-/// solved; 85 895 before issue 11's work on the level QPs). From inside both buffer zones
-/// (`panda_hqp_limits`) both limit levels are active on every cycle (their PD law approaches
-/// the buffer's edge without crossing it), solved directly: 58 024 on the first cycle (a cold
-/// start: the pose's direct attempt declines, two torque limits bind, and the posture level
-/// gets the one direction the singular start leaves), about 50 000 while the torque limits
-/// bind (cycles 1-43), then 36 843 (median; 68 917 / 53 210 at `1489e38`). The aim is the
-/// ceiling there: 3.4 % above the count.
+/// plus about 10 %, but never above issue 12's aim, 60 000, which both reaches meet. From
+/// "ready" (`panda_hqp_step`) both limit levels are empty on every cycle and neither is built
+/// or solved, the pose and posture levels are solved directly: 37 467 (37 182 at `58d5ed8`,
+/// before direct solves held constraints; 44 610 at `1489e38` before direct solves; 66 004 at
+/// `0ceb632`, when every level was solved; 85 895 before issue 11's work on the level QPs).
+/// From inside both buffer zones (`panda_hqp_limits`) both limit levels are active on every
+/// cycle (their PD law approaches the buffer's edge without crossing it): 40 210 to 51 586
+/// while torque limits bind (cycles 0-43: held at their sides by the pose's direct solve;
+/// the largest on cycle 20, the one cycle whose pose level ends in its QP, one iteration;
+/// 58 024 on the cold first cycle at `58d5ed8`, where that direct attempt declined and the
+/// QP ran), then 37 996 (median; 36 843 at `58d5ed8`, 68 917 / 53 210 at `1489e38`).
 const PANDA_HQP_CEILING: u64 = 40_900;
-const PANDA_HQP_LIMITS_CEILING: u64 = 60_000;
+const PANDA_HQP_LIMITS_CEILING: u64 = 56_700;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// One of the firmware's reaches (`src/bin/panda_model.rs`, lines `model NAME ...`, from `q0`
 /// at rest), repeated on the host in f32 with the same chain, tasks and reference (`setup`,

@@ -72,17 +72,23 @@ fn bound_active(x: &[f64], tau_max: &Vector4<f64>) -> bool {
 #[test]
 fn wqp1_matches_clarabel_every_cycle() {
     let opts = SimOptions::default();
-    // At most one WQP per cycle is built: none on the cycles its QP's optimum is the
-    // unconstrained minimiser, solved directly (`WbcSettings::direct_solves`); the check
-    // below compares every cycle's solution, direct or not, with Clarabel's of eq. 8.
+    // At most one WQP per cycle is built: none on the cycles whose QP is solved directly
+    // (`WbcSettings::direct_solves`: the unconstrained minimiser, or with the active torque
+    // limits held at their sides); the check below compares every cycle's solution, direct
+    // or not, with Clarabel's of eq. 8.
     let mut last = None;
     let r = run_kernel::<f64>(ScenarioId::Fixed, Algo::Wqp1, &opts, |k, level, _| {
         assert!(level == 0 && last < Some(k), "one WQP per cycle at most");
         last = Some(k);
     })
     .unwrap();
-    // The torque-limited cycles of the first tens of milliseconds are built.
-    assert!(last.is_some());
+    // The torque-limited cycles of the first tens of milliseconds are among those compared.
+    let tau_max = ArmParams::<f64>::scenario_a().tau_max;
+    let limited = r.trajectory[..opts.steps]
+        .iter()
+        .filter(|s| bound_active(&x_of(s), &tau_max))
+        .count();
+    assert!(limited >= 10, "{limited} torque-limited cycles");
     assert_eq!(r.summary.non_optimal_cycles, 0);
     let settings = WbcSettings::<f64>::default();
     let mut ts = ArmTasks::<f64>::with_full_width();

@@ -25,16 +25,17 @@
 //! iterations and the nullspace it was given.
 //!
 //! A level of equality rows only is first solved in closed form
-//! (`WbcSettings::direct_solves`, on by default, unless a level QP above ended with an
-//! active constraint): its QP's unconstrained minimiser through the smaller of the system of
-//! its rows and its Hessian, taken when it lies inside every interval the QP would carry
-//! and passes the QP's stationarity test (it is then that QP's optimum, with an empty
-//! working set); no QP is built for it. Otherwise, or with the setting off, the level is
-//! built and solved as a QP. On the arm's and the Panda's cycles without an active torque
-//! limit every task level is solved this way.
+//! (`WbcSettings::direct_solves`, on by default): its QP's unconstrained minimiser through
+//! the smaller of the system of its rows and its Hessian, then, while that point leaves an
+//! interval the QP would carry, the most violated constraint held at its side (up to four,
+//! a dual active-set pass without drops). The point is taken when it passes the QP's own
+//! optimality tests (it is then that QP's optimum, the held constraints its working set);
+//! no QP is built for it. Otherwise, or with the setting off, the level is built and solved
+//! as a QP. On the 200 cycles of the arm's scenario A that the firmware runs every task
+//! level is solved this way, those with an active torque limit included.
 
 use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver, Status};
-use crate::reduced::{soft_distance, Carry, Reduced};
+use crate::reduced::{soft_distance, Carry, DirectWork, Reduced};
 use crate::report::{WbcReport, WbcSettings};
 use crate::tasks::{RowKind, TaskStack};
 use crate::Real;
@@ -47,6 +48,8 @@ pub struct HqpNullspace<T: Real, const NX: usize, const NQ: usize, const MQ: usi
 {
     red: Reduced<T, NX, NQ, MQ>,
     solvers: [QpSolver<T, NQ, MQ>; NL],
+    /// The direct solves' held constraints (one level at a time).
+    work: DirectWork<T, NX>,
     nx: usize,
     /// `true` when the last solve built a level QP: `red.qp` is the last one.
     built: bool,
@@ -68,6 +71,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         Self {
             red: Reduced::new(),
             solvers: [QpSolver::<T, NQ, MQ>::BLANK; NL],
+            work: DirectWork::new(),
             nx: 0,
             built: false,
         }
@@ -82,6 +86,18 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
     /// that was not solved in it); pairs with the QP passed to the solve's callback.
     pub fn level_solution(&self, k: usize) -> &[T] {
         self.solvers.get(k).map(|s| s.solution()).unwrap_or(&[])
+    }
+
+    /// The multipliers of level `k`'s QP rows in the last solve (the solver's
+    /// [`QpSolver::row_multipliers`](crate::qp::QpSolver::row_multipliers): with them
+    /// `H z + f + A' y = 0` at the level's solution `z`, positive at an active upper side,
+    /// negative at a lower one); those of the held constraints for a level solved directly
+    /// (`WbcSettings::direct_solves`). Empty for a level that was not solved.
+    pub fn level_multipliers(&self, k: usize) -> &[T] {
+        self.solvers
+            .get(k)
+            .map(|s| s.row_multipliers())
+            .unwrap_or(&[])
     }
 
     /// The QP of the level solved last in the last solve (after
@@ -184,8 +200,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
         };
         let mut soft_before = 0usize;
         let mut refused: Option<Status> = None;
-        // A level QP above ended with an active constraint: no direct solves below it.
-        let mut bound_above = false;
         for k in 0..levels {
             let rows = ts.level_rows(k);
             let soft_rows = || {
@@ -225,19 +239,12 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
             // form (`WbcSettings::direct_solves`), is not built; its time counts as a solve.
             // Fewer rows than freedom: from the rows, before any build; otherwise from the
             // objective half of the build, which a declined attempt leaves for the rest.
-            // (Nor where this level's last QP, warm-started now, ended with an active
-            // constraint: one that binds on one cycle usually binds on the next.)
-            let bound_before = warm
-                && self
-                    .solvers
-                    .get(k)
-                    .is_some_and(|v| !v.working_set().is_empty());
-            let try_direct = s.direct_solves && soft_here == 0 && !bound_above && !bound_before;
+            let try_direct = s.direct_solves && soft_here == 0;
             let mut direct = false;
             if try_direct && rows.len() < r_dim {
                 let t0 = clock();
                 if let Some(solver) = self.solvers.get_mut(k) {
-                    direct = self.red.direct(ts, s, &carry, solver);
+                    direct = self.red.direct(ts, s, &carry, solver, &mut self.work);
                 }
                 rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
             }
@@ -251,7 +258,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                         if try_direct && rows.len() >= r_dim {
                             let t0 = clock();
                             if let Some(solver) = self.solvers.get_mut(k) {
-                                direct = self.red.direct_objective(ts, s, &carry, &part, solver);
+                                direct = self.red.direct_objective(
+                                    ts,
+                                    s,
+                                    &carry,
+                                    &part,
+                                    solver,
+                                    &mut self.work,
+                                );
                             }
                             rep.solve_ticks =
                                 rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
@@ -284,7 +298,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 }
             }
             let info = self.solvers[k].info();
-            bound_above |= info.active > 0;
             let accept =
                 lev_status == Status::Optimal || (k == 0 && lev_status == Status::IterationLimit);
             let l = &mut rep.level[k];

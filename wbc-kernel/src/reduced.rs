@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 
 use crate::nullspace::{axpy_fixed, dot_fixed, NullspaceBasis};
-use crate::qp::{InputError, InputErrorKind, QpProblem, QpSolver};
+use crate::qp::{ActiveConstraint, InputError, InputErrorKind, QpProblem, QpSolver};
 use crate::report::WbcSettings;
 use crate::scalar::zero_matrix;
 use crate::tasks::{dot_cap, RowKind, TaskStack};
@@ -219,53 +219,61 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     }
 
     /// Solves the QP that [`Reduced::build`] would write for `carry` (with `relax = 0`)
-    /// without writing it, when that QP's answer is its unconstrained minimiser: a level of
-    /// `k` equality rows, all of positive weight, with fewer rows than the freedom left
+    /// without writing it, when that QP's answer is found in closed form: a level of `k`
+    /// equality rows, all of positive weight, with fewer rows than the freedom left
     /// (`k < r = basis.dim()`, `k <= 8`). With `B` the rows projected onto the basis (`k x r`),
-    /// `W` their weights, `e = A x* - b` and `eps` the regularisation, the QP is
-    /// `min 1/2 u'(B'WB + eps I)u + (B'We)'u`, whose minimiser is, by the push-through
-    /// identity `(B'WB + eps I) B' = B'(WBB' + eps I)`,
+    /// `W` their weights, `e = A x* - b` and `eps` the regularisation, the QP's objective is
+    /// `1/2 u'(B'WB + eps I)u + (B'We)'u`, whose unconstrained minimiser is, by the
+    /// push-through identity `(B'WB + eps I) B' = B'(WBB' + eps I)`,
     ///
     /// ```text
     /// u = -B' y,   (B B' + eps W^-1) y = e      (k x k, symmetric positive definite)
     /// ```
     ///
-    /// a Cholesky solve of order `k` instead of the QP's `r x r` Hessian and its rows. `u` is
-    /// taken, and recorded in `solver` as that QP's optimum ([`QpSolver::set_direct`]: empty
-    /// working set, zero multipliers), only when it is the QP's answer by the QP's own
-    /// tests: every interval the QP would carry (hard inequality rows, bounds, frozen soft
-    /// rows of higher levels, clamped as `build` clamps them) contains its value at
-    /// `N u` exactly, and the stationarity residual `H u + f`, formed from `B`, is within the
-    /// QP settings' `kkt_tol` of the larger of `|H u|` and `|f|` in every component (the
-    /// solver's quick test). Multipliers zero make the other KKT conditions hold. A level
-    /// whose QP entries could be out of the solver's range (the bound `build` computes above
-    /// half of `qp.max_abs_input`) is left to the QP, which checks and may refuse it. Returns
-    /// `false` (nothing recorded) otherwise, or for any non-finite quantity: the level is
-    /// then built and solved as a QP. `x*` is not changed.
+    /// a Cholesky solve of order `k` instead of the QP's `r x r` Hessian and its rows; the
+    /// same factor applies `H^-1` (Woodbury: `H^-1 g = (g - B'(BB' + eps W^-1)^-1 B g) / eps`)
+    /// when constraints are held at a side ([`Reduced::conclude`]). The answer is taken, and
+    /// recorded in `solver` as that QP's optimum ([`QpSolver::set_direct`]), only when it
+    /// passes the QP's own tests (see `conclude`). A level whose QP entries could be out of
+    /// the solver's range (the bound `build` computes above half of `qp.max_abs_input`) is
+    /// left to the QP, which checks and may refuse it. Returns `false` (nothing recorded)
+    /// otherwise, or for any non-finite quantity: the level is then built and solved as a
+    /// QP. `x*` is not changed.
     pub fn direct<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
         carry: &Carry,
         solver: &mut QpSolver<T, NQ, MQ>,
+        work: &mut DirectWork<T, NX>,
     ) -> bool {
         let r = self.basis.dim();
         let k = carry.rows.len();
         if k == 0 || k >= r || r > NQ {
             return false;
         }
-        match self.minimiser_by_rows(ts, s, carry) {
-            Some((u, objective)) => self.accept(ts, carry, &u, objective, solver),
-            None => false,
+        let mut fac = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
+        let (mut u0, mut f) = ([T::zero(); NX], [T::zero(); NX]);
+        if !self.minimiser_by_rows(ts, s, carry, &mut fac, &mut u0, &mut f) {
+            return false;
         }
+        let curv = RowsCurvature {
+            rows: &self.eq_rows,
+            w: &self.eq_w,
+            fac: &fac,
+            k: k.min(EQ_BLOCK),
+            eps: s.regularization,
+        };
+        self.conclude(ts, s, carry, &curv, &u0, &f, solver, work)
     }
 
     /// [`Reduced::direct`] for a level of `k >= r` equality rows (`r <= 8`), from the
     /// objective that [`Reduced::build_objective`] just wrote (`part` its sums): `u =
-    /// -H^-1 f` by Cholesky of a copy of `H`'s block with the regularisation added, the
-    /// stationarity residual from that copy, then the same acceptance. A declined level's
+    /// -H^-1 f` by Cholesky of a copy of `H`'s block with the regularisation added (the
+    /// factor also serves the held constraints), then the same acceptance. A declined level's
     /// objective stays in the QP for [`Reduced::build_constraints`], so the attempt costs
-    /// only the factorisation and the test.
+    /// only the factorisation and the test. The caller guarantees that every row of the level
+    /// is an equality (no soft row; weights are `>= 0` by [`TaskStack`]'s checks).
     pub fn direct_objective<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
@@ -273,45 +281,49 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         carry: &Carry,
         part: &Part<T>,
         solver: &mut QpSolver<T, NQ, MQ>,
+        work: &mut DirectWork<T, NX>,
     ) -> bool {
         let r = self.basis.dim();
         let k = carry.rows.len();
-        if k == 0 || k < r || r > EQ_BLOCK || r > NQ || self.qp.n() != r {
+        if k == 0 || k < r || r > EQ_BLOCK || r > NQ || r > NX || self.qp.n() != r {
             return false;
         }
-        let all_eq = carry.rows.clone().all(|i| {
-            ts.task_row_info(i)
-                .is_ok_and(|(kind, w, _, _)| kind == RowKind::Equality && w >= T::zero())
-        });
-        if !all_eq || !(part.hsum + part.fsum <= s.qp.max_abs_input * T::c(0.5)) {
+        if !(part.hsum + part.fsum <= s.qp.max_abs_input * T::c(0.5)) {
             return false;
         }
-        let found = if r <= 4 {
-            self.objective_minimiser::<4>(s)
+        let (mut u0, mut f) = ([T::zero(); NX], [T::zero(); NX]);
+        if r <= 4 {
+            let mut c = GramCurvature::<T, 4>::ZERO;
+            self.objective_minimiser(s, &mut c, &mut u0, &mut f)
+                && self.conclude(ts, s, carry, &c, &u0, &f, solver, work)
         } else {
-            self.objective_minimiser::<EQ_BLOCK>(s)
-        };
-        match found {
-            Some((u, objective)) => self.accept(ts, carry, &u, objective, solver),
-            None => false,
+            let mut c = GramCurvature::<T, EQ_BLOCK>::ZERO;
+            self.objective_minimiser(s, &mut c, &mut u0, &mut f)
+                && self.conclude(ts, s, carry, &c, &u0, &f, solver, work)
         }
     }
 
     /// The minimiser `u = -H^-1 f` of the objective in the QP's storage (its `r x r` block,
-    /// `r = basis.dim() <= K`, lower triangle, plus `eps I`) and its objective, when the
-    /// factorisation succeeds and the stationarity residual `H u + f` (from the block)
-    /// passes the solver's quick test; over `K x K` arrays (the block padded with the
-    /// identity, `f` with zeros: the padding's entries of `u` are 0), so that the loops
-    /// have compile-time lengths.
-    fn objective_minimiser<const K: usize>(&self, s: &WbcSettings<T>) -> Option<([T; NX], T)> {
+    /// `r = basis.dim() <= K`, lower triangle, plus `eps I`) into `u`, with `H` and its
+    /// factor into `curv` (which arrives zero) and `f` into `fx`, when the factorisation
+    /// succeeds; over `K x K` arrays (the block padded with the identity,
+    /// `f` with zeros: the padding's entries of `u` are 0), so that the loops have
+    /// compile-time lengths.
+    fn objective_minimiser<const K: usize>(
+        &self,
+        s: &WbcSettings<T>,
+        curv: &mut GramCurvature<T, K>,
+        u: &mut [T; NX],
+        fx: &mut [T; NX],
+    ) -> bool {
         let r = self.basis.dim().min(K);
         let eps = s.regularization;
         // Row `i`, column `j <= i`: column `j` of the QP's storage holds rows `j..r`
-        // (`add_gram` writes the lower triangle).
+        // (`add_gram` writes the lower triangle); `curv` arrives zero.
         let cols = &self.qp.h.data.0;
         let fs = &self.qp.f.data.0[0];
-        let mut h = [[T::zero(); K]; K];
-        let mut f = [T::zero(); K];
+        let h = &mut curv.h;
+        let mut y = [T::zero(); K];
         for i in 0..K {
             for j in 0..K {
                 if j <= i && i < r {
@@ -324,101 +336,385 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
             h[i][i] += if i < r { eps } else { T::one() };
             if i < r {
-                f[i] = fs.get(i).copied().unwrap_or(T::zero());
+                let fi = fs.get(i).copied().unwrap_or(T::zero());
+                y[i] = -fi;
+                if let Some(d) = fx.get_mut(i) {
+                    *d = fi;
+                }
             }
         }
-        let h0 = h;
-        let mut y = [T::zero(); K];
-        for i in 0..K {
-            y[i] = -f[i];
-        }
+        curv.l = curv.h;
+        curv.r = r;
         // `K = 4` unrolled; the block of 8 factors its leading `r x r` only.
-        let solved = if K <= 4 {
-            spd_solve(&mut h, &mut y)
+        let factored = if K <= 4 {
+            factor_all(&mut curv.l)
         } else {
-            cholesky_solve(&mut h, &mut y, r)
+            factor_leading(&mut curv.l, r)
         };
-        if !solved {
-            return None;
+        if !factored {
+            return false;
         }
-        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
-        for i in 0..K {
-            let mut hu = T::zero();
-            for j in 0..K {
-                hu += if j <= i { h0[i][j] } else { h0[j][i] } * y[j];
-            }
-            if i < r {
-                res = res.larger((hu + f[i]).abs());
-                lower = lower.larger(hu.abs()).larger(f[i].abs());
-                objective += y[i] * (T::c(0.5) * hu + f[i]);
-            }
-        }
-        if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
-            return None;
-        }
-        let mut u = [T::zero(); NX];
+        curv.substitute(&mut y);
         for (uq, &yq) in u.iter_mut().zip(&y).take(r) {
             *uq = yq;
         }
-        Some((u, objective))
+        true
     }
 
-    /// [`Reduced::direct`]'s acceptance of the minimiser `u` (objective `objective`): every
-    /// interval the QP would carry contains its value at `N u` exactly; then `u` is recorded
-    /// in `solver` as the QP's optimum.
-    fn accept<const NR: usize, const NH: usize, const NL: usize>(
-        &mut self,
+    /// The end of both direct paths, from the QP's unconstrained minimiser `u0`, its linear
+    /// term `f` and its curvature: a dual active-set pass in closed form. While the point
+    /// leaves an interval the QP would carry (bounds, hard inequality rows, frozen soft rows
+    /// of higher levels, clamped as `build` clamps them), the most violated one is held at
+    /// its violated side (at most [`HELD_MAX`], and fewer than `r`): the point becomes the
+    /// minimiser with the held constraints as equalities, `u = u0 - H^-1 G' lambda`,
+    /// `(G H^-1 G') lambda = G u0 - beta` (`G` their rows over the basis, `beta` the sides).
+    /// It is taken, and recorded in `solver` as the QP's optimum with the held constraints
+    /// as its working set and `lambda` as their multipliers, only when it passes the QP's own
+    /// tests: every multiplier has the sign of its side (none needs to leave: a pass that
+    /// would drop one is the QP's work), every other interval contains the point's value
+    /// exactly (no tolerance), every held constraint is at its side within `primal_tol` of
+    /// the side and of its terms, and the stationarity residual `H u + f + G' lambda` is
+    /// within `kkt_tol` of the larger of `|H u|`, `|f|` and `|G' lambda|` in every component
+    /// (the solver's quick test). A held row dependent on the ones before it (its pivot in
+    /// `G H^-1 G'` below `rank_tol` of its diagonal), a row that `build` would prune to zero,
+    /// or a non-finite quantity declines. `false`: nothing recorded.
+    #[allow(clippy::too_many_arguments)]
+    fn conclude<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
         carry: &Carry,
-        u: &[T; NX],
-        objective: T,
+        curv: &dyn Curvature<T, NX>,
+        u0: &[T; NX],
+        f: &[T; NX],
         solver: &mut QpSolver<T, NQ, MQ>,
+        work: &mut DirectWork<T, NX>,
     ) -> bool {
-        let nx = ts.nx().min(NX);
-        let r = self.basis.dim();
-        let xsl = &self.x.as_slice()[..nx];
-        // The step N u and every interval the QP would carry.
+        let r = self.basis.dim().min(NX);
         let mut dx = SVector::<T, NX>::zeros();
-        self.basis.add_image(&u[..r.min(NX)], &mut dx);
-        let dsl = &dx.as_slice()[..nx];
-        let inside = |lo: T, hi: T, v: T, d: T| step_inside(lo, hi, v, d, carry.clamp);
-        for j in self.bounded.iter().take(self.n_bounded.min(NX)) {
-            let Ok((lo, hi)) = ts.bounds(*j) else {
-                return false;
-            };
-            let (v, d) = (xsl.get(*j), dsl.get(*j));
-            let (Some(&v), Some(&d)) = (v, d) else {
-                return false;
-            };
-            if !inside(lo, hi, v, d) {
-                return false;
-            }
-        }
-        let Some(frozen) = self.others_inside(ts, carry, &dx) else {
+        self.basis.add_image(&u0[..r], &mut dx);
+        let Some(scan) = self.scan(ts, s, carry, &dx, &[]) else {
             return false;
         };
-        let m = self.n_hard_ineq + self.n_bounded + frozen;
-        solver.set_direct(&u[..r.min(NX)], m, objective)
+        match scan.violated {
+            // The unconstrained minimiser: nothing held.
+            None => self.record(s, curv, u0, f, &[T::zero(); NX], &[], &[], scan, solver),
+            Some(c) => self.hold(ts, s, carry, curv, u0, f, c, solver, work),
+        }
+    }
+
+    /// [`Reduced::conclude`]'s passes that hold constraints, from the first violated one
+    /// `first` (not inlined: the common case holds none).
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn hold<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        curv: &dyn Curvature<T, NX>,
+        u0: &[T; NX],
+        f: &[T; NX],
+        first: Candidate<T>,
+        solver: &mut QpSolver<T, NQ, MQ>,
+        work: &mut DirectWork<T, NX>,
+    ) -> bool {
+        let r = self.basis.dim().min(NX);
+        // Slots `..nh` are this solve's; the others hold stale data, never read.
+        let held = &mut work.held;
+        let mut nh = 0usize;
+        let mut lam = [T::zero(); HELD_MAX];
+        let mut next = first;
+        // Each pass holds one more constraint, then scans again.
+        for _ in 0..HELD_MAX {
+            let c = next;
+            let Some(slot) = held.get_mut(nh).filter(|_| nh < r) else {
+                return false;
+            };
+            // The row over the basis, refused where `build` would prune it to zero.
+            let mut g = SVector::<T, NX>::zeros();
+            let (n2, c2) = match c.which {
+                Which::Bound(j) => (self.basis.row_into(j, &mut g.data.0[0]), T::one()),
+                Which::Hard(i) => {
+                    let Some(row) = ts.hard_row_full(i) else {
+                        return false;
+                    };
+                    self.basis.project(row.0, &mut g);
+                    (
+                        dot_fixed(&g.data.0[0], &g.data.0[0]),
+                        dot_fixed(row.0, row.0),
+                    )
+                }
+                Which::Frozen(i) => {
+                    let Some(row) = ts.task_row_full(i) else {
+                        return false;
+                    };
+                    self.basis.project(row, &mut g);
+                    (dot_fixed(&g.data.0[0], &g.data.0[0]), dot_fixed(row, row))
+                }
+            };
+            if !(n2 > s.rank_tol * s.rank_tol * c2.larger(T::one())) {
+                return false;
+            }
+            let g = g.data.0[0];
+            let mut w = g;
+            curv.solve(&mut w);
+            *slot = Held {
+                row: c.row,
+                upper: c.upper,
+                target: c.target,
+                value: T::zero(),
+                terms: T::zero(),
+                g,
+                w,
+            };
+            nh += 1;
+            // (G H^-1 G') lambda = G u0 - beta, its pivots tested for dependence.
+            let mut gm = [[T::zero(); HELD_MAX]; HELD_MAX];
+            let mut diag = [T::zero(); HELD_MAX];
+            for (i, hi) in held.iter().enumerate().take(nh) {
+                for (j, hj) in held.iter().enumerate().take(i + 1) {
+                    gm[i][j] = dot_fixed(&hi.g, &hj.w);
+                }
+                diag[i] = gm[i][i];
+                lam[i] = dot_fixed(&hi.g, u0) - hi.target;
+            }
+            if !factor_leading(&mut gm, nh) {
+                return false;
+            }
+            let independent = (0..nh).all(|i| gm[i][i] * gm[i][i] > s.rank_tol * diag[i]);
+            if !independent {
+                return false;
+            }
+            substitute_leading(&gm, &mut lam, nh);
+            // The point, then one step of iterative refinement on the held rows (their
+            // values come out of `u0 - sum w_j lambda_j`, whose terms may be far larger than
+            // the result): `rho = G u - beta`, `lambda += (G H^-1 G')^-1 rho`.
+            let mut u = *u0;
+            for (hd, &l) in held.iter().zip(&lam).take(nh) {
+                axpy_fixed(&mut u, -l, &hd.w);
+            }
+            let mut rho = [T::zero(); HELD_MAX];
+            for (rh, hd) in rho.iter_mut().zip(held.iter()).take(nh) {
+                *rh = dot_fixed(&hd.g, &u) - hd.target;
+            }
+            substitute_leading(&gm, &mut rho, nh);
+            for ((hd, l), &rh) in held.iter().zip(lam.iter_mut()).zip(&rho).take(nh) {
+                axpy_fixed(&mut u, -rh, &hd.w);
+                *l += rh;
+            }
+            if nh == r && !vertex(held, r, &mut u) {
+                // As many held rows as freedom: the point is theirs alone, `G u = beta`,
+                // solved as such (no cancellation against `u0`; a side at 0 gives 0).
+                return false;
+            }
+            // A positive multiplier holds an upper side, a negative one a lower side.
+            let signs = held.iter().zip(&lam).take(nh).all(|(hd, &l)| {
+                if hd.upper {
+                    l >= T::zero()
+                } else {
+                    l <= T::zero()
+                }
+            });
+            if !signs {
+                return false;
+            }
+            let ua = abs_fixed(&u);
+            for hd in held.iter_mut().take(nh) {
+                hd.value = dot_fixed(&hd.g, &u);
+                hd.terms = abs_dot_fixed(&hd.g, &ua);
+            }
+            let mut dx = SVector::<T, NX>::zeros();
+            self.basis.add_image(&u[..r], &mut dx);
+            let Some(scan) = self.scan(ts, s, carry, &dx, &held[..nh.min(HELD_MAX)]) else {
+                return false;
+            };
+            match scan.violated {
+                Some(c) => next = c,
+                None => {
+                    // The working set: QP rows `r + row` (the QP has no slack here), and
+                    // `G' lambda` for the stationarity test.
+                    let nh = nh.min(HELD_MAX);
+                    let mut ws = [ActiveConstraint::default(); HELD_MAX];
+                    let mut gl = [T::zero(); NX];
+                    for ((a, hd), y) in ws.iter_mut().zip(held.iter()).zip(lam.iter_mut()).take(nh)
+                    {
+                        axpy_fixed(&mut gl, *y, &hd.g);
+                        *a = ActiveConstraint {
+                            id: r.saturating_add(hd.row) as u32,
+                            upper: hd.upper,
+                        };
+                        // The solver keeps a member's multiplier `>= 0`, its sign in the side.
+                        *y = y.abs();
+                    }
+                    return self.record(s, curv, &u, f, &gl, &ws[..nh], &lam[..nh], scan, solver);
+                }
+            }
+        }
+        false
+    }
+
+    /// The end of a direct solve at `u` (linear term `f`, `gl = G' lambda` of the held
+    /// constraints `ws` with multipliers `mult`, the last scan `scan`): the stationarity
+    /// test, then the record in `solver`.
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        s: &WbcSettings<T>,
+        curv: &dyn Curvature<T, NX>,
+        u: &[T; NX],
+        f: &[T; NX],
+        gl: &[T; NX],
+        ws: &[ActiveConstraint],
+        mult: &[T],
+        scan: Scan<T>,
+        solver: &mut QpSolver<T, NQ, MQ>,
+    ) -> bool {
+        // Entries `r..` of every vector here are zero.
+        let r = self.basis.dim().min(NX);
+        let mut hu = [T::zero(); NX];
+        curv.times(u, &mut hu);
+        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
+        for j in 0..r {
+            res = res.larger((hu[j] + f[j] + gl[j]).abs());
+            lower = lower
+                .larger(hu[j].abs())
+                .larger(f[j].abs())
+                .larger(gl[j].abs());
+            objective += u[j] * (T::c(0.5) * hu[j] + f[j]);
+        }
+        if !(res <= s.qp.kkt_tol * lower) || !objective.finite() {
+            return false;
+        }
+        let m = self.n_hard_ineq + self.n_bounded + scan.frozen;
+        solver.set_direct(&u[..r], m, objective, ws, mult, scan.worst)
+    }
+
+    /// [`Reduced::conclude`]'s walk over every interval the QP would carry, at the step
+    /// `dx = N u`, in the QP's row order (frozen soft rows, hard inequality rows, bounds):
+    /// `None` when a held constraint is off its side by more than its tolerance or a value is
+    /// not finite; otherwise the most violated constraint outside `held` (the largest
+    /// violation in its own units; `None` when every interval contains its value exactly),
+    /// the held ones' largest violation and the count of frozen soft rows. Not inlined:
+    /// one copy for both paths.
+    #[inline(never)]
+    fn scan<const NR: usize, const NH: usize, const NL: usize>(
+        &self,
+        ts: &TaskStack<T, NX, NR, NH, NL>,
+        s: &WbcSettings<T>,
+        carry: &Carry,
+        dx: &SVector<T, NX>,
+        held: &[Held<T, NX>],
+    ) -> Option<Scan<T>> {
+        let (xf, df) = (&self.x.data.0[0], &dx.data.0[0]);
+        let mut out = Scan {
+            violated: None,
+            worst: T::zero(),
+            frozen: 0,
+        };
+        let mut amount = T::zero();
+        let mut row = 0usize;
+        // The round-off of a held row's value `g'u` (at most `NX` products): `NX eps` of its
+        // terms, the standard bound of a dot product's error (a constant: no conversion at
+        // run time, which in f32 on the target would be soft-float f64).
+        let noise = T::c(NX as f64) * T::EPSILON;
+        // One interval: `v` the value at `x*`, `d` the step's.
+        let mut visit = |lo: T, hi: T, v: T, d: T, which: Which, row: usize| {
+            if !d.finite() {
+                return false;
+            }
+            let (l, h) = step_interval(lo, hi, v, T::zero(), carry.clamp);
+            if let Some(hd) = held.iter().find(|hd| hd.row == row) {
+                // Its value over the basis, `g'u`, as the QP has it: at its side within
+                // `primal_tol` of the side and the value, plus the product's round-off.
+                let (d, terms) = (hd.value, hd.terms);
+                let tol = s.qp.primal_tol * (hd.target.abs() + d.abs()) + noise * terms;
+                out.worst = out.worst.larger(l - d).larger(d - h);
+                return (d - hd.target).abs() <= tol && l - tol <= d && d <= h + tol;
+            }
+            let (by, upper, target) = if d < l {
+                (l - d, false, l)
+            } else if d > h {
+                (d - h, true, h)
+            } else {
+                return true;
+            };
+            if by > amount {
+                amount = by;
+                out.violated = Some(Candidate {
+                    row,
+                    upper,
+                    target,
+                    which,
+                });
+            }
+            true
+        };
+        if ts.soft_rows() > 0 {
+            let mut ordinal = 0;
+            for i in carry.frozen.clone() {
+                let (kind, _, lo, hi) = ts.task_row_info(i).ok()?;
+                if kind != RowKind::SoftInequality {
+                    continue;
+                }
+                let &vs = self.vstar.get(ordinal)?;
+                let c = ts.task_row_full(i)?;
+                let d = dot_fixed(c, df);
+                if !visit(lo - vs, hi - vs, dot_fixed(c, xf), d, Which::Frozen(i), row) {
+                    return None;
+                }
+                ordinal += 1;
+                row += 1;
+            }
+            out.frozen = ordinal;
+        }
+        if self.n_hard_ineq > 0 {
+            for i in 0..ts.hard_rows() {
+                let (lo, hi) = ts.hard_bounds(i).ok()?;
+                if lo == hi {
+                    continue;
+                }
+                let c = ts.hard_row_full(i)?.0;
+                let d = dot_fixed(c, df);
+                if !visit(lo, hi, dot_fixed(c, xf), d, Which::Hard(i), row) {
+                    return None;
+                }
+                row += 1;
+            }
+        }
+        for &j in self.bounded.iter().take(self.n_bounded.min(NX)) {
+            let (lo, hi) = ts.bounds(j).ok()?;
+            let (&v, &d) = (xf.get(j)?, df.get(j)?);
+            if !visit(lo, hi, v, d, Which::Bound(j), row) {
+                return None;
+            }
+            row += 1;
+        }
+        Some(out)
     }
 
     /// [`Reduced::direct`]'s minimiser for `k < r` rows: `u = -B'y`, `(BB' + eps W^-1) y = e`
-    /// (`k <= 8`), and its objective, when every row is an equality of positive weight, the
-    /// entries are in range and the stationarity residual passes; `None` otherwise.
+    /// (`k <= 8`) into `u`, with the factor of `BB' + eps W^-1` into `sm` (for `k = 1` the
+    /// number itself) and the linear term `f = B'We` into `f` (`u` and `f` arrive zero), when
+    /// every row is an equality of positive weight and the entries are in range; `false`
+    /// otherwise.
     fn minimiser_by_rows<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
         carry: &Carry,
-    ) -> Option<([T; NX], T)> {
+        sm: &mut [[T; EQ_BLOCK]; EQ_BLOCK],
+        u: &mut [T; NX],
+        f: &mut [T; NX],
+    ) -> bool {
         let k = carry.rows.len();
         if k > EQ_BLOCK {
-            return None;
+            return false;
         }
         let eps = s.regularization;
         let kk = k.min(EQ_BLOCK);
         // B's rows (in `eq_rows`, zero beyond `r`), e, and S = B B' + eps W^-1 (lower part).
         let mut e = [T::zero(); EQ_BLOCK];
-        let mut sm = [[T::zero(); EQ_BLOCK]; EQ_BLOCK];
         for (slot, ((b, wk), ek)) in self
             .eq_rows
             .iter_mut()
@@ -429,12 +725,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         {
             let i = carry.rows.start + slot;
             let Ok((kind, w, lo, _)) = ts.task_row_info(i) else {
-                return None;
+                return false;
             };
             if kind != RowKind::Equality || !(w > T::zero()) {
-                return None;
+                return false;
             }
-            let a = ts.task_row_full(i)?;
+            let Some(a) = ts.task_row_full(i) else {
+                return false;
+            };
             self.basis.project(a, b);
             *wk = w;
             *ek = dot_fixed(a, &self.x.data.0[0]) - lo;
@@ -453,81 +751,27 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             }
         }
         if !(bound <= s.qp.max_abs_input * T::c(0.5)) {
-            return None;
+            return false;
         }
         let mut y = e;
         if kk == 1 {
-            // One row (a joint limit, one TCP axis): `y = e / s`.
+            // One row (a joint limit, one TCP axis): `y = e / s`, `s` kept unfactored.
             let d = sm[0][0];
             if !(d > T::zero() && d.finite()) {
-                return None;
+                return false;
             }
             y[0] = e[0] / d;
-        } else if !cholesky_solve(&mut sm, &mut y, kk) {
-            return None;
+        } else if factor_leading(sm, kk) {
+            substitute_leading(sm, &mut y, kk);
+        } else {
+            return false;
         }
-        // u = -B' y, and the stationarity residual H u + f from B: H u = B'W(B u) + eps u,
-        // f = B'W e.
-        let mut u = [T::zero(); NX];
-        for (b, &yk) in self.eq_rows.iter().zip(&y).take(kk) {
-            axpy_fixed(&mut u, -yk, &b.data.0[0]);
+        // u = -B' y, f = B'W e (both arrive zero).
+        for (((b, &yk), &w), &ek) in self.eq_rows.iter().zip(&y).zip(&self.eq_w).zip(&e).take(kk) {
+            axpy_fixed(u, -yk, &b.data.0[0]);
+            axpy_fixed(f, w * ek, &b.data.0[0]);
         }
-        let (mut hu, mut f) = ([T::zero(); NX], [T::zero(); NX]);
-        for ((b, &w), &ek) in self.eq_rows.iter().zip(&self.eq_w).zip(&e).take(kk) {
-            let b = &b.data.0[0];
-            axpy_fixed(&mut hu, w * dot_fixed(b, &u), b);
-            axpy_fixed(&mut f, w * ek, b);
-        }
-        let (mut res, mut lower, mut objective) = (T::zero(), T::zero(), T::zero());
-        for j in 0..NX {
-            let h = hu[j] + eps * u[j];
-            res = res.larger((h + f[j]).abs());
-            lower = lower.larger(h.abs()).larger(f[j].abs());
-            objective += u[j] * (T::c(0.5) * h + f[j]);
-        }
-        (res <= s.qp.kkt_tol * lower && objective.finite()).then_some((u, objective))
-    }
-
-    /// The rest of [`Reduced::direct`]'s test, for the rows no firmware in the repository
-    /// has (not inlined: the code stays out of the common path): `Some(count)`
-    /// of the frozen soft rows when the step `dx = N u` keeps every hard inequality row and
-    /// every frozen soft row of `carry` inside the interval the QP would carry; `None`
-    /// otherwise.
-    #[inline(never)]
-    fn others_inside<const NR: usize, const NH: usize, const NL: usize>(
-        &self,
-        ts: &TaskStack<T, NX, NR, NH, NL>,
-        carry: &Carry,
-        dx: &SVector<T, NX>,
-    ) -> Option<usize> {
-        // Full-width rows (zero beyond `nx`, as `x*` and `dx` are): fixed-length products.
-        let (xf, df) = (&self.x.data.0[0], &dx.data.0[0]);
-        let inside = |lo: T, hi: T, c: &[T; NX]| {
-            step_inside(lo, hi, dot_fixed(c, xf), dot_fixed(c, df), carry.clamp)
-        };
-        if self.n_hard_ineq > 0 {
-            for i in 0..ts.hard_rows() {
-                let (lo, hi) = ts.hard_bounds(i).ok()?;
-                if lo != hi && !inside(lo, hi, ts.hard_row_full(i)?.0) {
-                    return None;
-                }
-            }
-        }
-        let mut ordinal = 0;
-        if ts.soft_rows() > 0 {
-            for i in carry.frozen.clone() {
-                let (kind, _, lo, hi) = ts.task_row_info(i).ok()?;
-                if kind != RowKind::SoftInequality {
-                    continue;
-                }
-                let &v = self.vstar.get(ordinal)?;
-                if !inside(lo - v, hi - v, ts.task_row_full(i)?) {
-                    return None;
-                }
-                ordinal += 1;
-            }
-        }
-        Some(ordinal)
+        true
     }
 
     /// Writes into `self.qp` the QP over `u` (dimension `basis.dim()`) and the slacks of the
@@ -898,39 +1142,37 @@ fn step_interval<T: Real>(lo: T, hi: T, v: T, relax: T, clamp: bool) -> (T, T) {
     (l, h)
 }
 
-/// `true` when a step that changes a row's value `v` by `d` stays inside the interval a
-/// level QP gives the row ([`step_interval`], no widening); exact, no tolerance (false for
-/// NaN).
-#[inline(always)]
-fn step_inside<T: Real>(lo: T, hi: T, v: T, d: T, clamp: bool) -> bool {
-    let (l, h) = step_interval(lo, hi, v, T::zero(), clamp);
-    l <= d && d <= h
-}
-
-/// Solves `S y = b` in place (`y` holds `b`) for the symmetric positive definite leading
-/// `k x k` block of `s` (its lower triangle; overwritten by the Cholesky factor); `false` for
-/// a pivot that is not positive and finite. Not inlined: the direct solves' systems above
-/// 4 x 4 (the Panda's pose) keep their own size in runtime loops, and the code stays small.
+/// The Cholesky factorisation `S = L L'` of the leading `k x k` block of `s` (its lower
+/// triangle, overwritten by `L`); `false` for a pivot that is not positive and finite. Not
+/// inlined: the direct solves' systems above 4 x 4 (the Panda's pose) and the held
+/// constraints' Gram matrices keep their own size in runtime loops, and the code stays small.
 #[inline(never)]
-fn cholesky_solve<T: Real, const K: usize>(s: &mut [[T; K]; K], y: &mut [T; K], k: usize) -> bool {
-    cholesky_in_place(s, y, k.min(K))
+fn factor_leading<T: Real, const K: usize>(s: &mut [[T; K]; K], k: usize) -> bool {
+    cholesky_factor(s, k.min(K))
 }
 
-/// [`cholesky_solve`] of the whole `K x K` matrix: with the compile-time size the loops
-/// unroll (the arm's systems, padded to 4 x 4 with the identity); one copy for both callers.
+/// [`factor_leading`] of the whole `K x K` matrix: with the compile-time size the loops
+/// unroll (the arm's systems, padded to 4 x 4 with the identity).
 #[inline(never)]
-fn spd_solve<T: Real, const K: usize>(s: &mut [[T; K]; K], y: &mut [T; K]) -> bool {
-    cholesky_in_place(s, y, K)
+fn factor_all<T: Real, const K: usize>(s: &mut [[T; K]; K]) -> bool {
+    cholesky_factor(s, K)
 }
 
-/// The Cholesky factorisation `S = L L'` of the leading `k <= K` block in place and the two
-/// triangular solves.
+/// `y <- S^-1 y` with the factor of [`factor_leading`] over the leading `k x k` block.
+#[inline(never)]
+fn substitute_leading<T: Real, const K: usize>(l: &[[T; K]; K], y: &mut [T; K], k: usize) {
+    cholesky_substitute(l, y, k.min(K))
+}
+
+/// [`substitute_leading`] over the whole `K x K` factor (unrolled, as [`factor_all`]).
+#[inline(never)]
+fn substitute_all<T: Real, const K: usize>(l: &[[T; K]; K], y: &mut [T; K]) {
+    cholesky_substitute(l, y, K)
+}
+
+/// The factorisation of [`factor_leading`] and [`factor_all`], `k <= K`.
 #[inline(always)]
-fn cholesky_in_place<T: Real, const K: usize>(
-    s: &mut [[T; K]; K],
-    y: &mut [T; K],
-    k: usize,
-) -> bool {
+fn cholesky_factor<T: Real, const K: usize>(s: &mut [[T; K]; K], k: usize) -> bool {
     let k = k.min(K);
     for j in 0..k {
         let mut d = s[j][j];
@@ -950,19 +1192,301 @@ fn cholesky_in_place<T: Real, const K: usize>(
             s[i][j] = v / l;
         }
     }
+    true
+}
+
+/// The two triangular solves with a factor `L` (`L L' y = b`, `y` holding `b`), `k <= K`.
+#[inline(always)]
+fn cholesky_substitute<T: Real, const K: usize>(l: &[[T; K]; K], y: &mut [T; K], k: usize) {
+    let k = k.min(K);
     for i in 0..k {
         for p in 0..i {
-            y[i] -= s[i][p] * y[p];
+            y[i] -= l[i][p] * y[p];
         }
-        y[i] /= s[i][i];
+        y[i] /= l[i][i];
     }
     for i in (0..k).rev() {
         for p in i + 1..k {
-            y[i] -= s[p][i] * y[p];
+            y[i] -= l[p][i] * y[p];
         }
-        y[i] /= s[i][i];
+        y[i] /= l[i][i];
+    }
+}
+
+/// `u[..r] = G^-1 beta` for the `r x r` system of the held rows' first `r` entries and their
+/// sides (`r <= HELD_MAX`), by Gaussian elimination with partial pivoting; `false` (`u`
+/// unchanged) for a pivot that is zero or not finite.
+#[inline(never)]
+fn vertex<T: Real, const NX: usize>(
+    held: &[Held<T, NX>; HELD_MAX],
+    r: usize,
+    u: &mut [T; NX],
+) -> bool {
+    let r = r.min(HELD_MAX);
+    let mut a = [[T::zero(); HELD_MAX]; HELD_MAX];
+    let mut b = [T::zero(); HELD_MAX];
+    for ((ai, bi), hd) in a.iter_mut().zip(b.iter_mut()).zip(held).take(r) {
+        for (aij, &g) in ai.iter_mut().zip(&hd.g).take(r) {
+            *aij = g;
+        }
+        *bi = hd.target;
+    }
+    // Every loop runs over a range with the compile-time end `HELD_MAX` and stops at `r`:
+    // no index check is left at any `opt-level`, and no work is done past `r`.
+    for c in 0..HELD_MAX {
+        if c >= r {
+            break;
+        }
+        let mut p = c;
+        for i in c + 1..HELD_MAX {
+            if i >= r {
+                break;
+            }
+            if a[i][c].abs() > a[p][c].abs() {
+                p = i;
+            }
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        let d = a[c][c];
+        if !(d != T::zero() && d.finite()) {
+            return false;
+        }
+        for i in c + 1..HELD_MAX {
+            if i >= r {
+                break;
+            }
+            let m = a[i][c] / d;
+            for j in c..HELD_MAX {
+                if j >= r {
+                    break;
+                }
+                let v = a[c][j];
+                a[i][j] -= m * v;
+            }
+            let v = b[c];
+            b[i] -= m * v;
+        }
+    }
+    let mut x = [T::zero(); HELD_MAX];
+    for i in (0..HELD_MAX).rev() {
+        if i >= r {
+            continue;
+        }
+        let mut v = b[i];
+        for j in i + 1..HELD_MAX {
+            if j >= r {
+                break;
+            }
+            v -= a[i][j] * x[j];
+        }
+        x[i] = v / a[i][i];
+    }
+    if !x.iter().all(|v| v.finite()) {
+        return false;
+    }
+    for (ui, &xi) in u.iter_mut().zip(&x).take(r) {
+        *ui = xi;
     }
     true
+}
+
+/// At most this many constraints one direct solve holds at a side ([`Reduced::conclude`]):
+/// the arm's four torque limits; a level that needs more is the QP's.
+const HELD_MAX: usize = 4;
+
+/// A constraint a direct solve holds at its side: its QP row (`row`, among the QP's rows),
+/// the side (`upper`) and its value `target` over the basis, the row's value `g'u` at the
+/// current point with the magnitude of that product's terms `sum |g_k u_k|`, the row `g`
+/// over the basis and `w = H^-1 g`.
+#[derive(Clone, Copy, Debug)]
+struct Held<T, const NX: usize> {
+    row: usize,
+    upper: bool,
+    target: T,
+    value: T,
+    terms: T,
+    g: [T; NX],
+    w: [T; NX],
+}
+
+impl<T: Real, const NX: usize> Held<T, NX> {
+    /// An unused slot (all zero bits, so that a formulation's `const` initial state stays in
+    /// `.bss`; only the first `held` slots of a pass are read).
+    const NONE: Self = Self {
+        row: 0,
+        upper: false,
+        target: T::ZERO,
+        value: T::ZERO,
+        terms: T::ZERO,
+        g: [T::ZERO; NX],
+        w: [T::ZERO; NX],
+    };
+}
+
+/// The direct solves' workspace: the constraints held at a side. Kept in the formulation,
+/// not on the stack, so that nothing is cleared per solve.
+#[derive(Clone, Debug)]
+pub(crate) struct DirectWork<T, const NX: usize> {
+    held: [Held<T, NX>; HELD_MAX],
+}
+
+impl<T: Real, const NX: usize> DirectWork<T, NX> {
+    /// Empty (`const`, for the formulations' `const fn new`).
+    pub const fn new() -> Self {
+        Self {
+            held: [Held::NONE; HELD_MAX],
+        }
+    }
+}
+
+/// Which constraint of the task stack a QP row is.
+#[derive(Clone, Copy, Debug)]
+enum Which {
+    /// A frozen soft row: task row `i`.
+    Frozen(usize),
+    /// Hard inequality row `i`.
+    Hard(usize),
+    /// The bound of variable `j`.
+    Bound(usize),
+}
+
+/// The most violated interval of [`Reduced::scan`]: QP row, side, the side's value over the
+/// basis, and the constraint.
+#[derive(Clone, Copy, Debug)]
+struct Candidate<T> {
+    row: usize,
+    upper: bool,
+    target: T,
+    which: Which,
+}
+
+/// What [`Reduced::scan`] found.
+#[derive(Clone, Copy, Debug)]
+struct Scan<T> {
+    violated: Option<Candidate<T>>,
+    /// The held constraints' largest violation (0 when none is outside).
+    worst: T,
+    /// The frozen soft rows the QP would carry.
+    frozen: usize,
+}
+
+/// The curvature `H` of a directly solved level QP, as each path holds it.
+trait Curvature<T: Real, const NX: usize> {
+    /// `v <- H^-1 v` (`v` zero beyond the basis' dimension, and so is the result).
+    fn solve(&self, v: &mut [T; NX]);
+    /// `out = H v` (`out` arrives zero).
+    fn times(&self, v: &[T; NX], out: &mut [T; NX]);
+}
+
+/// `H` as its `r x r` block (padded to `K x K` with the identity) and its Cholesky factor:
+/// the Hessian path.
+struct GramCurvature<T, const K: usize> {
+    l: [[T; K]; K],
+    h: [[T; K]; K],
+    r: usize,
+}
+
+impl<T: Real, const K: usize> GramCurvature<T, K> {
+    /// All zero, for [`Reduced::objective_minimiser`] to fill.
+    const ZERO: Self = Self {
+        l: [[T::ZERO; K]; K],
+        h: [[T::ZERO; K]; K],
+        r: 0,
+    };
+
+    /// `y <- H^-1 y` over the padded `K` entries.
+    fn substitute(&self, y: &mut [T; K]) {
+        if K <= 4 {
+            substitute_all(&self.l, y);
+        } else {
+            substitute_leading(&self.l, y, self.r);
+        }
+    }
+}
+
+impl<T: Real, const K: usize, const NX: usize> Curvature<T, NX> for GramCurvature<T, K> {
+    fn solve(&self, v: &mut [T; NX]) {
+        let mut y = [T::zero(); K];
+        for (yi, &vi) in y.iter_mut().zip(v.iter()).take(self.r) {
+            *yi = vi;
+        }
+        self.substitute(&mut y);
+        for (vi, &yi) in v.iter_mut().zip(&y).take(self.r) {
+            *vi = yi;
+        }
+    }
+
+    fn times(&self, v: &[T; NX], out: &mut [T; NX]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.r.min(K)) {
+            let mut acc = T::zero();
+            for (j, &vj) in v.iter().enumerate().take(self.r.min(K)) {
+                acc += if j <= i { self.h[i][j] } else { self.h[j][i] } * vj;
+            }
+            *o = acc;
+        }
+    }
+}
+
+/// `H = B'WB + eps I` as the level's `k` projected rows `B`, their weights and the factor of
+/// `S = BB' + eps W^-1` (for `k = 1` the number `S` itself): the rows path.
+struct RowsCurvature<'a, T: Real, const NX: usize> {
+    rows: &'a [SVector<T, NX>; EQ_BLOCK],
+    w: &'a [T; EQ_BLOCK],
+    fac: &'a [[T; EQ_BLOCK]; EQ_BLOCK],
+    k: usize,
+    eps: T,
+}
+
+impl<T: Real, const NX: usize> Curvature<T, NX> for RowsCurvature<'_, T, NX> {
+    /// Woodbury: `H^-1 v = (v - B' S^-1 B v) / eps`.
+    fn solve(&self, v: &mut [T; NX]) {
+        let mut t = [T::zero(); EQ_BLOCK];
+        for (tk, b) in t.iter_mut().zip(self.rows).take(self.k) {
+            *tk = dot_fixed(&b.data.0[0], v);
+        }
+        if self.k == 1 {
+            t[0] /= self.fac[0][0];
+        } else {
+            substitute_leading(self.fac, &mut t, self.k);
+        }
+        for (b, &tk) in self.rows.iter().zip(&t).take(self.k) {
+            axpy_fixed(v, -tk, &b.data.0[0]);
+        }
+        let inv = T::one() / self.eps;
+        for vi in v.iter_mut() {
+            *vi *= inv;
+        }
+    }
+
+    /// `H v = B'W(B v) + eps v`.
+    fn times(&self, v: &[T; NX], out: &mut [T; NX]) {
+        for (b, &w) in self.rows.iter().zip(self.w).take(self.k) {
+            let b = &b.data.0[0];
+            axpy_fixed(out, w * dot_fixed(b, v), b);
+        }
+        axpy_fixed(out, self.eps, v);
+    }
+}
+
+/// `sum |a_i| b_i` (`b >= 0`) over the compile-time length.
+#[inline(always)]
+fn abs_dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
+    let mut t = T::zero();
+    for i in 0..K {
+        t += a[i].abs() * b[i];
+    }
+    t
+}
+
+/// `|a|` entry by entry.
+#[inline(always)]
+fn abs_fixed<T: Real, const K: usize>(a: &[T; K]) -> [T; K] {
+    let mut out = [T::zero(); K];
+    for i in 0..K {
+        out[i] = a[i].abs();
+    }
+    out
 }
 
 /// Equality rows per Gram update of `H` (the arm's and the Panda's levels have at most 7).

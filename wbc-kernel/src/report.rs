@@ -50,15 +50,16 @@ pub struct WbcSettings<T> {
     /// or WQP's one QP, is first solved in closed form, its unconstrained minimiser through
     /// the smaller of two systems (the `rows x rows` one of its rows when they are fewer
     /// than the freedom `r` left, else the `r x r` Hessian, at most 8 x 8; `Reduced::direct`
-    /// in the source, no QP completed), and that point is taken when the QP's own tests
-    /// accept it as the QP's optimum (inside every interval the QP would carry, stationary
-    /// within `qp.kkt_tol`; empty working set), as on most control cycles; otherwise the QP
-    /// is built and solved. Not tried below an HQP level whose QP ended with an active
-    /// constraint in the same solve, nor where the same QP's warm-started previous solve
-    /// ended with one (a constraint that binds above, or on the last cycle, usually binds
-    /// again, and the attempt would be spent on the cycles that cost most). A declined
-    /// attempt costs its factorisation and test (on the M4F about 300 instructions for the
-    /// arm's one-row levels, 900 for its WQP). `false` makes every solve a QP that `on_qp`
+    /// in the source, no QP completed). Where that point leaves an interval the QP would
+    /// carry (a bound, a hard inequality, a frozen soft row of a higher level), the most
+    /// violated constraint is held at its side and the point solved again with it as an
+    /// equality, up to 4 held constraints (a dual active-set pass in closed form, without
+    /// drops). The point is taken when the QP's own tests accept it as the QP's optimum
+    /// (inside every other interval, held ones at their sides, their multipliers of the
+    /// side's sign, stationary within `qp.kkt_tol`), as on every cycle of the arm's scenario
+    /// A that the firmware runs, torque limits and all; otherwise (more constraints, one that
+    /// would have to be released, a dependent one) the QP is built and solved, the attempt
+    /// having cost its factorisation and tests. `false` makes every solve a QP that `on_qp`
     /// (and `Wqp::qp`) sees: export and replay of every level. Default `true`.
     pub direct_solves: bool,
 }
@@ -141,8 +142,8 @@ pub struct LevelReport<T> {
     pub iterations: u32,
     /// `true` when the level's QP needed the widened-bounds retry or kept the previous solution.
     pub fallback: bool,
-    /// Constraints in the level QP's final working set (0 for a level solved directly or
-    /// skipped).
+    /// Constraints in the level QP's final working set (for a level solved directly, the
+    /// constraints it held at their sides; 0 for a skipped level).
     pub active: u8,
     /// `true` when the level's QP (WQP: the one QP of all levels) was solved directly, with
     /// no QP built ([`WbcSettings::direct_solves`]).

@@ -29,12 +29,13 @@
 //! factorisation's resolution and would need the solver's slow proximal rounds).
 //!
 //! With `WbcSettings::direct_solves` (the default) a QP of equality rows only is first
-//! solved in closed form, as HQP-nullspace's levels are: when its unconstrained minimiser
-//! lies inside every interval and passes the stationarity test it is the QP's optimum, and
-//! the QP's constraint rows are not written (`Wqp::qp` is `None` for such a cycle).
+//! solved in closed form, as HQP-nullspace's levels are: its unconstrained minimiser, with
+//! up to four violated constraints held at their sides; when that point passes the QP's
+//! optimality tests it is the QP's optimum, and the QP's constraint rows are not written
+//! (`Wqp::qp` is `None` for such a cycle).
 
 use crate::qp::{InputError, QpProblem, QpSolver, Status};
-use crate::reduced::{soft_distance, Carry, Reduced};
+use crate::reduced::{soft_distance, Carry, DirectWork, Reduced};
 use crate::report::{WbcReport, WbcSettings};
 use crate::tasks::{RowKind, TaskStack};
 use crate::Real;
@@ -46,6 +47,8 @@ use crate::Real;
 pub struct Wqp<T: Real, const NX: usize, const NQ: usize, const MQ: usize> {
     red: Reduced<T, NX, NQ, MQ>,
     solver: QpSolver<T, NQ, MQ>,
+    /// The direct solve's held constraints.
+    work: DirectWork<T, NX>,
     nx: usize,
     /// `true` when the last build succeeded: `red.qp` is its QP.
     built: bool,
@@ -63,6 +66,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         Self {
             red: Reduced::new(),
             solver: QpSolver::new(),
+            work: DirectWork::new(),
             nx: 0,
             built: false,
         }
@@ -117,19 +121,18 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,
         s: &WbcSettings<T>,
-        warm: bool,
         clock: &mut impl FnMut() -> u64,
         rep: &mut WbcReport<T, NL>,
         direct: &mut bool,
     ) -> Result<bool, InputError> {
         let (consistent, carry) = self.start(ts, s)?;
         let r = self.red.basis.dim();
-        let bound_before = warm && !self.solver.working_set().is_empty();
-        let try_direct =
-            s.direct_solves && ts.soft_rows() == 0 && r > 0 && consistent && !bound_before;
+        let try_direct = s.direct_solves && ts.soft_rows() == 0 && r > 0 && consistent;
         if try_direct && carry.rows.len() < r {
             let t0 = clock();
-            *direct = self.red.direct(ts, s, &carry, &mut self.solver);
+            *direct = self
+                .red
+                .direct(ts, s, &carry, &mut self.solver, &mut self.work);
             rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
             if *direct {
                 return Ok(consistent);
@@ -138,9 +141,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         let part = self.red.build_objective(ts, s, &carry, T::zero())?;
         if try_direct && carry.rows.len() >= r {
             let t0 = clock();
-            *direct = self
-                .red
-                .direct_objective(ts, s, &carry, &part, &mut self.solver);
+            *direct =
+                self.red
+                    .direct_objective(ts, s, &carry, &part, &mut self.solver, &mut self.work);
             rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
             if *direct {
                 return Ok(consistent);
@@ -192,7 +195,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
     ) {
         rep.clear(ts.levels());
         let mut direct = false;
-        let consistent = match self.build_or_direct(ts, s, warm, &mut clock, rep, &mut direct) {
+        let consistent = match self.build_or_direct(ts, s, &mut clock, rep, &mut direct) {
             Ok(c) => c,
             Err(e) => {
                 self.red.x.fill(T::zero());
@@ -202,7 +205,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         };
         let r = self.red.basis.dim();
         let ns = ts.soft_rows();
-        let mut info_active = 0u8;
         let (status, iterations) = if direct {
             // Solved directly (`WbcSettings::direct_solves`): the QP's optimum `u`, no QP.
             let z = self.solver.solution();
@@ -229,7 +231,6 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
                 .solver
                 .solve_prevalidated(&self.red.qp, &s.qp, warm, bound);
             rep.solve_ticks = rep.solve_ticks.wrapping_add(clock().wrapping_sub(t0));
-            info_active = info.active.min(u8::MAX as u32) as u8;
             // The QP's variables are `[u; v]`; add_image reads the first `r`.
             let z = self.solver.solution();
             self.red.basis.add_image(z, &mut self.red.x);
@@ -255,13 +256,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         rep.iterations = iterations;
         rep.max_level_iterations = iterations;
         let z = self.solver.solution();
+        let active = self.solver.info().active.min(u8::MAX as u32) as u8;
         let mut soft = 0;
         // `levels <= NL` (TaskStack); clamped so that the compiler sees it.
         for k in 0..ts.levels().min(NL) {
             let l = &mut rep.level[k];
             l.status = rep.status;
             l.direct = direct;
-            l.active = if direct { 0 } else { info_active };
+            l.active = active;
             l.residual = ts.level_residual(k, xs);
             let mut sl = T::zero();
             for row in ts.level_rows(k) {
@@ -288,6 +290,14 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
     /// replaying the exported QP elsewhere and comparing), or of a direct solve `u`.
     pub fn qp_solution(&self) -> &[T] {
         self.solver.solution()
+    }
+
+    /// The multipliers of the QP's rows in the last solve, as
+    /// [`QpSolver::row_multipliers`](crate::qp::QpSolver::row_multipliers) has them
+    /// (`H z + f + A' y = 0` at [`Wqp::qp_solution`]), or of the constraints a direct solve
+    /// held at their sides.
+    pub fn qp_multipliers(&self) -> &[T] {
+        self.solver.row_multipliers()
     }
 
     /// The reduced QP of the last build (for export and replay): variables `[u; v]`, or the

@@ -1,19 +1,23 @@
 //! Direct solves (`WbcSettings::direct_solves`). HQP-nullspace: a level of equality rows is
 //! solved first in closed form (through the system of its rows when they are fewer than the
-//! freedom left, else through its Hessian), and that point is taken, with no QP built, only
-//! when it is the level QP's optimum by the QP's own tests. Checked here against the QP
-//! solver on the QPs the same hierarchy builds with the setting off, on seeded random
-//! hierarchies (hard equalities, a hard inequality, bounds that bind in half of them, a soft
-//! row whose slack later levels freeze, levels of one, two and three equality rows, so the
-//! one-row formula, the Cholesky path of order 2 and the Hessian path all run), each over a
-//! warm-started sequence of drifting cycles:
+//! freedom left, else through its Hessian); when that point leaves an interval, the most
+//! violated constraint is held at its side and the point solved again in closed form, up to
+//! a few held constraints, a dual active-set pass without drops. The point is taken, with no
+//! QP built, only when it is the level QP's optimum by the QP's own tests. Checked here
+//! against the QP solver on the QPs the same hierarchy builds with the setting off, on
+//! seeded random hierarchies (hard equalities, a hard inequality, bounds that bind in half
+//! of them, a soft row whose slack later levels freeze, levels of one, two and three
+//! equality rows, so the one-row formula, the Cholesky path of order 2 and the Hessian path
+//! all run), each over a warm-started sequence of drifting cycles:
 //!
-//! - a level taken directly satisfies the KKT conditions of that level's QP with zero
-//!   multipliers (inside every interval, stationary), and equals the QP solver's answer;
-//! - every eligible level (equality rows only, no level QP above it in the cycle ended with
-//!   an active constraint) whose QP answer lies strictly inside every interval is taken
-//!   directly (the acceptance tests are not stricter than they need to be), and no level
-//!   whose QP answer has an active constraint is; the report's `direct` flag says which;
+//! - a level taken directly satisfies the KKT conditions of that level's QP with the
+//!   multipliers it reports (inside every interval, stationary with `A' y`, every non-zero
+//!   multiplier of the sign of the side its row is at, and that row at that side), and
+//!   equals the QP solver's answer;
+//! - every level with equality rows only (not the first, whose soft row makes it ineligible)
+//!   whose QP answer lies strictly inside every interval is taken directly (the acceptance
+//!   tests are not stricter than they need to be), and levels whose answer has active
+//!   constraints are taken too, in numbers; the report's `direct` flag says which;
 //! - the hierarchy's solution and every level's status agree with the setting off.
 //!
 //! WQP (its one QP solved the same way): against the setting off on random stacks of
@@ -129,6 +133,8 @@ struct Cycle<T: Real> {
     status: Vec<Status>,
     sol: Vec<Vec<T>>,
     qp: Vec<Option<Qp<T>>>,
+    /// Per level the row multipliers reported (`HqpNullspace::level_multipliers`).
+    mult: Vec<Vec<T>>,
     /// The report's per-level working-set size and direct flag.
     active: Vec<u8>,
     direct: Vec<bool>,
@@ -145,6 +151,9 @@ fn solve<T: Real>(h: &mut Hqp<T>, ts: &Ts<T>, s: &WbcSettings<T>, warm: bool) ->
             .collect(),
         sol: (0..EQ_ROWS.len())
             .map(|k| h.level_solution(k).to_vec())
+            .collect(),
+        mult: (0..EQ_ROWS.len())
+            .map(|k| h.level_multipliers(k).to_vec())
             .collect(),
         qp,
         active: rep.level[..EQ_ROWS.len()]
@@ -181,29 +190,71 @@ fn margin<T: Real>(p: &Qp<T>, z: &[T]) -> f64 {
     m
 }
 
-/// `max |H z + f|` and the size of its terms, `max_i (sum_j |H_ij z_j| + |f_i|)`: the QP
-/// solver's certificate (`Settings::kkt_tol`), which also covers the rounding of `H`'s
-/// entries (at most `n u` of that size).
-fn stationarity<T: Real>(p: &Qp<T>, z: &[T]) -> (f64, f64) {
+/// `max |H z + f + A' y|` and the size of its terms, `max_i (sum_j |H_ij z_j| + |f_i| +
+/// sum_k |A_ki y_k|)`: the QP solver's certificate (`Settings::kkt_tol`), which also covers
+/// the rounding of `H`'s entries (at most `n u` of that size). `y` are the row multipliers
+/// reported for the solve (its held constraints'; the QP's variables have no bounds here:
+/// a level without soft rows has no slack).
+fn stationarity<T: Real>(p: &Qp<T>, z: &[T], y: &[T]) -> (f64, f64) {
     let (h, f) = (p.hessian(), p.linear());
+    assert_eq!(y.len(), p.m(), "one multiplier per row");
     let (mut res, mut size) = (0.0f64, 0.0f64);
     for i in 0..p.n() {
         let hz: f64 = (0..p.n()).map(|j| h[(i, j)].to_f64() * z[j].to_f64()).sum();
+        let ay: f64 = (0..p.m())
+            .map(|k| p.row(k)[i].to_f64() * y[k].to_f64())
+            .sum();
         let terms: f64 = (0..p.n())
             .map(|j| (h[(i, j)].to_f64() * z[j].to_f64()).abs())
-            .sum();
-        res = res.max((hz + f[i].to_f64()).abs());
+            .sum::<f64>()
+            + (0..p.m())
+                .map(|k| (p.row(k)[i].to_f64() * y[k].to_f64()).abs())
+                .sum::<f64>();
+        res = res.max((hz + ay + f[i].to_f64()).abs());
         size = size.max(terms + f[i].to_f64().abs());
     }
     (res, size)
 }
 
+/// Dual feasibility and complementarity of `y` at `z`: every non-zero multiplier is positive
+/// at a row at its upper side and negative at one at its lower side, within `feas` of that
+/// side (the rows' units). Returns the number of non-zero multipliers.
+fn signs<T: Real>(p: &Qp<T>, z: &[T], y: &[T], feas: f64, at: &str) -> usize {
+    let mut held = 0;
+    for (i, &yi) in y.iter().enumerate() {
+        let yi = yi.to_f64();
+        if yi == 0.0 {
+            continue;
+        }
+        held += 1;
+        let (lo, hi) = p.row_bounds(i).unwrap();
+        let v: f64 = p
+            .row(i)
+            .iter()
+            .zip(z)
+            .map(|(a, x)| a.to_f64() * x.to_f64())
+            .sum();
+        let gap = if yi > 0.0 {
+            hi.to_f64() - v
+        } else {
+            v - lo.to_f64()
+        };
+        assert!(
+            gap.abs() <= feas * (1.0 + v.abs()),
+            "{at}: row {i} multiplier {yi:e}, {gap:e} from its side"
+        );
+    }
+    held
+}
+
 /// Tallies of one scalar type's run.
 #[derive(Default, Debug)]
 struct Tally {
-    /// Levels solved directly, and of those the ones checked on the very QP they replaced.
+    /// Levels solved directly, of those the ones checked on the very QP they replaced, and of
+    /// those the ones with held constraints (an active side).
     direct: usize,
     direct_exact: usize,
+    direct_held: usize,
     /// Eligible levels left to the QP, whose answer touches a side.
     declined: usize,
     /// Largest differences from the QP run (relative to `1 + |.|_inf`): a direct level's `u`,
@@ -264,8 +315,6 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
                 assert!(dx <= agree, "{at}: x differs by {dx:e}");
             }
             let mut exact = true;
-            // A level QP above ended with an active constraint (no direct attempts below).
-            let mut bound_above = false;
             for lev in 0..EQ_ROWS.len() {
                 let Some(qp) = &b.qp[lev] else {
                     // Not built with the setting off either (no freedom left).
@@ -275,10 +324,9 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
                     );
                     continue;
                 };
-                let eligible = lev > 0 && !bound_above;
+                let eligible = lev > 0;
                 let taken = a.qp[lev].is_none();
                 assert_eq!(taken, a.direct[lev], "{at} level {lev}: the report's flag");
-                bound_above |= a.active[lev] > 0;
                 let z = &a.sol[lev];
                 if taken {
                     assert!(eligible, "{at} level {lev}: taken directly, not eligible");
@@ -292,11 +340,17 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
                         tally.direct_exact += 1;
                         let m = margin(qp, z);
                         assert!(m >= -tol.feas, "{at} level {lev}: outside by {m:e}");
-                        let (res, size) = stationarity(qp, z);
+                        let y = &a.mult[lev];
+                        let (res, size) = stationarity(qp, z, y);
                         assert!(
                             res <= tol.kkt * size,
                             "{at} level {lev}: stationarity {res:e} of {size:e}"
                         );
+                        let held = signs(qp, z, y, tol.feas, &format!("{at} level {lev}"));
+                        assert_eq!(held, a.active[lev] as usize, "{at} level {lev}: held");
+                        if held > 0 {
+                            tally.direct_held += 1;
+                        }
                     }
                 } else if eligible {
                     // Declined: the QP's answer touches a side (its optimum is not the
@@ -320,6 +374,14 @@ fn check<T: Real>(seed: u64, problems: usize, cycles: usize, tol: &Tol) -> Tally
     tally
 }
 
+/// The bounds of the f64 test's comment, for both scalar types.
+fn assert_tally(t: &Tally) {
+    assert!(
+        t.direct_exact > 300 && t.direct_held > 20 && t.declined > 100,
+        "{t:?}"
+    );
+}
+
 /// f64: `kkt_tol` 1e-8 (the default); violations within 1e-12 of unit-scale data. Agreement
 /// 1e-8: both points minimise the same strictly convex QP, the QP's Cholesky of `H`
 /// (condition up to `|a|^2 / eps ~ 1e6` here) and the direct `k x k` solve each backward
@@ -335,12 +397,14 @@ fn direct_solves_agree_with_the_qp_solver_f64() {
         inside: Some(1e-9),
     };
     let t = check::<f64>(7, 300, 6, &tol);
-    // Both outcomes must occur in numbers, or the checks prove little: the wide problems'
-    // levels are taken, and in the tight ones a level's unconstrained step meets a bound
-    // (declined). Measured 1 706 levels taken before any level's answer differed in a bit
-    // (`direct_exact`) and 669 declined (f64; 1 707 and 649 in f32): the bounds are a fifth
-    // and a sixth of that.
-    assert!(t.direct_exact > 300 && t.declined > 100, "{t:?}");
+    // Every outcome must occur in numbers, or the checks prove little: the wide problems'
+    // levels are taken, in the tight ones a level's unconstrained step meets a bound (held,
+    // or declined past the pass's reach). Measured 1 793 levels taken before any level's
+    // answer differed in a bit (`direct_exact`), 82 of them with held constraints, and 578
+    // declined (f64; 1 789, 75 and 843 in f32): the bounds are a fifth to a quarter of that.
+    // (Few held levels are checked exactly: a held point differs from the QP's in the last
+    // bits, which ends exact checking for the levels below it.)
+    assert_tally(&t);
 }
 
 /// f32: `kkt_tol` 1e-4 (the default), violations within 1e-5. The QP solver's own answer is
@@ -358,14 +422,15 @@ fn direct_solves_agree_with_the_qp_solver_f32() {
         inside: None,
     };
     let t = check::<f32>(8, 300, 6, &tol);
-    assert!(t.direct_exact > 300 && t.declined > 100, "{t:?}");
+    assert_tally(&t);
 }
 
 /// WQP on stacks of the random hierarchies without their soft row (all 8 equality rows in 6
 /// free directions: the Hessian path), each over a warm sequence: a cycle solved directly
 /// (the report's flag, no QP) has a KKT point of the QP the setting off builds for it (the
-/// same `x*` and `N`: the hard equalities are the same) that agrees with the QP solver's, and
-/// a declined one has a QP answer that touches a side. Tolerances as for HQP above (f64).
+/// same `x*` and `N`: the hard equalities are the same) with the multipliers it reports,
+/// that agrees with the QP solver's, and a declined one has a QP answer that touches a side.
+/// Tolerances as for HQP above (f64).
 #[test]
 fn wqp_direct_solves_agree_with_the_qp_solver() {
     let mut rng = SmallRng::seed_from_u64(9);
@@ -374,13 +439,11 @@ fn wqp_direct_solves_agree_with_the_qp_solver() {
         direct_solves: false,
         ..on
     };
-    let (mut taken, mut declined) = (0, 0);
+    let (mut taken, mut held, mut declined) = (0, 0, 0);
     for n in 0..600 {
         let mut p = problem(&mut rng);
         p.soft = [0.0; NX];
         let (mut w_on, mut w_off) = (Wqp::<f64, NX, 10, 16>::new(), Wqp::<f64, NX, 10, 16>::new());
-        // The previous cycle's QP (with the setting on) ended with an active constraint.
-        let mut bound_before = false;
         for k in 0..6 {
             let mut ts = stack::<f64>(&p, 0.05 * k as f64);
             // The soft row out: a stack of equality rows only.
@@ -399,25 +462,28 @@ fn wqp_direct_solves_agree_with_the_qp_solver() {
                 let z = w_on.qp_solution();
                 let m = margin(qp, z);
                 assert!(m >= -1e-12, "{at}: outside by {m:e}");
-                let (res, size) = stationarity(qp, z);
+                let y = w_on.qp_multipliers();
+                let (res, size) = stationarity(qp, z, y);
                 assert!(res <= 1e-8 * size, "{at}: stationarity {res:e} of {size:e}");
+                let h = signs(qp, z, y, 1e-12, &at);
+                assert_eq!(h, a.level[0].active as usize, "{at}: held");
+                held += usize::from(h > 0);
                 let du = rel_diff(z, w_off.qp_solution());
                 assert!(du <= 1e-8, "{at}: u differs by {du:e}");
-            } else if !bound_before {
-                // Tried (not after a warm cycle whose QP ended with an active constraint)
-                // and declined: the QP's answer touches a side.
+            } else {
+                // Declined: the QP's answer touches a side (more sides than the direct pass
+                // holds, or one it would have had to release).
                 let m = margin(qp, w_off.qp_solution());
                 assert!(m <= 1e-9, "{at}: declined, the QP's answer inside by {m:e}");
                 declined += 1;
             }
-            bound_before = a.level[0].active > 0;
         }
     }
-    // Both outcomes in numbers (measured 2 220 taken, 245 declined): bounds at a fifth and
-    // at about half of that.
+    // Every outcome in numbers: measured 3 314 taken, 1 094 of them with held constraints,
+    // 286 declined; the bounds are about a fifth of that.
     assert!(
-        taken > 400 && declined > 100,
-        "taken {taken}, declined {declined}"
+        taken > 600 && held > 200 && declined > 50,
+        "taken {taken}, held {held}, declined {declined}"
     );
 }
 

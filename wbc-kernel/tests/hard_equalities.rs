@@ -151,11 +151,14 @@ fn with_nothing_free_the_exported_qp_is_the_current_one() {
 
 /// The arm controller hands `on_qp` the QP of the cycle, once per WQP cycle, and nothing for a
 /// cycle whose build was refused (settings out of range), never the previous cycle's QP.
+/// Direct solves off, as an exporting run has them (a cycle solved directly builds no QP, so
+/// `on_qp` is not called for it either: checked in `tests/direct_solves.rs`).
 #[test]
 fn the_controller_never_exports_a_stale_qp() {
     use nalgebra::{Vector3, Vector4};
     use wbc_kernel::arm4_control::{ArmController, Priority, TcpReference};
     let mut ctl = ArmController::<f64>::scenario_a();
+    ctl.settings.direct_solves = false;
     let pr = Priority::Weighted([1000.0, 100.0, 10.0, 1.0, 0.0]);
     let q = Vector4::new(1.5, -0.8, -0.8, -0.8);
     let r = TcpReference::fixed(Vector3::new(0.6, 0.9, 0.0));

@@ -161,14 +161,28 @@ fn an_empty_first_level_still_enforces_the_bounds() {
     ts.begin_level().unwrap();
     ts.add_task(&Matrix1x3::new(0.0, 1.0, -1.0), &one(0.5), 1.0)
         .unwrap();
-    let mut h = HqpNullspace::<f64, 3, 6, 12, 5>::new();
-    let mut seen = Vec::new();
-    let rep = h.solve_with(&ts, &WbcSettings::default(), false, |lev, _| seen.push(lev));
-    assert_eq!(rep.status, Status::Optimal);
-    assert_eq!(seen, [0, 1]);
-    let x = h.solution();
-    for (xi, want) in x.iter().zip([0.5, 1.5, 1.0]) {
-        assert!((xi - want).abs() <= 1e-5, "{x:?}");
+    // The task level's QP is built with direct solves off; with them on (the default) it is
+    // solved in closed form with the bound held at its side (`WbcSettings::direct_solves`).
+    for direct in [false, true] {
+        let s = WbcSettings {
+            direct_solves: direct,
+            ..WbcSettings::default()
+        };
+        let mut h = HqpNullspace::<f64, 3, 6, 12, 5>::new();
+        let mut seen = Vec::new();
+        let rep = h.solve_with(&ts, &s, false, |lev, _| seen.push(lev));
+        assert_eq!(rep.status, Status::Optimal);
+        let want: &[usize] = if direct { &[0] } else { &[0, 1] };
+        assert_eq!(seen, want, "direct {direct}");
+        assert_eq!(rep.level[1].direct, direct);
+        assert_eq!(
+            rep.level[1].active, 1,
+            "x0 <= 0.5 stays active (direct {direct})"
+        );
+        let x = h.solution();
+        for (xi, want) in x.iter().zip([0.5, 1.5, 1.0]) {
+            assert!((xi - want).abs() <= 1e-5, "{x:?}");
+        }
+        assert!(x[0] <= 0.5 + 1e-12, "{x:?}");
     }
-    assert!(x[0] <= 0.5 + 1e-12, "{x:?}");
 }

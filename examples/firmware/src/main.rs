@@ -268,21 +268,6 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
             qp_ticks,
             clock.reads
         );
-        if let (true, 0, Some(qp)) = (algo_is_wqp(algo), k, ctrl.wqp().qp()) {
-            // The replay line: the first WQP cycle's QP and the kernel's solution of it.
-            defmt::println!(
-                "qp {=str} cycle {=u32} level 0 {}",
-                algo.name(),
-                k,
-                QpLine(qp)
-            );
-            defmt::println!(
-                "sol {=str} cycle {=u32} level 0 x {}",
-                algo.name(),
-                k,
-                Numbers(ctrl.wqp().qp_solution())
-            );
-        }
         if !(0..4).all(|i| tau[i].is_finite()) {
             defmt::println!(
                 "error {=str} cycle {=u32}: non-finite torque",
@@ -329,14 +314,39 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     (code, construction_peak.max(loop_peak))
 }
 
-fn algo_is_wqp(a: Algo) -> bool {
-    matches!(a, Algo::Wqp)
+/// Logs the QP of the first (cold) WQP cycle and the kernel's solution of it, for replay on
+/// the host. Not measured; the QP of the measured cycle 0 (the controller configured afresh,
+/// cold start), built as a QP (`direct_solves` off: the measured cycle solves it directly
+/// when its optimum is found in closed form, and builds no QP). Through the measured
+/// `control_step`, whose QP stays in `Wqp::qp` after the step: no second instantiation of
+/// the step for a logging callback (about 2 KB of flash at `opt-level "s"`).
+#[inline(never)]
+fn replay_wqp_cycle0(ctrl: &mut ArmController<f32>) {
+    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
+    ctrl.settings.direct_solves = false;
+    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
+    let q = scenario_q0();
+    let qd = Vector4::<f32>::zeros();
+    let mut cmd = ArmCommand {
+        qdd: Vector4::zeros(),
+        tau: Vector4::zeros(),
+        report: Default::default(),
+    };
+    let mut clock = TickClock::start();
+    let priority = Algo::Wqp.priority();
+    control_step(ctrl, priority, &q, &qd, &reference, &mut clock, &mut cmd);
+    if let Some(qp) = ctrl.wqp().qp() {
+        defmt::println!("qp wqp cycle 0 level 0 {}", QpLine(qp));
+        defmt::println!(
+            "sol wqp cycle 0 level 0 x {}",
+            Numbers(ctrl.wqp().qp_solution())
+        );
+    }
 }
 
 /// Logs every level QP of the first (cold) HQP-nullspace cycle, for replay on the host. Not
 /// measured; the QPs of the measured cycle 0 (the controller configured afresh, cold start),
-/// every level built as a QP (`direct_solves` off: the measured cycle solves a level directly
-/// when its QP's optimum is the unconstrained minimiser, and builds no QP for it).
+/// every level built as a QP (`direct_solves` off, as in [`replay_wqp_cycle0`]).
 #[inline(never)]
 fn replay_hqp_cycle0(ctrl: &mut ArmController<f32>) {
     ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
@@ -460,6 +470,7 @@ fn main() -> ! {
     let (code_wqp, peak_wqp) = run(Algo::Wqp, ctrl);
     let (code_hqp, peak_hqp) = run(Algo::HqpNullspace, ctrl);
     let code = code_wqp.max(code_hqp);
+    replay_wqp_cycle0(ctrl);
     replay_hqp_cycle0(ctrl);
     let (peak_end, size) = stack_peak();
     // The whole run's peak: every measured cycle and every construction (the control loops'

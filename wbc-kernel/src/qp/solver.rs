@@ -367,30 +367,59 @@ impl<T: Real, const N: usize, const M: usize> QpSolver<T, N, M> {
     }
 
     /// Records `z` as the optimum of an `n = z.len()` by `m` QP that the caller solved in
-    /// closed form and checked (the formulations' direct solves, `Reduced::direct`): its
-    /// unconstrained minimiser, inside every interval, stationary within `kkt_tol`. The
-    /// working set is then empty and every multiplier zero, as a solve would have left them;
-    /// `info` says `Optimal`, no iterations, the given objective and no violation. Returns
-    /// `false`, changing nothing, when `z` exceeds the capacity.
-    pub(crate) fn set_direct(&mut self, z: &[T], m: usize, objective: T) -> bool {
-        if z.len() > N || m > M {
+    /// closed form and checked (the formulations' direct solves, `Reduced::conclude`):
+    /// stationary within `kkt_tol` with the multipliers `mult` (each `>= 0`) of the
+    /// constraints `held` at their sides, inside every other interval. The working set is
+    /// then `held` and the multipliers those, as a solve ending there would have left them;
+    /// `info` says `Optimal`, no iterations, the given objective and largest violation (of
+    /// the held constraints, the others having none). Returns `false`, changing nothing,
+    /// when `z`, `m` or `held` exceed the capacity, `mult` is not as long as `held`, or an
+    /// `id` is outside `0..n + m`.
+    pub(crate) fn set_direct(
+        &mut self,
+        z: &[T],
+        m: usize,
+        objective: T,
+        held: &[ActiveConstraint],
+        mult: &[T],
+        max_violation: T,
+    ) -> bool {
+        let n = z.len();
+        if n > N
+            || m > M
+            || held.len() > n
+            || mult.len() != held.len()
+            || held.iter().any(|c| c.id as usize >= n + m)
+        {
             return false;
         }
         for (i, x) in self.x.iter_mut().enumerate() {
             *x = z.get(i).copied().unwrap_or(T::zero());
         }
         self.clear_multipliers();
-        self.n = z.len();
+        self.n = n;
         self.m = m;
-        self.q = 0;
+        for (k, (c, &y)) in held.iter().zip(mult).enumerate() {
+            if let (Some(a), Some(u), Some(e)) = (
+                self.act.get_mut(k),
+                self.u.get_mut(k),
+                self.act_eq.get_mut(k),
+            ) {
+                *a = *c;
+                *u = y;
+                *e = false;
+            }
+        }
+        self.q = held.len();
+        self.set_multipliers();
         self.factor_kept = false;
         self.info = SolveInfo {
             status: Status::Optimal,
             iterations: 0,
             prox_rounds: 0,
             objective,
-            max_violation: T::zero(),
-            active: 0,
+            max_violation,
+            active: held.len() as u32,
         };
         true
     }
