@@ -247,7 +247,7 @@ fn reduce_large(x: f32) -> (u32, f32) {
 }
 
 /// `(sin x, cos x)` in `f32` arithmetic only: `x = k pi/2 + r`, `|r| <= pi/4` (Cody-Waite
-/// reduction with the three-part `pi/2` above for `|x| <= 8192`, else [`reduce_large`]'s
+/// reduction with the three-part `pi/2` above for `|x| <= 8192`, else `reduce_large`'s
 /// integer Payne-Hanek reduction), then the minimax polynomials of Cephes' `sinf`/`cosf` (S.
 /// Moshier) on `[-pi/4, pi/4]`, and the quadrant from `k mod 4`. No `f64` anywhere (libm's
 /// `sinf`/`cosf` evaluate in `f64`, soft-float on a Cortex-M4F, and its reduction links
