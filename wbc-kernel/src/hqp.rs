@@ -235,8 +235,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize, const NL: usize
                 clamp: k > 0,
                 level: k,
             };
-            // A level whose QP is solved by its unconstrained minimiser, found in closed
-            // form (`WbcSettings::direct_solves`), is not built; its time counts as a solve.
+            // A level whose QP is solved in closed form (`WbcSettings::direct_solves`: its
+            // unconstrained minimiser, or that point with violated constraints held at their
+            // sides) is not built; its time counts as a solve.
             // Fewer rows than freedom: from the rows, before any build; otherwise from the
             // objective half of the build, which a declined attempt leaves for the rest.
             let try_direct = s.direct_solves && soft_here == 0;

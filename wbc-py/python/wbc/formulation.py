@@ -116,7 +116,8 @@ class LevelReport:
     it (``nullspace_dim``), the residual of its tasks at the solution, the norm of its soft
     rows' slacks, the QP's iterations, whether it fell back (kept the level above's
     solution), the constraints in its QP's final working set (``active``) and whether it was
-    solved directly, its QP's optimum being the unconstrained minimiser (``direct``: no QP
+    solved directly, its QP's optimum found in closed form, the unconstrained minimiser or
+    that point with up to four violated constraints held at their sides (``direct``: no QP
     built; the kernel's ``WbcSettings::direct_solves``). HQP-original reports status,
     iterations and fallback only."""
 
