@@ -29,31 +29,33 @@ use wbc_kernel::qp::{QpProblem, QpSolver, Settings, Status};
 /// 1.95, direct solves that hold violated constraints at their sides (`Reduced::hold`, a
 /// closed-form dual active-set pass without drops, in place of declining a direct attempt
 /// whose point leaves an interval) make every WQP cycle of the 200 and every HQP level that
-/// has no soft rows direct, torque limits and all: WQP-1's step 10 774 and its QP share
-/// 2 672, HQP-nullspace's step 18 685 and its level solves 9 400, on the cycles where torque
+/// has no soft rows direct, torque limits and all: WQP-1's step 10 701 and its QP share
+/// 2 599, HQP-nullspace's step 18 473 and its level solves 9 188, on the cycles where torque
 /// limits bind and are held (WQP's 0-28, HQP's 1-16; the cold first cycle 10 and 33 below);
-/// medians 9 288 and 14 216 (QP shares 1 186 and 4 928). The HQP ceiling is its aim, 7 %
-/// above the count. (Before: 16 500 / 6 600 and 28 100 /
-/// 14 100 over 15 010 / 6 007 and 25 587 / 12 773 at `58d5ed8`, medians 9 174 and 13 909;
+/// medians 9 288 and 14 216 (QP shares 1 186 and 4 928). The HQP ceiling is its aim, 8 %
+/// above the count. (Before: 11 900 / 2 950 and 20 000 / 10 300 over 10 774 / 2 672 and
+/// 18 685 / 9 400 at `5fb128c`, whose hold pass worked over whole-length vectors; 16 500 /
+/// 6 600 and 28 100 / 14 100 over 15 010 / 6 007 and 25 587 / 12 773 at `58d5ed8`, medians
+/// 9 174 and 13 909;
 /// 15 300 / 5 700 and 29 600 / 14 300 over 13 840 / 5 124 and 26 802 / 12 988 at
 /// `1489e38`; 16 100 / 5 700 and 31 900 / 14 600 over 14 525 / 5 172 and 29 012 / 13 197 at
 /// `0ceb632`; 17 500 / 6 900 and 35 300 / 17 800 over 16 660 / 6 213 and 32 871 / 16 163;
 /// before the values were first reached, 25 000 and 53 000.) For one compiler the counts are
 /// exact and repeat on every run; the toolchain is not pinned, and the margin is for another
 /// compiler's code generation. A change to the kernel that costs more than that fails here.
-const WQP_STEP_CEILING: u64 = 11_900;
+const WQP_STEP_CEILING: u64 = 11_800;
 const HQP_STEP_CEILING: u64 = 20_000;
-const WQP_QP_CEILING: u64 = 2_950;
-const HQP_QP_CEILING: u64 = 10_300;
+const WQP_QP_CEILING: u64 = 2_860;
+const HQP_QP_CEILING: u64 = 10_100;
 /// The aims of issue 11 (speed; the M4F budgets): asserted on the median step; on the worst
 /// (a cycle where torque limits bind) met by HQP-nullspace (its ceiling), not yet by WQP
 /// (reported, and asserted only with `WBC_FIRMWARE_STRICT=1`).
 const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
-/// (measured 11 972 B static, the controller in `.bss`, + 3 140 B peak stack), so the aim is
-/// the ceiling. Flash meets its aim at `release-size` (63 028 B, asserted by
-/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (141 040 B: the
+/// (measured 11 972 B static, the controller in `.bss`, + 3 052 B peak stack), so the aim is
+/// the ceiling. Flash meets its aim at `release-size` (63 412 B, asserted by
+/// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (140 028 B: the
 /// controllers' short inner products are one sequential sum, which `opt-level 3` unrolls at
 /// each of its inlined sites, for 5-6 % fewer instructions per arm step, and the direct
 /// solves' fixed-length loops are unrolled too; `sin_cos_f32`'s own reduction beyond 8192 rad
@@ -702,13 +704,13 @@ fn check_panda_model(chain: &wbc_kernel::chain::Chain<f32, 7>, log: &str, summar
 /// before direct solves held constraints; 44 610 at `1489e38` before direct solves; 66 004 at
 /// `0ceb632`, when every level was solved; 85 895 before issue 11's work on the level QPs).
 /// From inside both buffer zones (`panda_hqp_limits`) both limit levels are active on every
-/// cycle (their PD law approaches the buffer's edge without crossing it): 40 210 to 51 586
+/// cycle (their PD law approaches the buffer's edge without crossing it): 40 056 to 51 269
 /// while torque limits bind (cycles 0-43: held at their sides by the pose's direct solve;
 /// the largest on cycle 20, the one cycle whose pose level ends in its QP, one iteration;
 /// 58 024 on the cold first cycle at `58d5ed8`, where that direct attempt declined and the
 /// QP ran), then 37 996 (median; 36 843 at `58d5ed8`, 68 917 / 53 210 at `1489e38`).
 const PANDA_HQP_CEILING: u64 = 40_900;
-const PANDA_HQP_LIMITS_CEILING: u64 = 56_700;
+const PANDA_HQP_LIMITS_CEILING: u64 = 56_400;
 const PANDA_HQP_AIM: u64 = 60_000;
 /// One of the firmware's reaches (`src/bin/panda_model.rs`, lines `model NAME ...`, from `q0`
 /// at rest), repeated on the host in f32 with the same chain, tasks and reference (`setup`,

@@ -420,6 +420,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
         work: &mut DirectWork<T, NX>,
     ) -> bool {
         let r = self.basis.dim().min(NX);
+        // Vectors over the basis are zero from entry `r` on: with `half` their products and
+        // updates stop at `NX / 2` (the arm's WQP and HQP levels: `r <= 4` of 8).
+        let half = r <= NX / 2;
         // Slots `..nh` are this solve's; the others hold stale data, never read.
         let held = &mut work.held;
         let mut nh = 0usize;
@@ -431,53 +434,47 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             let Some(slot) = held.get_mut(nh).filter(|_| nh < r) else {
                 return false;
             };
-            // The row over the basis, refused where `build` would prune it to zero.
-            let mut g = SVector::<T, NX>::zeros();
+            // The row over the basis, refused where `build` would prune it to zero; written
+            // into the slot in place, `w = H^-1 g` beside it.
             let (n2, c2) = match c.which {
-                Which::Bound(j) => (self.basis.row_into(j, &mut g.data.0[0]), T::one()),
+                Which::Bound(j) => (self.basis.row_into(j, &mut slot.g), T::one()),
                 Which::Hard(i) => {
                     let Some(row) = ts.hard_row_full(i) else {
                         return false;
                     };
+                    let mut g = SVector::<T, NX>::zeros();
                     self.basis.project(row.0, &mut g);
-                    (
-                        dot_fixed(&g.data.0[0], &g.data.0[0]),
-                        dot_fixed(row.0, row.0),
-                    )
+                    slot.g = g.data.0[0];
+                    (dot_basis(&slot.g, &slot.g, half), dot_fixed(row.0, row.0))
                 }
                 Which::Frozen(i) => {
                     let Some(row) = ts.task_row_full(i) else {
                         return false;
                     };
+                    let mut g = SVector::<T, NX>::zeros();
                     self.basis.project(row, &mut g);
-                    (dot_fixed(&g.data.0[0], &g.data.0[0]), dot_fixed(row, row))
+                    slot.g = g.data.0[0];
+                    (dot_basis(&slot.g, &slot.g, half), dot_fixed(row, row))
                 }
             };
             if !(n2 > s.rank_tol * s.rank_tol * c2.larger(T::one())) {
                 return false;
             }
-            let g = g.data.0[0];
-            let mut w = g;
-            curv.solve(&mut w);
-            *slot = Held {
-                row: c.row,
-                upper: c.upper,
-                target: c.target,
-                value: T::zero(),
-                terms: T::zero(),
-                g,
-                w,
-            };
+            slot.w = slot.g;
+            curv.solve(&mut slot.w);
+            slot.row = c.row;
+            slot.upper = c.upper;
+            slot.target = c.target;
             nh += 1;
             // (G H^-1 G') lambda = G u0 - beta, its pivots tested for dependence.
             let mut gm = [[T::zero(); HELD_MAX]; HELD_MAX];
             let mut diag = [T::zero(); HELD_MAX];
             for (i, hi) in held.iter().enumerate().take(nh) {
                 for (j, hj) in held.iter().enumerate().take(i + 1) {
-                    gm[i][j] = dot_fixed(&hi.g, &hj.w);
+                    gm[i][j] = dot_basis(&hi.g, &hj.w, half);
                 }
                 diag[i] = gm[i][i];
-                lam[i] = dot_fixed(&hi.g, u0) - hi.target;
+                lam[i] = dot_basis(&hi.g, u0, half) - hi.target;
             }
             if !factor_leading(&mut gm, nh) {
                 return false;
@@ -492,15 +489,15 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             // the result): `rho = G u - beta`, `lambda += (G H^-1 G')^-1 rho`.
             let mut u = *u0;
             for (hd, &l) in held.iter().zip(&lam).take(nh) {
-                axpy_fixed(&mut u, -l, &hd.w);
+                axpy_basis(&mut u, -l, &hd.w, half);
             }
             let mut rho = [T::zero(); HELD_MAX];
             for (rh, hd) in rho.iter_mut().zip(held.iter()).take(nh) {
-                *rh = dot_fixed(&hd.g, &u) - hd.target;
+                *rh = dot_basis(&hd.g, &u, half) - hd.target;
             }
             substitute_leading(&gm, &mut rho, nh);
             for ((hd, l), &rh) in held.iter().zip(lam.iter_mut()).zip(&rho).take(nh) {
-                axpy_fixed(&mut u, -rh, &hd.w);
+                axpy_basis(&mut u, -rh, &hd.w, half);
                 *l += rh;
             }
             if nh == r && !vertex(held, r, &mut u) {
@@ -519,10 +516,9 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
             if !signs {
                 return false;
             }
-            let ua = abs_fixed(&u);
             for hd in held.iter_mut().take(nh) {
-                hd.value = dot_fixed(&hd.g, &u);
-                hd.terms = abs_dot_fixed(&hd.g, &ua);
+                hd.value = dot_basis(&hd.g, &u, half);
+                hd.terms = abs_dot_basis(&hd.g, &u, half);
             }
             let mut dx = SVector::<T, NX>::zeros();
             self.basis.add_image(&u[..r], &mut dx);
@@ -539,7 +535,7 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
                     let mut gl = [T::zero(); NX];
                     for ((a, hd), y) in ws.iter_mut().zip(held.iter()).zip(lam.iter_mut()).take(nh)
                     {
-                        axpy_fixed(&mut gl, *y, &hd.g);
+                        axpy_basis(&mut gl, *y, &hd.g, half);
                         *a = ActiveConstraint {
                             id: r.saturating_add(hd.row) as u32,
                             upper: hd.upper,
@@ -1469,24 +1465,53 @@ impl<T: Real, const NX: usize> Curvature<T, NX> for RowsCurvature<'_, T, NX> {
     }
 }
 
-/// `sum |a_i| b_i` (`b >= 0`) over the compile-time length.
+/// `a . b` for vectors over the basis, zero from entry `r` on: with `half` (`r <= K / 2`)
+/// over the first `K / 2` entries only (the products left out are exact zeros: the same sum),
+/// else over all `K`; both compile-time lengths, unrolled.
 #[inline(always)]
-fn abs_dot_fixed<T: Real, const K: usize>(a: &[T; K], b: &[T; K]) -> T {
-    let mut t = T::zero();
-    for i in 0..K {
-        t += a[i].abs() * b[i];
+fn dot_basis<T: Real, const K: usize>(a: &[T; K], b: &[T; K], half: bool) -> T {
+    let mut s = T::zero();
+    if half {
+        for i in 0..K / 2 {
+            s += a[i] * b[i];
+        }
+    } else {
+        for i in 0..K {
+            s += a[i] * b[i];
+        }
     }
-    t
+    s
 }
 
-/// `|a|` entry by entry.
+/// `y += alpha x` for vectors over the basis, as [`dot_basis`] (entries past `K / 2` of `x`
+/// are zero with `half`, so `y`'s stay as they are).
 #[inline(always)]
-fn abs_fixed<T: Real, const K: usize>(a: &[T; K]) -> [T; K] {
-    let mut out = [T::zero(); K];
-    for i in 0..K {
-        out[i] = a[i].abs();
+fn axpy_basis<T: Real, const K: usize>(y: &mut [T; K], alpha: T, x: &[T; K], half: bool) {
+    if half {
+        for i in 0..K / 2 {
+            y[i] += alpha * x[i];
+        }
+    } else {
+        for i in 0..K {
+            y[i] += alpha * x[i];
+        }
     }
-    out
+}
+
+/// `sum |a_i| |b_i|` for vectors over the basis, as [`dot_basis`].
+#[inline(always)]
+fn abs_dot_basis<T: Real, const K: usize>(a: &[T; K], b: &[T; K], half: bool) -> T {
+    let mut t = T::zero();
+    if half {
+        for i in 0..K / 2 {
+            t += a[i].abs() * b[i].abs();
+        }
+    } else {
+        for i in 0..K {
+            t += a[i].abs() * b[i].abs();
+        }
+    }
+    t
 }
 
 /// Equality rows per Gram update of `H` (the arm's and the Panda's levels have at most 7).
