@@ -365,9 +365,10 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Reduced<T, NX, 
     /// term `f` and its curvature: a dual active-set pass in closed form. While the point
     /// leaves an interval the QP would carry (bounds, hard inequality rows, frozen soft rows
     /// of higher levels, clamped as `build` clamps them), the most violated one is held at
-    /// its violated side (at most [`HELD_MAX`], and fewer than `r`): the point becomes the
+    /// its violated side (at most [`HELD_MAX`], and at most `r`): the point becomes the
     /// minimiser with the held constraints as equalities, `u = u0 - H^-1 G' lambda`,
-    /// `(G H^-1 G') lambda = G u0 - beta` (`G` their rows over the basis, `beta` the sides).
+    /// `(G H^-1 G') lambda = G u0 - beta` (`G` their rows over the basis, `beta` the sides;
+    /// with `r` of them held the point is theirs alone, `G u = beta`, see `vertex`).
     /// It is taken, and recorded in `solver` as the QP's optimum with the held constraints
     /// as its working set and `lambda` as their multipliers, only when it passes the QP's own
     /// tests: every multiplier has the sign of its side (none needs to leave: a pass that

@@ -20,6 +20,10 @@
 //!   constraints are taken too, in numbers; the report's `direct` flag says which;
 //! - the hierarchy's solution and every level's status agree with the setting off.
 //!
+//! Deterministically (`held_cases`, both precisions): one constraint held, two, and as many
+//! as the freedom left (the point is then the held constraints' alone), each taken directly
+//! and equal to the QP solver's point.
+//!
 //! WQP (its one QP solved the same way): against the setting off on random stacks of
 //! equality tasks, the same checks on the QP it replaced. (The arm's WQP-1 is compared with
 //! Clarabel on eq. 8 on all 10 000 cycles of scenario A, direct or not, in
@@ -516,4 +520,113 @@ fn without_soft(ts: &Ts<f64>) -> Ts<f64> {
         }
     }
     out
+}
+
+/// Held constraints, deterministically, in both precisions: the three ways a direct solve
+/// ends with constraints at their sides, each against the same hierarchy solved as QPs
+/// (`direct_solves` off). Over `nx` variables with no hard rows (`r = nx` free directions),
+/// one level of equality rows and bounds that its minimiser violates:
+///
+/// - `x_j = 5` for j = 0, 1 over 2 variables, bounds `[-1, 1]` (2 rows in 2 directions:
+///   the Hessian path): the minimiser, about (5, 5), leaves both upper bounds, so both are
+///   held, as many as the freedom: the point is theirs alone (`vertex`), (1, 1);
+/// - `x_0 + x_1 + x_2 = 9` over 3 variables, `x_0 <= 1`, `x_1 >= 3.5` and `x_2` free (1 row
+///   in 3: the rows' path): the minimiser (3, 3, 3) leaves both bounds; the most violated,
+///   `x_0 <= 1` (by 2), is held, and the point (1, 4, 4) is inside `x_1 >= 3.5`: one held;
+/// - the same row with `x_0 <= 1` and `x_1 <= 2`: (1, 4, 4) then leaves `x_1 <= 2`, both
+///   are held (2 of 3 directions) and the point is (1, 2, 6).
+///
+/// Each is taken directly (the level reports `direct` and the held count as `active`) and
+/// equals the QP solver's point to `tol` (the two solve the same regularised QP; `1e-9` in
+/// f64, `1e-4` in f32, about `1e3` times each precision's unit round-off for values of
+/// order 5, as in the random tests above), and the exact answer above to `1e-5`: the
+/// regularisation (`WbcSettings::regularization`, `1e-6`) pulls the free entries towards 0
+/// by about `1e-6` of their size (measured 2e-6 at 4).
+fn held_cases<T: Real>(tol: f64) {
+    type Small<T> = TaskStack<T, 3, 4, 1, 2>;
+    type SmallHqp<T> = HqpNullspace<T, 3, 4, 8, 2>;
+    let c = |v: f64| T::c(v);
+    // (nx, rows, targets, bounds, the expected point, held)
+    type Case = (
+        usize,
+        Vec<[f64; 3]>,
+        Vec<f64>,
+        [(f64, f64); 3],
+        [f64; 3],
+        u8,
+    );
+    let inf = f64::INFINITY;
+    let cases: [Case; 3] = [
+        (
+            2,
+            vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![5.0, 5.0],
+            [(-1.0, 1.0), (-1.0, 1.0), (-inf, inf)],
+            [1.0, 1.0, 0.0],
+            2,
+        ),
+        (
+            3,
+            vec![[1.0, 1.0, 1.0]],
+            vec![9.0],
+            [(-inf, 1.0), (3.5, inf), (-inf, inf)],
+            [1.0, 4.0, 4.0],
+            1,
+        ),
+        (
+            3,
+            vec![[1.0, 1.0, 1.0]],
+            vec![9.0],
+            [(-inf, 1.0), (-inf, 2.0), (-inf, inf)],
+            [1.0, 2.0, 6.0],
+            2,
+        ),
+    ];
+    for (n, (nx, rows, targets, bounds, want, held)) in cases.into_iter().enumerate() {
+        let mut ts = Small::<T>::new(nx).unwrap();
+        for (j, &(lo, hi)) in bounds.iter().enumerate().take(nx) {
+            ts.set_bounds(j, c(lo), c(hi)).unwrap();
+        }
+        ts.begin_level().unwrap();
+        for (a, &b) in rows.iter().zip(&targets) {
+            let row = SMatrix::<T, 1, 3>::from_fn(|_, j| c(a[j]));
+            ts.add_task(&row.columns(0, nx), &SVector::<T, 1>::new(c(b)), T::one())
+                .unwrap();
+        }
+        let mut points = Vec::new();
+        for direct in [true, false] {
+            let s = WbcSettings::<T> {
+                direct_solves: direct,
+                ..WbcSettings::default()
+            };
+            let mut h = SmallHqp::<T>::new();
+            let rep = h.solve(&ts, &s, false);
+            assert_eq!(rep.status, Status::Optimal, "case {n} direct {direct}");
+            let l = &rep.level[0];
+            assert_eq!(l.direct, direct, "case {n}: direct solve taken");
+            if direct {
+                assert_eq!(l.active, held, "case {n}: constraints held");
+                assert_eq!(l.iterations, 0, "case {n}");
+            }
+            points.push(h.solution().iter().map(|v| v.to_f64()).collect::<Vec<_>>());
+        }
+        for j in 0..nx {
+            let (d, q) = (points[0][j], points[1][j]);
+            assert!(
+                (d - q).abs() <= tol && (d - want[j]).abs() <= 1e-5,
+                "case {n} x[{j}]: direct {d}, QP {q}, expected {}",
+                want[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn held_constraints_match_the_qp_f64() {
+    held_cases::<f64>(1e-9);
+}
+
+#[test]
+fn held_constraints_match_the_qp_f32() {
+    held_cases::<f32>(1e-4);
 }
