@@ -114,12 +114,16 @@ def test_reports_follow_the_dimensions():
 
 def test_levels_say_which_were_solved_directly():
     # One free variable pair, a hard bound x0 <= 0.5 that the first task (x0 = 2) presses
-    # against, then x1 = 1 alone: level 0's QP ends with the bound active (a QP, not direct),
-    # level 1 below it is then not tried directly either; without the bound both are direct
-    # (their optimum is the unconstrained minimiser), with the same x as the bound allows.
-    def stack(hi):
+    # against, then x1 = 1 alone. Without the bound both levels are solved directly at their
+    # unconstrained minimisers; with it level 0 is solved directly too, the bound held at its
+    # side (``active`` 1: the kernel's direct solves hold violated constraints), and level 1
+    # below it as well, with the x the bound allows. A level with a soft row is always a QP
+    # (``direct`` False).
+    def stack(hi, soft=False):
         ts = TaskStack(2).set_bounds([-10, -10], [hi, 10])
         ts.begin_level().add_task([[1.0, 0.0]], [2.0])
+        if soft:
+            ts.add_soft_inequality([[1.0, 1.0]], [-1.0], [1.0])
         ts.begin_level().add_task([[0.0, 1.0]], [1.0])
         return ts
 
@@ -127,8 +131,11 @@ def test_levels_say_which_were_solved_directly():
     assert [(l.direct, l.active) for l in free.levels] == [(True, 0), (True, 0)]
     assert np.abs(free.x - [2.0, 1.0]).max() <= 1e-5
     bound = solve(stack(0.5), "hqp-nullspace")
-    assert [(l.direct, l.active) for l in bound.levels] == [(False, 1), (False, 0)]
+    assert [(l.direct, l.active) for l in bound.levels] == [(True, 1), (True, 0)]
     assert np.abs(bound.x - [0.5, 1.0]).max() <= 1e-5
+    soft = solve(stack(0.5, soft=True), "hqp-nullspace")
+    assert soft.optimal
+    assert not soft.levels[0].direct
     wqp = solve(stack(10.0), "wqp")
     assert all(l.direct for l in wqp.levels)
 
