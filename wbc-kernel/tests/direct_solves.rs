@@ -171,18 +171,22 @@ fn solve<T: Real>(h: &mut Hqp<T>, ts: &Ts<T>, s: &WbcSettings<T>, warm: bool) ->
     }
 }
 
+/// Row `i`'s value `a_i'z` of the QP, in f64.
+fn row_value<T: Real>(p: &Qp<T>, i: usize, z: &[T]) -> f64 {
+    p.row(i)
+        .iter()
+        .zip(z)
+        .map(|(a, x)| a.to_f64() * x.to_f64())
+        .sum()
+}
+
 /// Smallest distance of `z`'s constraint values to the sides of their intervals (negative:
 /// violated), in the units of each row.
 fn margin<T: Real>(p: &Qp<T>, z: &[T]) -> f64 {
     let mut m = f64::INFINITY;
     for i in 0..p.m() {
         let (lo, hi) = p.row_bounds(i).unwrap();
-        let v: f64 = p
-            .row(i)
-            .iter()
-            .zip(z)
-            .map(|(a, x)| a.to_f64() * x.to_f64())
-            .sum();
+        let v = row_value(p, i, z);
         m = m.min(v - lo.to_f64()).min(hi.to_f64() - v);
     }
     for (j, &zj) in z.iter().enumerate().take(p.n()) {
@@ -232,12 +236,7 @@ fn signs<T: Real>(p: &Qp<T>, z: &[T], y: &[T], feas: f64, at: &str) -> usize {
         }
         held += 1;
         let (lo, hi) = p.row_bounds(i).unwrap();
-        let v: f64 = p
-            .row(i)
-            .iter()
-            .zip(z)
-            .map(|(a, x)| a.to_f64() * x.to_f64())
-            .sum();
+        let v = row_value(p, i, z);
         let gap = if yi > 0.0 {
             hi.to_f64() - v
         } else {
