@@ -191,6 +191,9 @@ impl defmt::Format for QpLine<'_> {
 struct Numbers<'a>(&'a [f32]);
 
 impl defmt::Format for Numbers<'_> {
+    // The two `defmt::write!` differ in their format strings (interned by defmt), which
+    // clippy does not see: its `if_same_then_else` is a false positive here.
+    #[allow(clippy::if_same_then_else)]
     fn format(&self, fmt: defmt::Formatter<'_>) {
         for (i, &v) in self.0.iter().enumerate() {
             if i == 0 {
