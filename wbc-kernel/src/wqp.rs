@@ -112,11 +112,11 @@ impl<T: Real, const NX: usize, const NQ: usize, const MQ: usize> Wqp<T, NX, NQ, 
         Ok((consistent, carry))
     }
 
-    /// [`Wqp::build`], or with [`WbcSettings::direct_solves`] its QP's unconstrained
-    /// minimiser where that is the QP's optimum (`direct` set, the QP not completed: `qp`
-    /// is `None`), as HQP-nullspace solves a level directly; not tried for a QP with soft
-    /// rows, nor after a warm solve whose QP ended with an active constraint (one that binds
-    /// on one cycle usually binds on the next). The attempt's time counts as the solve's.
+    /// [`Wqp::build`], or with [`WbcSettings::direct_solves`] its QP solved in closed form
+    /// where that passes the QP's tests (the unconstrained minimiser, or that point with
+    /// violated constraints held at their sides; `direct` set, the QP not completed: `qp` is
+    /// `None`), as HQP-nullspace solves a level directly; not tried for a QP with soft rows.
+    /// The attempt's time counts as the solve's.
     fn build_or_direct<const NR: usize, const NH: usize, const NL: usize>(
         &mut self,
         ts: &TaskStack<T, NX, NR, NH, NL>,

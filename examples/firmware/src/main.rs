@@ -205,6 +205,11 @@ impl defmt::Format for Numbers<'_> {
     }
 }
 
+/// Scenario A's fixed TCP target (`spec/arm4.md`).
+fn scenario_reference() -> TcpReference<f32> {
+    TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0))
+}
+
 fn scenario_q0() -> Vector4<f32> {
     Vector4::new(
         deg2rad(90.0f32),
@@ -235,7 +240,7 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     );
     repaint_free_stack();
     let arm = Arm4::<f32>::paper();
-    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
+    let reference = scenario_reference();
     let priority = algo.priority();
     let mut q = scenario_q0();
     let mut qd = Vector4::<f32>::zeros();
@@ -317,6 +322,14 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
     (code, construction_peak.max(loop_peak))
 }
 
+/// The replays' start: the controller configured afresh for scenario A with `direct_solves`
+/// off (every QP built, so that it can be logged), and cycle 0's reference and state.
+fn replay_start(ctrl: &mut ArmController<f32>) -> (TcpReference<f32>, Vector4<f32>, Vector4<f32>) {
+    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
+    ctrl.settings.direct_solves = false;
+    (scenario_reference(), scenario_q0(), Vector4::zeros())
+}
+
 /// Logs the QP of the first (cold) WQP cycle and the kernel's solution of it, for replay on
 /// the host. Not measured; the QP of the measured cycle 0 (the controller configured afresh,
 /// cold start), built as a QP (`direct_solves` off: the measured cycle solves it directly
@@ -325,11 +338,7 @@ fn run(algo: Algo, ctrl: &mut ArmController<f32>) -> (i32, u32) {
 /// the step for a logging callback (about 2 KB of flash at `opt-level "s"`).
 #[inline(never)]
 fn replay_wqp_cycle0(ctrl: &mut ArmController<f32>) {
-    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
-    ctrl.settings.direct_solves = false;
-    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
-    let q = scenario_q0();
-    let qd = Vector4::<f32>::zeros();
+    let (reference, q, qd) = replay_start(ctrl);
     let mut cmd = ArmCommand {
         qdd: Vector4::zeros(),
         tau: Vector4::zeros(),
@@ -352,11 +361,7 @@ fn replay_wqp_cycle0(ctrl: &mut ArmController<f32>) {
 /// every level built as a QP (`direct_solves` off, as in [`replay_wqp_cycle0`]).
 #[inline(never)]
 fn replay_hqp_cycle0(ctrl: &mut ArmController<f32>) {
-    ctrl.configure(Arm4::paper(), ArmParams::scenario_a());
-    ctrl.settings.direct_solves = false;
-    let reference = TcpReference::fixed(Vector3::new(0.6f32, 0.9, 0.0));
-    let q = scenario_q0();
-    let qd = Vector4::<f32>::zeros();
+    let (reference, q, qd) = replay_start(ctrl);
     let cmd = ctrl.step_with(
         Priority::Nullspace,
         &q,
