@@ -54,7 +54,7 @@ const WQP_STEP_AIM: u64 = 10_000;
 const HQP_STEP_AIM: u64 = 20_000;
 /// Flash and RAM (static + peak stack) ceilings in bytes, and the aims. RAM meets its aim
 /// (measured 11 972 B static, the controller in `.bss`, + 3 052 B peak stack), so the aim is
-/// the ceiling. Flash meets its aim at `release-size` (63 412 B, asserted by
+/// the ceiling. Flash meets its aim at `release-size` (63 312 B, asserted by
 /// `firmware_release_size_fits_the_flash_aim`), not at `opt-level 3` (140 028 B: the
 /// controllers' short inner products are one sequential sum, which `opt-level 3` unrolls at
 /// each of its inlined sites, for 5-6 % fewer instructions per arm step, and the direct
